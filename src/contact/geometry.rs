@@ -1,0 +1,110 @@
+//! Contact geometry and kinematics, computed once per contact (`PHYSICS.md` §0–1).
+
+use crate::math::{tangential, DVec3};
+
+/// What the contact law needs to know of one body at a contact.
+///
+/// Units: `velocity` m/s (of the body's reference point for a surface: its point velocity
+/// at the contact), `angular_velocity` rad/s, `radius` m (the branch-vector length; a
+/// surface uses 0, its contact point lies on it), `curvature` 1/m (K = 1/R for a sphere,
+/// 0 for a plane, −1/R_w inside a drum), `mass` kg and `inertia` kg·m² (infinite for a
+/// surface), `patch_shift` ν/G in 1/Pa (0 when rigid).
+#[derive(Clone, Copy, Debug)]
+pub struct Body {
+    /// Velocity at the reference point, m/s.
+    pub velocity: DVec3,
+    /// Angular velocity, rad/s.
+    pub angular_velocity: DVec3,
+    /// Radius used for the branch vector, m.
+    pub radius: f64,
+    /// Surface curvature at the contact, 1/m.
+    pub curvature: f64,
+    /// Mass, kg (`f64::INFINITY` for a working surface).
+    pub mass: f64,
+    /// Moment of inertia, kg·m² (`f64::INFINITY` for a working surface).
+    pub inertia: f64,
+    /// Patch-shift factor ν/G, 1/Pa.
+    pub patch_shift: f64,
+}
+
+/// The geometry of one contact between body i (a particle) and body j.
+///
+/// `n` points from i to j; `delta` is the overlap (m); `r_i`, `r_j` are the branch
+/// vectors from the centres to the contact point (m); `v_rel` is the velocity of j's
+/// contact point seen from i (m/s); `v_n = v_rel·n` is negative while approaching;
+/// `w_rel = ω_i − ω_j` (rad/s); `r_star` (m), `m_star` (kg), `a = √(R* δ)` (m).
+#[derive(Clone, Copy, Debug)]
+pub struct ContactGeometry {
+    /// Unit normal from i towards j.
+    pub n: DVec3,
+    /// Overlap δ, m.
+    pub delta: f64,
+    /// Effective radius R* = 1/(K_i + K_j), m.
+    pub r_star: f64,
+    /// Effective mass m*, kg.
+    pub m_star: f64,
+    /// Contact radius a = √(R* δ), m.
+    pub a: f64,
+    /// Branch vector of i, m.
+    pub r_i: DVec3,
+    /// Branch vector of j, m.
+    pub r_j: DVec3,
+    /// Relative velocity of j's contact point seen from i, m/s.
+    pub v_rel: DVec3,
+    /// Normal relative velocity v_rel·n, m/s.
+    pub v_n: f64,
+    /// Tangential relative velocity, m/s.
+    pub v_t: DVec3,
+    /// Relative angular velocity ω_i − ω_j, rad/s.
+    pub w_rel: DVec3,
+    /// Rolling inertia I_r (1/I_r = Σ 1/(I + m R²)), kg·m².
+    pub rolling_inertia: f64,
+    /// ν_i/G_i, 1/Pa.
+    pub patch_i: f64,
+    /// ν_j/G_j, 1/Pa.
+    pub patch_j: f64,
+}
+
+impl ContactGeometry {
+    /// Builds the geometry from the normal `n` (i → j), the overlap `delta` (m) and the two bodies.
+    ///
+    /// # Example
+    /// ```
+    /// use sypka::{contact::{Body, ContactGeometry}, math::DVec3};
+    /// let p = Body { velocity: DVec3::new(0.0, 0.0, -1.0), angular_velocity: DVec3::ZERO, radius: 0.01,
+    ///     curvature: 100.0, mass: 1.0, inertia: 4e-5, patch_shift: 0.0 };
+    /// let wall = Body { velocity: DVec3::ZERO, angular_velocity: DVec3::ZERO, radius: 0.0, curvature: 0.0,
+    ///     mass: f64::INFINITY, inertia: f64::INFINITY, patch_shift: 0.0 };
+    /// let g = ContactGeometry::new(-DVec3::Z, 1e-4, &p, &wall);
+    /// assert!(g.v_n < 0.0 && (g.r_star - 0.01).abs() < 1e-15 && g.m_star == 1.0);
+    /// ```
+    #[inline]
+    pub fn new(n: DVec3, delta: f64, i: &Body, j: &Body) -> Self {
+        let r_star = 1.0 / (i.curvature + j.curvature);
+        let m_star = if j.mass.is_infinite() { i.mass } else { i.mass * j.mass / (i.mass + j.mass) };
+        let r_i = n * (i.radius - 0.5 * delta);
+        let r_j = if j.radius > 0.0 { -n * (j.radius - 0.5 * delta) } else { DVec3::ZERO };
+        let v_rel = (j.velocity + j.angular_velocity.cross(r_j)) - (i.velocity + i.angular_velocity.cross(r_i));
+        let v_n = v_rel.dot(n);
+        let inv_ir = |m: f64, inertia: f64, r: f64| {
+            let v = inertia + m * r * r;
+            if v.is_finite() { 1.0 / v } else { 0.0 }
+        };
+        ContactGeometry {
+            n,
+            delta,
+            r_star,
+            m_star,
+            a: (r_star * delta).sqrt(),
+            r_i,
+            r_j,
+            v_rel,
+            v_n,
+            v_t: tangential(v_rel, n),
+            w_rel: i.angular_velocity - j.angular_velocity,
+            rolling_inertia: 1.0 / (inv_ir(i.mass, i.inertia, i.radius) + inv_ir(j.mass, j.inertia, j.radius)),
+            patch_i: i.patch_shift,
+            patch_j: j.patch_shift,
+        }
+    }
+}

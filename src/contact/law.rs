@@ -1,0 +1,142 @@
+//! The contact law: fixed slots evaluated in the order normal → damping → clamp →
+//! tangential → twisting → rolling → patch shift.
+
+use super::{
+    cdt_moment, damping::damping_force, epsd_moment, mindlin_force, patch_shift_moment, twisting_moment,
+    ContactGeometry, ContactHistory, DampingModel, NormalModel, PairProperties, RollingModel, TangentialModel,
+    TwistingModel,
+};
+use crate::math::{tangential, DVec3};
+use serde::{Deserialize, Serialize};
+
+/// A contact law composed of slots; every slot always holds a model (possibly `None`).
+///
+/// The default (`Hertz`, `Calibrated`, `Mindlin`, `Spin`, no rolling resistance, patch
+/// shift on) is the physically complete law of `PHYSICS.md`; LIGGGHTS' `hertz tangential
+/// history` is `damping: Unclamped, twisting: None, patch_shift: false` (§7).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ContactLaw {
+    /// Normal elastic force.
+    pub normal: NormalModel,
+    /// Normal damping.
+    pub damping: DampingModel,
+    /// Tangential force with history.
+    pub tangential: TangentialModel,
+    /// Twisting (spin) moment.
+    pub twisting: TwistingModel,
+    /// Rolling resistance.
+    pub rolling: RollingModel,
+    /// Contact-patch shift of the normal force's point of application.
+    pub patch_shift: bool,
+}
+
+impl Default for ContactLaw {
+    fn default() -> Self {
+        ContactLaw {
+            normal: NormalModel::Hertz,
+            damping: DampingModel::Calibrated,
+            tangential: TangentialModel::Mindlin,
+            twisting: TwistingModel::Spin,
+            rolling: RollingModel::None,
+            patch_shift: true,
+        }
+    }
+}
+
+/// What a contact exerts: `force` on i (N; j gets −force), `torque_i` and `torque_j`
+/// about each body's centre (N·m), and the magnitudes of the normal force P and the
+/// tangential force ‖F_t‖ (N) for sensors and statistics.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ContactForces {
+    /// Force on i, N.
+    pub force: DVec3,
+    /// Torque on i about its centre, N·m.
+    pub torque_i: DVec3,
+    /// Torque on j about its centre (or reference point), N·m.
+    pub torque_j: DVec3,
+    /// Normal force P, N.
+    pub normal: f64,
+    /// Tangential force magnitude, N.
+    pub tangential: f64,
+}
+
+impl ContactLaw {
+    /// Evaluates one contact for one time step `dt` (s); only `history` is mutated.
+    ///
+    /// # Example
+    /// ```
+    /// use sypka::{contact::*, materials::Material, math::DVec3};
+    /// let m = Material::new("m", 2500.0, 1e7, 0.3);
+    /// let pair = PairProperties::new(&m, &m, 1.0, 0.5, 0.0, ContactLaw::default());
+    /// let b = Body { velocity: DVec3::ZERO, angular_velocity: DVec3::ZERO, radius: 0.005, curvature: 200.0,
+    ///     mass: 1e-3, inertia: 1e-8, patch_shift: m.patch_shift_factor() };
+    /// let g = ContactGeometry::new(DVec3::X, 1e-5, &b, &b);
+    /// let f = pair.law.evaluate(&g, &pair, &mut ContactHistory::default(), 1e-6);
+    /// assert!(f.force.x < 0.0 && (f.normal - hertz_force(pair.e_star, 0.0025, 1e-5)).abs() < 1e-12);
+    /// ```
+    #[inline]
+    pub fn evaluate(&self, g: &ContactGeometry, pair: &PairProperties, h: &mut ContactHistory, dt: f64) -> ContactForces {
+        let k_h = 4.0 / 3.0 * pair.e_star * g.r_star.sqrt();
+        let p_el = match self.normal {
+            NormalModel::Hertz => k_h * g.delta * g.delta.sqrt(),
+            NormalModel::None => 0.0,
+        };
+        let p = match self.damping {
+            DampingModel::None => p_el,
+            DampingModel::Calibrated => (p_el + damping_force(pair.alpha, g.m_star, k_h, g.delta, g.v_n)).max(0.0),
+            DampingModel::Unclamped => p_el + damping_force(pair.alpha, g.m_star, k_h, g.delta, g.v_n),
+        };
+        let f_cap = pair.friction * p.max(0.0);
+        let k_t = 8.0 * pair.g_star * g.a;
+        let gamma_t = 2.0 * (5.0f64 / 6.0).sqrt() * pair.beta_eff * (k_t * g.m_star).sqrt();
+
+        let f_t = match self.tangential {
+            TangentialModel::None => DVec3::ZERO,
+            model => {
+                let mut xi = h.spring();
+                if model == TangentialModel::MindlinRescaled && g.a < h.contact_radius {
+                    xi *= g.a / h.contact_radius;
+                }
+                let f = mindlin_force(&mut xi, g.n, g.v_t, dt, k_t, gamma_t, f_cap);
+                h.spring = xi.to_array();
+                f
+            }
+        };
+        h.contact_radius = g.a;
+        let f_t_len = f_t.length();
+        let mut torque_i = g.r_i.cross(f_t);
+        let mut torque_j = g.r_j.cross(-f_t);
+
+        if self.twisting != TwistingModel::None {
+            let w_tw = -g.w_rel.dot(g.n);
+            let a2 = 0.5 * g.a * g.a;
+            let t = twisting_moment(&mut h.twist, w_tw, dt, k_t * a2, gamma_t * a2, self.twisting.cap_factor() * f_cap * g.a);
+            torque_i += g.n * t;
+            torque_j -= g.n * t;
+        }
+
+        let w_r = tangential(g.w_rel, g.n);
+        let m_roll = match self.rolling {
+            RollingModel::None => DVec3::ZERO,
+            RollingModel::Cdt => cdt_moment(pair.rolling_friction, g.r_star, p.max(0.0), w_r),
+            RollingModel::Epsd => {
+                let k_n = 4.0 / 3.0 * pair.e_star * g.a;
+                let k_r = 2.25 * k_n * (pair.rolling_friction * g.r_star).powi(2);
+                let c_r = pair.rolling_damping * 2.0 * (g.rolling_inertia * k_r).sqrt();
+                let mut mk = h.rolling();
+                let m = epsd_moment(&mut mk, g.n, w_r, dt, k_r, c_r, pair.rolling_friction * g.r_star * p.max(0.0));
+                h.rolling = mk.to_array();
+                m
+            }
+        };
+        torque_i += m_roll;
+        torque_j -= m_roll;
+
+        if self.patch_shift && f_t_len > 0.0 {
+            torque_i += patch_shift_moment(g.patch_i, f_t_len, p, g.a, w_r);
+            torque_j += patch_shift_moment(g.patch_j, f_t_len, p, g.a, -w_r);
+        }
+
+        ContactForces { force: -g.n * p + f_t, torque_i, torque_j, normal: p, tangential: f_t_len }
+    }
+}

@@ -1,0 +1,91 @@
+//! Pair properties: what two materials do when they meet (explicit per pair, never
+//! combined silently).
+
+use super::{alpha_for_restitution, unclamped_alpha, ContactLaw, DampingModel};
+use crate::materials::Material;
+
+/// The run-constant parameters of one material pair.
+///
+/// `restitution` e (−), `friction` μ (−), `rolling_friction` μ_r (−); derived: `e_star`
+/// E* (Pa), `g_star` G* (Pa), `alpha` the normal damping factor α (−), `beta_eff` = α/√5
+/// used by the tangential, twisting and rolling dampers, `rolling_damping` η_r (−, 0.3 as
+/// in Ai et al. 2011).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PairProperties {
+    /// Coefficient of restitution, −.
+    pub restitution: f64,
+    /// Sliding friction coefficient μ, −.
+    pub friction: f64,
+    /// Rolling friction coefficient μ_r, −.
+    pub rolling_friction: f64,
+    /// The composed contact law.
+    pub law: ContactLaw,
+    /// Effective modulus E*, Pa.
+    pub e_star: f64,
+    /// Effective shear modulus G*, Pa.
+    pub g_star: f64,
+    /// Normal damping factor α, −.
+    pub alpha: f64,
+    /// α/√5, −.
+    pub beta_eff: f64,
+    /// EPSD viscous rolling damping ratio η_r, −.
+    pub rolling_damping: f64,
+}
+
+impl PairProperties {
+    /// Derives E*, G* and α for materials `a`, `b` (`PHYSICS.md` §1–2).
+    ///
+    /// # Example
+    /// ```
+    /// use sypka::{materials::Material, contact::{PairProperties, ContactLaw}};
+    /// let g = Material::new("glass", 2800.0, 4.8e10, 0.2);
+    /// let p = PairProperties::new(&g, &g, 1.0, 0.0, 0.0, ContactLaw::default());
+    /// assert!((p.e_star - 2.5e10).abs() < 1.0 && p.alpha == 0.0);
+    /// ```
+    pub fn new(a: &Material, b: &Material, restitution: f64, friction: f64, rolling_friction: f64, law: ContactLaw) -> Self {
+        let e_star = 1.0 / (a.normal_compliance() + b.normal_compliance());
+        let g_star = 1.0 / (a.shear_compliance() + b.shear_compliance());
+        let alpha = match law.damping {
+            DampingModel::Calibrated => alpha_for_restitution(restitution),
+            DampingModel::Unclamped => unclamped_alpha(restitution),
+            DampingModel::None => 0.0,
+        };
+        PairProperties {
+            restitution,
+            friction,
+            rolling_friction,
+            law,
+            e_star,
+            g_star,
+            alpha,
+            beta_eff: alpha / 5f64.sqrt(),
+            rolling_damping: 0.3,
+        }
+    }
+}
+
+/// The symmetric table of pair properties over `n` materials.
+#[derive(Clone, Debug, Default)]
+pub struct PairTable {
+    n: usize,
+    pairs: Vec<Option<PairProperties>>,
+}
+
+impl PairTable {
+    /// An empty table for `n` materials.
+    pub fn new(n: usize) -> Self {
+        PairTable { n, pairs: vec![None; n * n] }
+    }
+
+    /// Sets the properties of the pair (a, b) and (b, a).
+    pub fn set(&mut self, a: usize, b: usize, p: PairProperties) {
+        self.pairs[a * self.n + b] = Some(p.clone());
+        self.pairs[b * self.n + a] = Some(p);
+    }
+
+    /// The properties of the pair (a, b), if given.
+    #[inline]
+    pub fn get(&self, a: usize, b: usize) -> Option<&PairProperties> {
+        self.pairs[a * self.n + b].as_ref()
+    }
+}

@@ -1,0 +1,52 @@
+//! Twisting slot: the spin moment T_ij about the normal (`PHYSICS.md` §4; Marshall 2009
+//! stiffness, Lubkin / Deresiewicz 1954 full-slip cap).
+
+use serde::{Deserialize, Serialize};
+
+/// Twisting-moment model.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum TwistingModel {
+    /// k_tw = k_t a²/2, γ_tw = γ_t a²/2, capped at the Hertzian full-slip moment (3π/16) μ P a.
+    #[default]
+    Spin,
+    /// Same spring, LAMMPS-compatible cap (2/3) μ P a.
+    Marshall,
+    /// No twisting moment.
+    None,
+}
+
+impl TwistingModel {
+    /// The cap factor c in T_max = c μ P a.
+    pub fn cap_factor(self) -> f64 {
+        match self {
+            TwistingModel::Spin => 3.0 * std::f64::consts::PI / 16.0,
+            TwistingModel::Marshall => 2.0 / 3.0,
+            TwistingModel::None => 0.0,
+        }
+    }
+}
+
+/// One step of the twisting spring; returns the moment on i about n (N·m, a scalar along
+/// n) and updates `theta` (rad): θ ← θ + ω_tw Δt; T = k_tw θ + γ_tw ω_tw, capped at
+/// `t_max` with θ truncated at the cap. `w_tw = (ω_j − ω_i)·n` rad/s.
+///
+/// # Example
+/// ```
+/// let mut th = 0.0;
+/// let t = sypka::contact::twisting_moment(&mut th, 2.0, 1e-3, 10.0, 0.0, 1.0);
+/// assert!((t - 0.02).abs() < 1e-15);
+/// let t = sypka::contact::twisting_moment(&mut th, 2.0, 1.0, 10.0, 0.0, 1.0);
+/// assert_eq!(t, 1.0); assert!((th - 0.1).abs() < 1e-15);
+/// ```
+#[inline]
+pub fn twisting_moment(theta: &mut f64, w_tw: f64, dt: f64, k_tw: f64, gamma_tw: f64, t_max: f64) -> f64 {
+    *theta += w_tw * dt;
+    let t = k_tw * *theta + gamma_tw * w_tw;
+    if t.abs() > t_max {
+        let capped = t_max.copysign(t);
+        *theta = if k_tw > 0.0 { (capped - gamma_tw * w_tw) / k_tw } else { 0.0 };
+        capped
+    } else {
+        t
+    }
+}

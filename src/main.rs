@@ -1,0 +1,116 @@
+//! The `sypka` binary: parse the command line, load the scenario, build the world, run,
+//! and map every ending to an exit code (0 done, 1 unstable, 2 invalid input, 3 output
+//! failed, 130/143 interrupted).
+
+use clap::Parser;
+use std::process::ExitCode;
+use std::sync::atomic::AtomicUsize;
+use std::sync::Arc;
+use sypka::error::Error;
+use sypka::record::McapRecorder;
+use sypka::scenario;
+use sypka::simulation::{run, RunPlan};
+
+#[path = "cli.rs"]
+mod cli;
+use cli::{Cli, Command};
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let code = match cli.command {
+        Command::Run { scenario, output, quiet } => cmd_run(&scenario, output, quiet),
+        Command::Check { scenario } => cmd_check(&scenario),
+    };
+    ExitCode::from(code as u8)
+}
+
+fn fail(e: &Error) -> i32 {
+    eprintln!("{e}");
+    e.exit_code()
+}
+
+fn cmd_check(path: &std::path::Path) -> i32 {
+    let built = match scenario::load(path).and_then(|(s, src)| scenario::build(&s, &src, path)) {
+        Ok(b) => b,
+        Err(e) => return fail(&e),
+    };
+    let r = &built.report;
+    println!("scenario: {} ({})", built.name, path.display());
+    println!("particles: {}   surfaces: {}", built.world.particles.len(), built.world.surfaces.len());
+    println!("rayleigh time step: {:.4e} s", r.rayleigh);
+    println!("time step: {:.4e} s   steps: {}   duration: {} s", r.dt, r.steps, built.duration);
+    println!("expected impact speed: {:.4} m/s", r.expected_speed);
+    for c in &r.contacts {
+        println!(
+            "contact {}–{}: hertz contact time {:.4e} s = {:.1} steps",
+            c.materials.0, c.materials.1, c.contact_time, c.steps_per_contact
+        );
+    }
+    for w in &built.warnings {
+        println!("warning: {w}");
+    }
+    println!("ok");
+    0
+}
+
+fn cmd_run(path: &std::path::Path, output: Option<std::path::PathBuf>, quiet: bool) -> i32 {
+    let mut built = match scenario::load(path).and_then(|(s, src)| scenario::build(&s, &src, path)) {
+        Ok(b) => b,
+        Err(e) => return fail(&e),
+    };
+    for w in &built.warnings {
+        eprintln!("warning: {w}");
+    }
+    let out = output.unwrap_or_else(|| built.output.clone());
+    let mut rec = match McapRecorder::create(&out) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return 2;
+        }
+    };
+    let interrupt = Arc::new(AtomicUsize::new(0));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        if let Err(e) = signal_hook::flag::register_usize(sig, Arc::clone(&interrupt), sig as usize) {
+            eprintln!("warning: cannot handle signal {sig}: {e}");
+        }
+    }
+    if !quiet {
+        eprintln!(
+            "running {}: {} particles, {} surfaces, dt = {:.3e} s, {} steps",
+            built.name,
+            built.world.particles.len(),
+            built.world.surfaces.len(),
+            built.world.dt,
+            built.report.steps
+        );
+    }
+    let plan = RunPlan { duration: built.duration, frame_rate: built.frame_rate, stats_rate: built.stats_rate };
+    match run(&mut built.world, &plan, &mut rec, &interrupt) {
+        Ok(s) => {
+            println!(
+                "done: {} steps, {:.2} s wall, {:.3e} particle-steps/s, {} frames, output {}",
+                s.steps,
+                s.wall_seconds,
+                s.particle_steps_per_second,
+                s.frames,
+                out.display()
+            );
+            0
+        }
+        Err(Error::Interrupted(sig)) => {
+            eprintln!(
+                "interrupted by signal {sig} at t = {:.6} s (step {}); output closed and readable: {}",
+                built.world.time,
+                built.world.step,
+                out.display()
+            );
+            128 + sig
+        }
+        Err(e) => {
+            let code = fail(&e);
+            eprintln!("output written up to t = {:.6} s: {}", built.world.time, out.display());
+            code
+        }
+    }
+}

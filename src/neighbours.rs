@@ -1,0 +1,115 @@
+//! Particle–particle neighbour search: a hashed cell grid (cells of the largest
+//! diameter, counting-sorted by cell hash), giving every candidate pair once.
+
+use crate::math::DVec3;
+
+/// A hashed uniform grid over particle centres.
+///
+/// The cell edge is at least the largest particle diameter (m), so touching spheres lie
+/// in the same or adjacent cells. Cells are hashed into a table of ≥ 2N buckets, so the
+/// grid needs no domain bounds and a particle far away costs nothing.
+#[derive(Clone, Debug, Default)]
+pub struct CellGrid {
+    cell: f64,
+    mask: u64,
+    start: Vec<u32>,
+    order: Vec<u32>,
+    coords: Vec<[i64; 3]>,
+}
+
+#[inline]
+fn hash(c: [i64; 3], mask: u64) -> usize {
+    let h = (c[0] as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        ^ (c[1] as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F)
+        ^ (c[2] as u64).wrapping_mul(0x1656_67B1_9E37_79F9);
+    ((h ^ (h >> 29)) & mask) as usize
+}
+
+impl CellGrid {
+    /// Sorts the particles at `pos` into cells of edge `cell` (m).
+    pub fn build(&mut self, pos: &[DVec3], cell: f64) {
+        let n = pos.len();
+        self.cell = cell;
+        let buckets = (2 * n).next_power_of_two().max(16);
+        self.mask = buckets as u64 - 1;
+        self.coords.clear();
+        self.coords.extend(pos.iter().map(|p| {
+            let q = *p / cell;
+            [q.x.floor() as i64, q.y.floor() as i64, q.z.floor() as i64]
+        }));
+        self.start.clear();
+        self.start.resize(buckets + 1, 0);
+        for c in &self.coords {
+            self.start[hash(*c, self.mask) + 1] += 1;
+        }
+        for b in 0..buckets {
+            self.start[b + 1] += self.start[b];
+        }
+        self.order.clear();
+        self.order.resize(n, 0);
+        let mut fill = self.start.clone();
+        for (i, c) in self.coords.iter().enumerate() {
+            let b = hash(*c, self.mask);
+            self.order[fill[b] as usize] = i as u32;
+            fill[b] += 1;
+        }
+    }
+
+    /// Calls `f(i, j)` once for every pair i < j in the same or adjacent cells.
+    pub fn for_each_pair(&self, mut f: impl FnMut(usize, usize)) {
+        for (i, c) in self.coords.iter().enumerate() {
+            for dx in -1..=1 {
+                for dy in -1..=1 {
+                    for dz in -1..=1 {
+                        let nc = [c[0] + dx, c[1] + dy, c[2] + dz];
+                        let b = hash(nc, self.mask);
+                        for &j in &self.order[self.start[b] as usize..self.start[b + 1] as usize] {
+                            let j = j as usize;
+                            if j > i && self.coords[j] == nc {
+                                f(i, j);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every pair closer than the cell edge is found exactly once (brute-force check).
+    #[test]
+    fn finds_all_close_pairs_once() {
+        let mut pos = Vec::new();
+        let mut s = 12345u64;
+        let mut rnd = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..500 {
+            pos.push(DVec3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5) * 0.3);
+        }
+        let mut g = CellGrid::default();
+        g.build(&pos, 0.02);
+        let mut found = Vec::new();
+        g.for_each_pair(|i, j| {
+            if pos[i].distance(pos[j]) < 0.02 {
+                found.push((i, j))
+            }
+        });
+        found.sort();
+        let mut brute = Vec::new();
+        for i in 0..pos.len() {
+            for j in i + 1..pos.len() {
+                if pos[i].distance(pos[j]) < 0.02 {
+                    brute.push((i, j));
+                }
+            }
+        }
+        assert!(!brute.is_empty());
+        assert_eq!(found, brute);
+    }
+}

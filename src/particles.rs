@@ -1,0 +1,81 @@
+//! The structure-of-arrays particle store shared by the neighbour search, the contact
+//! kernels, the integrator and the recorders.
+
+use crate::math::DVec3;
+
+/// All particles of a world, one entry per array per particle (structure of arrays).
+///
+/// Units: position m, velocity m/s, angular velocity rad/s, radius m, mass kg,
+/// moment of inertia kg·m² (a sphere: I = (2/5) m R²), force N, torque N·m.
+/// `id` is stable for a particle's life; indices may change when particles are removed
+/// or re-sorted, ids never do.
+///
+/// # Example
+/// ```
+/// use sypka::{particles::Particles, math::DVec3};
+/// let mut p = Particles::default();
+/// p.push(0, 0.01, 2500.0, DVec3::ZERO, DVec3::X, DVec3::ZERO);
+/// assert!((p.mass[0] - 2500.0 * 4.0 / 3.0 * std::f64::consts::PI * 1e-6).abs() < 1e-12);
+/// ```
+#[derive(Clone, Debug, Default)]
+pub struct Particles {
+    /// Centre position, m.
+    pub position: Vec<DVec3>,
+    /// Velocity, m/s.
+    pub velocity: Vec<DVec3>,
+    /// Angular velocity, rad/s.
+    pub angular_velocity: Vec<DVec3>,
+    /// Radius, m.
+    pub radius: Vec<f64>,
+    /// Mass, kg.
+    pub mass: Vec<f64>,
+    /// Moment of inertia about the centre, kg·m².
+    pub inertia: Vec<f64>,
+    /// Index of the particle's material in the world's material list.
+    pub material: Vec<u16>,
+    /// Stable identity.
+    pub id: Vec<u32>,
+    /// Sum of forces of the last evaluation, N.
+    pub force: Vec<DVec3>,
+    /// Sum of torques about the centre of the last evaluation, N·m.
+    pub torque: Vec<DVec3>,
+}
+
+impl Particles {
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.position.len()
+    }
+
+    /// True when there are no particles.
+    pub fn is_empty(&self) -> bool {
+        self.position.is_empty()
+    }
+
+    /// Adds a solid sphere of radius `r` (m) and density `rho` (kg/m³); returns its index.
+    pub fn push(&mut self, material: u16, r: f64, rho: f64, x: DVec3, v: DVec3, w: DVec3) -> usize {
+        let m = rho * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
+        let id = self.id.last().map_or(0, |&i| i + 1);
+        self.position.push(x);
+        self.velocity.push(v);
+        self.angular_velocity.push(w);
+        self.radius.push(r);
+        self.mass.push(m);
+        self.inertia.push(0.4 * m * r * r);
+        self.material.push(material);
+        self.id.push(id);
+        self.force.push(DVec3::ZERO);
+        self.torque.push(DVec3::ZERO);
+        self.len() - 1
+    }
+
+    /// Translational kinetic energy Σ ½ m v², J.
+    pub fn kinetic_energy(&self) -> f64 {
+        self.mass.iter().zip(&self.velocity).map(|(m, v)| 0.5 * m * v.length_squared()).sum()
+    }
+
+    /// Rotational kinetic energy Σ ½ I ω², J.
+    pub fn rotational_energy(&self) -> f64 {
+        self.inertia.iter().zip(&self.angular_velocity).map(|(i, w)| 0.5 * i * w.length_squared()).sum()
+    }
+}

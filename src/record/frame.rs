@@ -1,0 +1,150 @@
+//! What a recorder receives: particle snapshots and surface geometry, copied out of the
+//! world so that encoding can run on another thread.
+
+use crate::math::DVec3;
+use crate::world::World;
+
+/// A snapshot of all particles at `time` (s). Units as in [`crate::particles::Particles`].
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Frame {
+    /// Simulated time, s.
+    pub time: f64,
+    /// Centres, m.
+    pub position: Vec<DVec3>,
+    /// Velocities, m/s.
+    pub velocity: Vec<DVec3>,
+    /// Angular velocities, rad/s.
+    pub angular_velocity: Vec<DVec3>,
+    /// Radii, m.
+    pub radius: Vec<f64>,
+    /// Stable ids.
+    pub id: Vec<u32>,
+}
+
+impl Frame {
+    /// Copies the world's particles.
+    pub fn of(world: &World) -> Self {
+        let p = &world.particles;
+        Frame {
+            time: world.time,
+            position: p.position.clone(),
+            velocity: p.velocity.clone(),
+            angular_velocity: p.angular_velocity.clone(),
+            radius: p.radius.clone(),
+            id: p.id.clone(),
+        }
+    }
+}
+
+/// A working surface as drawn: name and world-frame geometry (m).
+#[derive(Clone, Debug, PartialEq)]
+pub enum SurfaceGeometry {
+    /// An infinite plane through `point` with unit `normal` (drawn as a large thin box).
+    Plane {
+        /// Name.
+        name: String,
+        /// A point on the plane, m.
+        point: DVec3,
+        /// Unit normal into the free side.
+        normal: DVec3,
+        /// Half-size of the drawn square, m.
+        extent: f64,
+    },
+    /// A solid box.
+    Box {
+        /// Name.
+        name: String,
+        /// Centre, m.
+        center: DVec3,
+        /// Orientation (x, y, z, w).
+        rotation: [f64; 4],
+        /// Full size, m.
+        size: DVec3,
+    },
+    /// A cylinder from `base` along `axis` (unit).
+    Cylinder {
+        /// Name.
+        name: String,
+        /// Centre of the base disk, m.
+        base: DVec3,
+        /// Unit axis.
+        axis: DVec3,
+        /// Radius, m.
+        radius: f64,
+        /// Height, m.
+        height: f64,
+        /// Container wall (drawn translucent).
+        inside: bool,
+    },
+    /// A triangle list in world coordinates.
+    Mesh {
+        /// Name.
+        name: String,
+        /// Vertices, m.
+        vertices: Vec<DVec3>,
+        /// Triangles.
+        triangles: Vec<[u32; 3]>,
+    },
+}
+
+impl SurfaceGeometry {
+    /// Builds the drawable geometry of every surface in `world`.
+    pub fn of(world: &World) -> Vec<SurfaceGeometry> {
+        use crate::surfaces::SurfaceShape;
+        let extent = world_extent(world);
+        world
+            .surfaces
+            .surfaces
+            .iter()
+            .map(|s| {
+                let name = s.name.clone();
+                let pose = s.pose;
+                match &s.shape {
+                    SurfaceShape::Plane => SurfaceGeometry::Plane {
+                        name,
+                        point: pose.translation,
+                        normal: pose.rotation * DVec3::Z,
+                        extent,
+                    },
+                    SurfaceShape::Box { half_extents } => SurfaceGeometry::Box {
+                        name,
+                        center: pose.translation,
+                        rotation: pose.rotation.to_array(),
+                        size: *half_extents * 2.0,
+                    },
+                    SurfaceShape::Cylinder { radius, height, inside } => SurfaceGeometry::Cylinder {
+                        name,
+                        base: pose.translation,
+                        axis: pose.rotation * DVec3::Z,
+                        radius: *radius,
+                        height: *height,
+                        inside: *inside,
+                    },
+                    SurfaceShape::Mesh(m) => {
+                        let m = m.as_trimesh().expect("mesh surface holds a TriMesh");
+                        SurfaceGeometry::Mesh {
+                            name,
+                            vertices: m.vertices().iter().map(|v| pose.transform_point(*v)).collect(),
+                            triangles: m.indices().to_vec(),
+                        }
+                    }
+                }
+            })
+            .collect()
+    }
+}
+
+/// Half-size for drawing unbounded planes: the extent of particles and bounded surfaces,
+/// at least 0.1 m.
+fn world_extent(world: &World) -> f64 {
+    let mut e: f64 = 0.1;
+    for (x, r) in world.particles.position.iter().zip(&world.particles.radius) {
+        e = e.max(x.abs().max_element() + r);
+    }
+    for s in &world.surfaces.surfaces {
+        if let Some((lo, hi)) = s.aabb {
+            e = e.max(lo.abs().max_element()).max(hi.abs().max_element());
+        }
+    }
+    1.5 * e
+}

@@ -1,0 +1,36 @@
+//! A recorder that keeps everything in memory (for tests).
+
+use super::{Frame, RecordError, Recorder, SurfaceGeometry};
+use crate::analysis::Stats;
+
+/// Keeps every surface, frame and statistics sample.
+#[derive(Clone, Debug, Default)]
+pub struct MemoryRecorder {
+    /// The surfaces given at setup.
+    pub surfaces: Vec<SurfaceGeometry>,
+    /// All frames.
+    pub frames: Vec<Frame>,
+    /// All statistics samples.
+    pub stats: Vec<Stats>,
+    /// Whether `finish` was called.
+    pub finished: bool,
+}
+
+impl Recorder for MemoryRecorder {
+    fn setup(&mut self, surfaces: &[SurfaceGeometry]) -> Result<(), RecordError> {
+        self.surfaces = surfaces.to_vec();
+        Ok(())
+    }
+    fn frame(&mut self, frame: Frame) -> Result<(), RecordError> {
+        self.frames.push(frame);
+        Ok(())
+    }
+    fn stats(&mut self, stats: &Stats) -> Result<(), RecordError> {
+        self.stats.push(*stats);
+        Ok(())
+    }
+    fn finish(&mut self) -> Result<(), RecordError> {
+        self.finished = true;
+        Ok(())
+    }
+}

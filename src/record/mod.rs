@@ -1,0 +1,12 @@
+//! Recorders: where a run's frames and statistics go (setup / frame / stats / finish).
+//! `mcap` is the one place MCAP lives; `memory` keeps everything for tests.
+
+mod frame;
+mod mcap_recorder;
+mod memory;
+mod recorder;
+
+pub use frame::{Frame, SurfaceGeometry};
+pub use mcap_recorder::McapRecorder;
+pub use memory::MemoryRecorder;
+pub use recorder::{RecordError, Recorder};

@@ -1,0 +1,36 @@
+//! The recorder lifecycle.
+
+use super::{Frame, SurfaceGeometry};
+use crate::analysis::Stats;
+
+/// An output failure while running (the CLI maps it to exit code 3).
+#[derive(Clone, Debug, PartialEq)]
+pub struct RecordError(pub String);
+
+impl std::fmt::Display for RecordError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+/// Receives a run's output. Every method has a no-op default; `()` records nothing.
+pub trait Recorder {
+    /// Called once before the first frame with the working surfaces.
+    fn setup(&mut self, _surfaces: &[SurfaceGeometry]) -> Result<(), RecordError> {
+        Ok(())
+    }
+    /// A particle frame.
+    fn frame(&mut self, _frame: Frame) -> Result<(), RecordError> {
+        Ok(())
+    }
+    /// A statistics sample.
+    fn stats(&mut self, _stats: &Stats) -> Result<(), RecordError> {
+        Ok(())
+    }
+    /// Called once at the end (also after a failure or an interrupt); closes the output.
+    fn finish(&mut self) -> Result<(), RecordError> {
+        Ok(())
+    }
+}
+
+impl Recorder for () {}

@@ -1,0 +1,404 @@
+//! Scenario → World, with validation that reports every problem at once.
+
+use super::spec::*;
+use super::line_of;
+use crate::contact::{ContactLaw, PairProperties, PairTable, RollingModel};
+use crate::error::{Error, InputError};
+use crate::integrate::{choose_time_step, Partner, TimeStepReport, TimeStepRule};
+use crate::materials::Material;
+use crate::math::{vec3, DQuat, DVec3};
+use crate::surfaces::{mesh_io, mesh_shape, SurfaceShape};
+use crate::world::World;
+use parry3d_f64::math::Pose;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// A built scenario: the world and how to run and record it.
+pub struct Built {
+    /// The scenario's name.
+    pub name: String,
+    /// The world at t = 0.
+    pub world: World,
+    /// Simulated time to run, s.
+    pub duration: f64,
+    /// Particle frames per simulated second.
+    pub frame_rate: f64,
+    /// Statistics samples per simulated second.
+    pub stats_rate: f64,
+    /// Output file from the scenario (relative to the current folder).
+    pub output: PathBuf,
+    /// The derived time-step numbers.
+    pub report: TimeStepReport,
+    /// Warnings to print before running.
+    pub warnings: Vec<String>,
+}
+
+/// Reads and parses a scenario file; returns the scenario and its source text.
+pub fn load(path: &Path) -> Result<(Scenario, String), Error> {
+    let src = std::fs::read_to_string(path).map_err(|e| {
+        Error::Input(vec![InputError {
+            file: path.into(),
+            line: None,
+            column: None,
+            path: String::new(),
+            message: format!("cannot read the scenario: {e}"),
+        }])
+    })?;
+    let s = parse(&src, path)?;
+    Ok((s, src))
+}
+
+/// Parses RON source; a syntax or type error names the file, line, column and field path.
+pub fn parse(src: &str, file: &Path) -> Result<Scenario, Error> {
+    let err = |line, column, path: String, message: String| Error::Input(vec![InputError { file: file.into(), line, column, path, message }]);
+    let opts = ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
+    let mut de = ron::Deserializer::from_str_with_options(src, &opts).map_err(|e| err(Some(e.span.start.line), Some(e.span.start.col), String::new(), e.code.to_string()))?;
+    let value: Result<Scenario, _> = serde_path_to_error::deserialize(&mut de);
+    match value {
+        Ok(v) => {
+            de.end().map_err(|e| {
+                let s = de.span_error(e);
+                err(Some(s.span.start.line), Some(s.span.start.col), String::new(), s.code.to_string())
+            })?;
+            Ok(v)
+        }
+        Err(e) => {
+            let path = e.path().to_string();
+            let path = if path == "." { String::new() } else { path };
+            let s = de.span_error(e.into_inner());
+            Err(err(Some(s.span.start.line), Some(s.span.start.col), path, s.code.to_string()))
+        }
+    }
+}
+
+struct Problems<'a> {
+    file: &'a Path,
+    src: &'a str,
+    list: Vec<InputError>,
+}
+
+impl Problems<'_> {
+    fn add(&mut self, path: impl Into<String>, message: impl Into<String>) {
+        let path = path.into();
+        let line = line_of(self.src, &path);
+        self.list.push(InputError { file: self.file.into(), line, column: None, path, message: message.into() });
+    }
+    fn positive(&mut self, path: impl Into<String>, x: f64) {
+        if !x.is_finite() {
+            self.add(path, format!("must be a finite number, got {x}"));
+        } else if x <= 0.0 {
+            self.add(path, format!("must be positive, got {x}"));
+        }
+    }
+    fn finite(&mut self, path: impl Into<String>, t: Triple) {
+        if !(t.0.is_finite() && t.1.is_finite() && t.2.is_finite()) {
+            self.add(path, format!("must be finite, got ({}, {}, {})", t.0, t.1, t.2));
+        }
+    }
+    fn direction(&mut self, path: impl Into<String>, t: Triple) {
+        let path = path.into();
+        let v = vec3(t);
+        if !v.is_finite() {
+            self.add(path, format!("must be finite, got ({}, {}, {})", t.0, t.1, t.2));
+        } else if v.length() < 1e-12 {
+            self.add(path, "must be a non-zero direction");
+        }
+    }
+}
+
+/// Rotation of a pose: degrees about x, then y, then z.
+fn rotation_xyz(deg: Triple) -> DQuat {
+    let r = |d: f64| d.to_radians();
+    DQuat::from_rotation_z(r(deg.2)) * DQuat::from_rotation_y(r(deg.1)) * DQuat::from_rotation_x(r(deg.0))
+}
+
+fn pose_of(p: Option<PoseSpec>) -> Pose {
+    let p = p.unwrap_or_default();
+    Pose::from_parts(vec3(p.translation), rotation_xyz(p.rotation))
+}
+
+/// Validates `s` (from `file`, source `src`) and builds its world. `output` overrides the
+/// scenario's output file.
+pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
+    let mut pr = Problems { file, src, list: Vec::new() };
+    if s.version != 1 {
+        pr.add("version", format!("unsupported version {} (this Sypka reads version 1)", s.version));
+    }
+    pr.finite("gravity", s.gravity);
+    pr.positive("duration", s.duration);
+    match s.time_step {
+        TimeStepSpec::Auto { fraction } => {
+            if !(fraction.is_finite() && fraction > 0.0 && fraction <= 1.0) {
+                pr.add("time_step.fraction", format!("must be in (0, 1], got {fraction}"));
+            }
+        }
+        TimeStepSpec::Fixed(dt) => pr.positive("time_step", dt),
+    }
+    pr.positive("output.frame_rate", s.output.frame_rate);
+    pr.positive("output.stats_rate", s.output.stats_rate);
+    pr.positive("max_overlap_ratio", s.max_overlap_ratio);
+    if let Some(v) = s.expected_speed {
+        pr.positive("expected_speed", v);
+    }
+
+    // Materials, in name order.
+    let names: Vec<&String> = s.materials.keys().collect();
+    let index: BTreeMap<&str, usize> = names.iter().enumerate().map(|(i, n)| (n.as_str(), i)).collect();
+    let mut materials = Vec::new();
+    for (name, m) in &s.materials {
+        let p = |f: &str| format!("materials.{name}.{f}");
+        pr.positive(p("density"), m.density);
+        pr.positive(p("youngs_modulus"), m.youngs_modulus);
+        if !(m.poisson_ratio.is_finite() && m.poisson_ratio > -1.0 && m.poisson_ratio < 0.5) {
+            pr.add(p("poisson_ratio"), format!("must be in (-1, 0.5), got {}", m.poisson_ratio));
+        }
+        materials.push(Material {
+            name: name.clone(),
+            density: m.density,
+            youngs_modulus: m.youngs_modulus,
+            poisson_ratio: m.poisson_ratio,
+            rigid: m.rigid,
+        });
+    }
+    let lookup = |pr: &mut Problems, path: String, name: &str| -> Option<usize> {
+        let i = index.get(name).copied();
+        if i.is_none() {
+            let known: Vec<&str> = index.keys().copied().collect();
+            pr.add(path, format!("unknown material '{name}' (defined: {})", known.join(", ")));
+        }
+        i
+    };
+
+    // Particles.
+    let mut count = vec![0usize; materials.len()];
+    let mut smallest: Vec<Option<f64>> = vec![None; materials.len()];
+    for (k, p) in s.particles.iter().enumerate() {
+        let path = |f: &str| format!("particles[{k}].{f}");
+        pr.positive(path("radius"), p.radius);
+        pr.finite(path("position"), p.position);
+        pr.finite(path("velocity"), p.velocity);
+        pr.finite(path("angular_velocity"), p.angular_velocity);
+        if let Some(m) = lookup(&mut pr, path("material"), &p.material) {
+            count[m] += 1;
+            if materials[m].rigid {
+                pr.add(path("material"), format!("particles cannot be of the rigid material '{}'", p.material));
+            }
+            if p.radius.is_finite() && p.radius > 0.0 {
+                smallest[m] = Some(smallest[m].map_or(p.radius, |r: f64| r.min(p.radius)));
+            }
+        }
+    }
+
+    // Interactions.
+    let mut pairs = PairTable::new(materials.len());
+    let mut given = vec![false; materials.len() * materials.len()];
+    for (k, it) in s.interactions.iter().enumerate() {
+        let path = |f: &str| format!("interactions[{k}].{f}");
+        let a = lookup(&mut pr, path("materials"), &it.materials.0);
+        let b = lookup(&mut pr, path("materials"), &it.materials.1);
+        if !(it.restitution.is_finite() && (0.0..=1.0).contains(&it.restitution)) {
+            pr.add(path("restitution"), format!("must be in [0, 1], got {}", it.restitution));
+        }
+        if !(it.friction.is_finite() && it.friction >= 0.0) {
+            pr.add(path("friction"), format!("must be ≥ 0, got {}", it.friction));
+        }
+        if !(it.rolling_friction.is_finite() && it.rolling_friction >= 0.0) {
+            pr.add(path("rolling_friction"), format!("must be ≥ 0, got {}", it.rolling_friction));
+        }
+        let (Some(a), Some(b)) = (a, b) else { continue };
+        if given[a * materials.len() + b] {
+            pr.add(path("materials"), format!("the pair ({}, {}) is given twice", it.materials.0, it.materials.1));
+        }
+        given[a * materials.len() + b] = true;
+        given[b * materials.len() + a] = true;
+        if materials[a].rigid && materials[b].rigid {
+            pr.add(path("materials"), "two rigid materials cannot be in contact (E* would be infinite)");
+            continue;
+        }
+        let d = ContactLaw::default();
+        let m = it.model;
+        let law = ContactLaw {
+            normal: m.normal.unwrap_or(d.normal),
+            damping: m.damping.unwrap_or(d.damping),
+            tangential: m.tangential.unwrap_or(d.tangential),
+            twisting: m.twisting.unwrap_or(d.twisting),
+            rolling: m.rolling.unwrap_or(if it.rolling_friction > 0.0 { RollingModel::Epsd } else { RollingModel::None }),
+            patch_shift: m.patch_shift.unwrap_or(d.patch_shift),
+        };
+        if pr.list.is_empty() {
+            pairs.set(a, b, PairProperties::new(&materials[a], &materials[b], it.restitution, it.friction, it.rolling_friction, law));
+        }
+    }
+
+    // Surfaces.
+    let base = file.parent().unwrap_or(Path::new("."));
+    let mut surfaces: Vec<(String, usize, SurfaceShape, Pose)> = Vec::new();
+    let mut warnings = Vec::new();
+    for (k, sf) in s.surfaces.iter().enumerate() {
+        let path = |f: &str| format!("surfaces[{k}].{f}");
+        let m = lookup(&mut pr, path("material"), &sf.material);
+        if let Some(p) = sf.pose {
+            pr.finite(path("pose.translation"), p.translation);
+            pr.finite(path("pose.rotation"), p.rotation);
+        }
+        let shape = match &sf.shape {
+            ShapeSpec::Plane { point, normal } => {
+                pr.finite(path("shape.point"), *point);
+                pr.direction(path("shape.normal"), *normal);
+                if sf.pose.is_some() {
+                    pr.add(path("pose"), "a Plane is placed by its point and normal; pose applies to Mesh and Box");
+                }
+                let n = vec3(*normal).normalize_or(DVec3::Z);
+                Some((SurfaceShape::Plane, Pose::from_parts(vec3(*point), DQuat::from_rotation_arc(DVec3::Z, n))))
+            }
+            ShapeSpec::Box { center, half_extents } => {
+                pr.finite(path("shape.center"), *center);
+                pr.positive(path("shape.half_extents.0"), half_extents.0);
+                pr.positive(path("shape.half_extents.1"), half_extents.1);
+                pr.positive(path("shape.half_extents.2"), half_extents.2);
+                let pose = pose_of(sf.pose) * Pose::from_translation(vec3(*center));
+                Some((SurfaceShape::Box { half_extents: vec3(*half_extents) }, pose))
+            }
+            ShapeSpec::Cylinder { base: b, axis, radius, height, inside } => {
+                pr.finite(path("shape.base"), *b);
+                pr.direction(path("shape.axis"), *axis);
+                pr.positive(path("shape.radius"), *radius);
+                pr.positive(path("shape.height"), *height);
+                if sf.pose.is_some() {
+                    pr.add(path("pose"), "a Cylinder is placed by its base and axis; pose applies to Mesh and Box");
+                }
+                let ax = vec3(*axis).normalize_or(DVec3::Z);
+                Some((
+                    SurfaceShape::Cylinder { radius: *radius, height: *height, inside: *inside },
+                    Pose::from_parts(vec3(*b), DQuat::from_rotation_arc(DVec3::Z, ax)),
+                ))
+            }
+            ShapeSpec::Mesh { file: f, scale } => {
+                pr.positive(path("shape.scale"), *scale);
+                let full = base.join(f);
+                if !full.is_file() {
+                    pr.add(path("shape.file"), format!("mesh file not found: {}", full.display()));
+                    None
+                } else if *scale > 0.0 && scale.is_finite() {
+                    match mesh_io::load_mesh(&full, *scale) {
+                        Ok(mesh) => {
+                            if mesh.dropped > 0 {
+                                warnings.push(format!(
+                                    "{}: dropped {} degenerate triangle(s) of {}",
+                                    path("shape.file"),
+                                    mesh.dropped,
+                                    full.display()
+                                ));
+                            }
+                            match mesh_shape(mesh.vertices, mesh.triangles) {
+                                Ok(shape) => Some((shape, pose_of(sf.pose))),
+                                Err(e) => {
+                                    pr.add(path("shape.file"), format!("{}: {e}", full.display()));
+                                    None
+                                }
+                            }
+                        }
+                        Err(e) => {
+                            pr.add(path("shape.file"), e);
+                            None
+                        }
+                    }
+                } else {
+                    None
+                }
+            }
+        };
+        if let (Some(m), Some((shape, pose))) = (m, shape) {
+            surfaces.push((sf.name.clone(), m, shape, pose));
+        }
+    }
+
+    // Every pair that can meet must be given.
+    let mut partners = Vec::new();
+    for a in 0..materials.len() {
+        if count[a] == 0 {
+            continue;
+        }
+        for b in a..materials.len() {
+            let meet = if a == b { count[a] >= 2 } else { count[b] > 0 };
+            if meet {
+                partners.push(Partner { material: b, radius: smallest[b] });
+                if !given[a * materials.len() + b] {
+                    pr.add("interactions", format!("missing interaction between '{}' and '{}' (particles of both exist)", materials[a].name, materials[b].name));
+                }
+            }
+        }
+    }
+    let mut seen = vec![false; materials.len()];
+    for (k, (_, m, _, _)) in surfaces.iter().enumerate() {
+        for a in 0..materials.len() {
+            if count[a] > 0 && !given[a * materials.len() + *m] {
+                pr.add(
+                    format!("surfaces[{k}].material"),
+                    format!("missing interaction between '{}' (particles) and '{}' (surface '{}')", materials[a].name, materials[*m].name, surfaces[k].0),
+                );
+            }
+        }
+        if !seen[*m] {
+            seen[*m] = true;
+            partners.push(Partner { material: *m, radius: None });
+        }
+    }
+    if !pr.list.is_empty() {
+        return Err(Error::Input(pr.list));
+    }
+
+    // Expected speed: the scenario's, or the fastest initial speed plus √(2 g H).
+    let g = vec3(s.gravity);
+    let speed = s.expected_speed.unwrap_or_else(|| {
+        let up = if g.length() > 0.0 { -g / g.length() } else { DVec3::Z };
+        let mut hi = f64::NEG_INFINITY;
+        let mut lo = f64::INFINITY;
+        let mut vmax: f64 = 0.0;
+        for p in &s.particles {
+            let h = vec3(p.position).dot(up);
+            hi = hi.max(h);
+            lo = lo.min(h);
+            vmax = vmax.max(vec3(p.velocity).length());
+        }
+        for (_, _, shape, pose) in &surfaces {
+            match shape.local_aabb() {
+                None => lo = lo.min(pose.translation.dot(up)),
+                Some((a, b)) => {
+                    for c in [a, b] {
+                        lo = lo.min(pose.transform_point(c).dot(up));
+                    }
+                }
+            }
+        }
+        let h = if hi > lo { hi - lo } else { 0.0 };
+        vmax + (2.0 * g.length() * h).sqrt()
+    });
+    let rule = match s.time_step {
+        TimeStepSpec::Auto { fraction } => TimeStepRule::Auto { fraction },
+        TimeStepSpec::Fixed(dt) => TimeStepRule::Fixed(dt),
+    };
+    let report = choose_time_step(rule, &materials, &pairs, &smallest, &partners, speed, s.duration);
+    let dt = if report.dt.is_finite() { report.dt } else { s.duration };
+    warnings.extend(report.warnings());
+
+    let mut world = World::new(materials, pairs, dt, g);
+    world.max_overlap_ratio = s.max_overlap_ratio;
+    for (name, m, shape, pose) in surfaces {
+        world.surfaces.add(&name, m as u16, shape, pose);
+    }
+    for p in &s.particles {
+        let m = index[p.material.as_str()];
+        world.add_particle(m as u16, p.radius, vec3(p.position), vec3(p.velocity), vec3(p.angular_velocity));
+    }
+    Ok(Built {
+        name: s.name.clone(),
+        world,
+        duration: s.duration,
+        frame_rate: s.output.frame_rate,
+        stats_rate: s.output.stats_rate,
+        output: PathBuf::from(s.output.file.clone().unwrap_or_else(|| format!("{}.mcap", s.name))),
+        report,
+        warnings,
+    })
+}

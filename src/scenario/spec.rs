@@ -1,0 +1,249 @@
+//! The scenario file format (RON, `version: 1`): serde structs only.
+
+use crate::contact::{DampingModel, NormalModel, RollingModel, TangentialModel, TwistingModel};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// A vector triple `(x, y, z)`.
+pub type Triple = (f64, f64, f64);
+
+/// A whole scenario. Units SI: s, m, kg, Pa, m/s, rad/s.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Format version; must be 1.
+    pub version: u32,
+    /// Name of the run.
+    pub name: String,
+    /// Gravitational acceleration, m/s² (default (0, 0, −9.81)).
+    #[serde(default = "default_gravity")]
+    pub gravity: Triple,
+    /// Simulated time, s.
+    pub duration: f64,
+    /// `Auto(fraction: 0.2)` (default) or `Fixed(seconds)`.
+    #[serde(default)]
+    pub time_step: TimeStepSpec,
+    /// Materials by name.
+    pub materials: BTreeMap<String, MaterialSpec>,
+    /// Pair properties; every pair of materials that can meet.
+    #[serde(default)]
+    pub interactions: Vec<InteractionSpec>,
+    /// Working surfaces.
+    #[serde(default)]
+    pub surfaces: Vec<SurfaceSpec>,
+    /// Particles placed one by one.
+    #[serde(default)]
+    pub particles: Vec<ParticleSpec>,
+    /// Output settings.
+    #[serde(default)]
+    pub output: OutputSpec,
+    /// Highest impact speed to expect, m/s, for the time-step guard (default: derived).
+    #[serde(default)]
+    pub expected_speed: Option<f64>,
+    /// Overlap over the smaller radius above which the run stops (default 0.25).
+    #[serde(default = "default_overlap")]
+    pub max_overlap_ratio: f64,
+}
+
+fn default_gravity() -> Triple {
+    (0.0, 0.0, -9.81)
+}
+fn default_overlap() -> f64 {
+    0.25
+}
+
+/// Time-step rule.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum TimeStepSpec {
+    /// A fraction of the Rayleigh step of the smallest radius.
+    Auto {
+        /// Fraction, −, in (0, 1].
+        fraction: f64,
+    },
+    /// A fixed step, s.
+    Fixed(f64),
+}
+
+impl Default for TimeStepSpec {
+    fn default() -> Self {
+        TimeStepSpec::Auto { fraction: 0.2 }
+    }
+}
+
+/// A material.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialSpec {
+    /// kg/m³.
+    pub density: f64,
+    /// Pa.
+    pub youngs_modulus: f64,
+    /// −, in (−1, 0.5).
+    pub poisson_ratio: f64,
+    /// Drops the material's compliance (a rigid plane).
+    #[serde(default)]
+    pub rigid: bool,
+}
+
+/// What two materials do when they meet.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InteractionSpec {
+    /// The two material names (may be equal).
+    pub materials: (String, String),
+    /// Coefficient of restitution, [0, 1].
+    pub restitution: f64,
+    /// Sliding friction μ, ≥ 0.
+    pub friction: f64,
+    /// Rolling friction μ_r, ≥ 0 (default 0).
+    #[serde(default)]
+    pub rolling_friction: f64,
+    /// Contact-law slots; unset slots take the defaults.
+    #[serde(default)]
+    pub model: ModelSpec,
+}
+
+/// Contact-law slots as written in a scenario; `None` fields take the defaults
+/// (rolling: `Epsd` when `rolling_friction` > 0, else `None`).
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelSpec {
+    /// Normal slot.
+    #[serde(default)]
+    pub normal: Option<NormalModel>,
+    /// Damping slot.
+    #[serde(default)]
+    pub damping: Option<DampingModel>,
+    /// Tangential slot.
+    #[serde(default)]
+    pub tangential: Option<TangentialModel>,
+    /// Twisting slot.
+    #[serde(default)]
+    pub twisting: Option<TwistingModel>,
+    /// Rolling slot.
+    #[serde(default)]
+    pub rolling: Option<RollingModel>,
+    /// Contact-patch shift switch (default true).
+    #[serde(default)]
+    pub patch_shift: Option<bool>,
+}
+
+/// A working surface.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SurfaceSpec {
+    /// Name.
+    pub name: String,
+    /// Material name.
+    pub material: String,
+    /// Geometry.
+    pub shape: ShapeSpec,
+    /// Placement of a mesh or box (translation m, rotation degrees about x, then y, then z).
+    #[serde(default)]
+    pub pose: Option<PoseSpec>,
+}
+
+/// Surface geometry.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum ShapeSpec {
+    /// Solid below the plane; `normal` points into the free side.
+    Plane {
+        /// A point on the plane, m.
+        point: Triple,
+        /// Normal into the free side.
+        normal: Triple,
+    },
+    /// A solid box.
+    Box {
+        /// Centre, m.
+        center: Triple,
+        /// Half extents, m.
+        half_extents: Triple,
+    },
+    /// A cylinder from `base` along `axis`.
+    Cylinder {
+        /// Centre of the base, m.
+        base: Triple,
+        /// Axis direction.
+        axis: Triple,
+        /// Radius, m.
+        radius: f64,
+        /// Height, m.
+        height: f64,
+        /// A container wall with particles inside (default false).
+        #[serde(default)]
+        inside: bool,
+    },
+    /// A triangle mesh file (STL binary/ASCII, OBJ), relative to the scenario file.
+    Mesh {
+        /// Path.
+        file: String,
+        /// Scale from file units to m (default 1).
+        #[serde(default = "one")]
+        scale: f64,
+    },
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// A rigid placement.
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PoseSpec {
+    /// m.
+    #[serde(default)]
+    pub translation: Triple,
+    /// Degrees about x, then y, then z.
+    #[serde(default)]
+    pub rotation: Triple,
+}
+
+/// One particle.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParticleSpec {
+    /// Material name.
+    pub material: String,
+    /// m.
+    pub radius: f64,
+    /// Centre, m.
+    pub position: Triple,
+    /// m/s.
+    #[serde(default)]
+    pub velocity: Triple,
+    /// rad/s.
+    #[serde(default)]
+    pub angular_velocity: Triple,
+}
+
+/// Output settings.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputSpec {
+    /// MCAP path, relative to the current folder (default `<name>.mcap`).
+    #[serde(default)]
+    pub file: Option<String>,
+    /// Particle frames per simulated second (default 25).
+    #[serde(default = "default_frame_rate")]
+    pub frame_rate: f64,
+    /// `/stats` samples per simulated second (default 200).
+    #[serde(default = "default_stats_rate")]
+    pub stats_rate: f64,
+}
+
+fn default_frame_rate() -> f64 {
+    25.0
+}
+fn default_stats_rate() -> f64 {
+    200.0
+}
+
+impl Default for OutputSpec {
+    fn default() -> Self {
+        OutputSpec { file: None, frame_rate: default_frame_rate(), stats_rate: default_stats_rate() }
+    }
+}

@@ -1,0 +1,14 @@
+//! Working surfaces: planes, boxes, cylinders and triangle meshes, held as rapier
+//! colliders on fixed (or kinematic) rigid bodies; contact geometry against them from
+//! parry queries and analytic formulas. The only module that touches rapier and parry.
+
+mod mesh_contacts;
+pub mod mesh_io;
+mod shape;
+mod surface_contact;
+mod surface_set;
+
+pub use mesh_contacts::{sphere_mesh_contacts, MeshScratch};
+pub use shape::SurfaceShape;
+pub use surface_contact::SurfaceContact;
+pub use surface_set::{mesh_shape, SurfaceSet, WorkingSurface};

@@ -1,0 +1,108 @@
+//! The set of working surfaces, kept in rapier's body and collider sets.
+
+use super::{MeshScratch, SurfaceContact, SurfaceShape};
+use crate::math::{DQuat, DVec3};
+use parry3d_f64::math::Pose;
+use parry3d_f64::shape::{SharedShape, TriMesh, TriMeshFlags};
+use rapier3d_f64::prelude::{ColliderBuilder, ColliderHandle, ColliderSet, RigidBodyBuilder, RigidBodyHandle, RigidBodySet};
+
+/// One working surface: a name, a material, a shape and the rapier body holding its pose.
+#[derive(Clone)]
+pub struct WorkingSurface {
+    /// Name from the scenario (topic and log names).
+    pub name: String,
+    /// Index of its material.
+    pub material: u16,
+    /// Geometry in the local frame.
+    pub shape: SurfaceShape,
+    /// rapier body (fixed for static surfaces).
+    pub body: RigidBodyHandle,
+    /// rapier collider on that body.
+    pub collider: ColliderHandle,
+    /// World pose of the local frame (cached from rapier each step).
+    pub pose: Pose,
+    /// World bounding box (min, max), m; `None` for planes (unbounded).
+    pub aabb: Option<(DVec3, DVec3)>,
+}
+
+/// All working surfaces of a world.
+#[derive(Default)]
+pub struct SurfaceSet {
+    /// rapier bodies of the surfaces.
+    pub bodies: RigidBodySet,
+    /// rapier colliders of the surfaces.
+    pub colliders: ColliderSet,
+    /// The surfaces, in scenario order.
+    pub surfaces: Vec<WorkingSurface>,
+}
+
+impl SurfaceSet {
+    /// Adds a surface with the local-frame shape `shape` at world `pose`; returns its index.
+    pub fn add(&mut self, name: &str, material: u16, shape: SurfaceShape, pose: Pose) -> usize {
+        let body = self.bodies.insert(RigidBodyBuilder::fixed().pose(pose));
+        let builder = match &shape {
+            SurfaceShape::Plane => ColliderBuilder::new(SharedShape::halfspace(DVec3::Z)),
+            SurfaceShape::Box { half_extents } => ColliderBuilder::cuboid(half_extents.x, half_extents.y, half_extents.z),
+            SurfaceShape::Cylinder { radius, height, .. } => ColliderBuilder::cylinder(0.5 * height, *radius)
+                .position(Pose::from_parts(DVec3::new(0.0, 0.0, 0.5 * height), DQuat::from_rotation_arc(DVec3::Y, DVec3::Z))),
+            SurfaceShape::Mesh(mesh) => ColliderBuilder::new(mesh.clone()),
+        };
+        let collider = self.colliders.insert_with_parent(builder.user_data(self.surfaces.len() as u128), body, &mut self.bodies);
+        let mut s = WorkingSurface { name: name.into(), material, shape, body, collider, pose, aabb: None };
+        s.aabb = world_aabb(&s);
+        self.surfaces.push(s);
+        self.surfaces.len() - 1
+    }
+
+    /// Number of surfaces.
+    pub fn len(&self) -> usize {
+        self.surfaces.len()
+    }
+
+    /// True when there are none.
+    pub fn is_empty(&self) -> bool {
+        self.surfaces.is_empty()
+    }
+
+    /// Appends the world-frame contacts of a sphere (centre `c`, radius `r`, m) with
+    /// surface `s` to `out` (normals rotated to world, points transformed).
+    #[inline]
+    pub fn contacts(&self, s: usize, c: DVec3, r: f64, scratch: &mut MeshScratch, out: &mut Vec<SurfaceContact>) {
+        let surf = &self.surfaces[s];
+        if let Some((lo, hi)) = surf.aabb {
+            if c.x + r < lo.x || c.y + r < lo.y || c.z + r < lo.z || c.x - r > hi.x || c.y - r > hi.y || c.z - r > hi.z {
+                return;
+            }
+        }
+        let start = out.len();
+        surf.shape.contacts(surf.pose.inverse_transform_point(c), r, scratch, out);
+        for k in &mut out[start..] {
+            k.normal = surf.pose.rotation * k.normal;
+            k.point = surf.pose.transform_point(k.point);
+        }
+    }
+}
+
+/// Builds a mesh shape from vertices and triangles (the rule of `mesh_contacts` needs no
+/// topology flags: it works on unwelded STL soups).
+pub fn mesh_shape(vertices: Vec<DVec3>, triangles: Vec<[u32; 3]>) -> Result<SurfaceShape, String> {
+    let mesh = TriMesh::with_flags(vertices, triangles, TriMeshFlags::empty()).map_err(|e| format!("{e:?}"))?;
+    Ok(SurfaceShape::Mesh(SharedShape::new(mesh)))
+}
+
+fn world_aabb(s: &WorkingSurface) -> Option<(DVec3, DVec3)> {
+    let (lo, hi) = s.shape.local_aabb()?;
+    let mut wlo = DVec3::splat(f64::INFINITY);
+    let mut whi = DVec3::splat(f64::NEG_INFINITY);
+    for k in 0..8 {
+        let p = DVec3::new(
+            if k & 1 == 0 { lo.x } else { hi.x },
+            if k & 2 == 0 { lo.y } else { hi.y },
+            if k & 4 == 0 { lo.z } else { hi.z },
+        );
+        let w = s.pose.transform_point(p);
+        wlo = wlo.min(w);
+        whi = whi.max(w);
+    }
+    Some((wlo, whi))
+}
