@@ -32,7 +32,6 @@ Exit status: 0 when every check passes; 1 with one or more `FAIL: ...` lines oth
 """
 
 import argparse
-import io
 import json
 import math
 import os
@@ -68,7 +67,7 @@ try:
     from mcap.reader import make_reader
     from mcap.records import Channel, Chunk, DataEnd, Footer, Header, Message, Schema
     from mcap.exceptions import RecordLengthLimitExceeded
-    from mcap.stream_reader import CRCValidationError, StreamReader
+    from mcap.stream_reader import CRCValidationError, StreamReader, breakup_chunk
     from mcap_protobuf.decoder import DecoderFactory as ProtobufDecoderFactory
 except ImportError as e:  # pragma: no cover - environment problem
     print(f"FAIL: cannot import the PyPI MCAP readers ({e}); run tools/setup_python.sh and use its python")
@@ -314,21 +313,22 @@ def check_summary_crc(path, size):
 
 
 def linear_pass(path):
-    """Reads the whole file linearly with CRC validation; returns (messages per channel id, chunks, DataEnd)."""
+    """Reads the whole file linearly, validating every chunk CRC and the DataEnd data-section CRC.
+    Returns (messages per channel id, number of chunks, the DataEnd record or None)."""
     per_channel = Counter()
     chunks = 0
     data_end = None
     with open(path, "rb") as f:
-        for rec in StreamReader(f, validate_crcs=True, emit_chunks=False).records:
-            if isinstance(rec, Message):
+        for rec in StreamReader(f, validate_crcs=True, emit_chunks=True).records:
+            if isinstance(rec, Chunk):
+                chunks += 1
+                for inner in breakup_chunk(rec, validate_crc=True):
+                    if isinstance(inner, Message):
+                        per_channel[inner.channel_id] += 1
+            elif isinstance(rec, Message):
                 per_channel[rec.channel_id] += 1
             elif isinstance(rec, DataEnd):
                 data_end = rec
-    # Count chunks separately (emit_chunks=True keeps them whole).
-    with open(path, "rb") as f:
-        for rec in StreamReader(f, validate_crcs=False, emit_chunks=True).records:
-            if isinstance(rec, Chunk):
-                chunks += 1
     return per_channel, chunks, data_end
 
 

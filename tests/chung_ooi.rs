@@ -1,0 +1,131 @@
+//! Chung & Ooi, Granular Matter 13 (2011) 643–656, tests 1–3 (`PHYSICS.md` §8), and an
+//! e = 1 bounce series.
+//!
+//! Expected values are the paper's analytic Hertz results. Tolerances: δ_max and F_max
+//! 1 %, t_c 2 % (the contact time is counted in whole steps, ≥ 200 per contact, so its
+//! resolution is ≤ 0.5 %); exit speed 0.5 % at e = 1; e_out = e_in within 0.01 (e_in = 0:
+//! e_out ≤ 0.02). With `Fixed` steps of ≥ 200 per contact, velocity Verlet is far more
+//! accurate than these bounds, so a wrong law (a missing √R*, a 2× stiffness, a wrong
+//! damping factor) fails them.
+
+mod common;
+use common::*;
+use sypka::contact::ContactLaw;
+use sypka::materials::Material;
+use sypka::math::DVec3;
+
+/// Test 1: two equal spheres head-on, each at 10 m/s, e = 1.
+fn test1(m: Material, delta: f64, force: f64, tc: f64) {
+    let r = 0.01;
+    let dt = tc / 400.0;
+    let mut w = world(vec![m], 1.0, 0.0, ContactLaw::default(), dt, DVec3::ZERO);
+    w.add_particle(0, r, DVec3::new(-r - 1e-6, 0.0, 0.0), DVec3::new(10.0, 0.0, 0.0), DVec3::ZERO);
+    w.add_particle(0, r, DVec3::new(r + 1e-6, 0.0, 0.0), DVec3::new(-10.0, 0.0, 0.0), DVec3::ZERO);
+    let k = impact(&mut w, 10_000);
+    // The overlap statistic is δ/R of the smaller sphere; δ is the total overlap.
+    println!("test 1 {}: δmax {:.2} µm F {:.4} kN tc {:.2} µs vout {:.5}", w.materials[0].name, k.delta_max * 1e6, k.force_max / 1e3, k.contact_time * 1e6, k.v_out.x);
+    assert!(rel(k.delta_max, delta) < 0.01, "δmax {} vs {}", k.delta_max, delta);
+    assert!(rel(k.force_max, force) < 0.01, "Fmax {} vs {}", k.force_max, force);
+    assert!(rel(k.contact_time, tc) < 0.02, "tc {} vs {}", k.contact_time, tc);
+    assert!(rel(-k.v_out.x, 10.0) < 0.005, "exit speed {}", k.v_out.x);
+    assert!(rel(w.particles.velocity[1].x, 10.0) < 0.005);
+}
+
+#[test]
+fn test1_glass() {
+    test1(Material::new("glass", 2800.0, 4.8e10, 0.20), 274.1e-6, 10.70e3, 40.3e-6);
+}
+
+#[test]
+fn test1_limestone() {
+    test1(Material::new("limestone", 2500.0, 2.0e10, 0.25), 368.3e-6, 7.11e3, 54.2e-6);
+}
+
+/// Test 2: a sphere R = 0.1 m at 0.2 m/s on a rigid plane, e = 1.
+fn test2(m: Material, delta: f64, force: f64, tc: f64) {
+    let r = 0.1;
+    let mut w = world(vec![m, rigid()], 1.0, 0.0, ContactLaw::default(), tc / 400.0, DVec3::ZERO);
+    add_plane(&mut w, 1, DVec3::ZERO, DVec3::Z);
+    w.add_particle(0, r, DVec3::new(0.0, 0.0, r + 1e-7), DVec3::new(0.0, 0.0, -0.2), DVec3::ZERO);
+    let k = impact(&mut w, 10_000);
+    println!("test 2 {}: δmax {:.2} µm F {:.4} kN tc {:.1} µs vout {:.6}", w.materials[0].name, k.delta_max * 1e6, k.force_max / 1e3, k.contact_time * 1e6, k.v_out.z);
+    assert!(rel(k.delta_max, delta) < 0.01, "δmax {} vs {}", k.delta_max, delta);
+    assert!(rel(k.force_max, force) < 0.01, "Fmax {} vs {}", k.force_max, force);
+    assert!(rel(k.contact_time, tc) < 0.02, "tc {} vs {}", k.contact_time, tc);
+    assert!(rel(k.v_out.z, 0.2) < 0.005, "exit speed {}", k.v_out.z);
+}
+
+#[test]
+fn test2_aluminium() {
+    test2(Material::new("al", 2700.0, 7.0e10, 0.33), 49.3e-6, 11.47e3, 726e-6);
+}
+
+#[test]
+fn test2_magnesium() {
+    test2(Material::new("mg", 1800.0, 4.0e10, 0.35), 52.1e-6, 7.23e3, 767e-6);
+}
+
+/// Test 3: R = 2.5 mm at 3.9 m/s on a rigid plane, e_in = 0, 0.2 … 1.0.
+fn test3(m: Material) {
+    for e_in in [0.0, 0.2, 0.4, 0.6, 0.8, 1.0] {
+        let r: f64 = 0.0025;
+        let probe = world(vec![m.clone(), rigid()], e_in, 0.0, ContactLaw::default(), 1.0, DVec3::ZERO);
+        let pair = probe.pairs.get(0, 1).unwrap();
+        let mass = m.density * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+        let tc = sypka::contact::hertz_contact_time(mass, r, pair.e_star, 3.9);
+        let mut w = world(vec![m.clone(), rigid()], e_in, 0.0, ContactLaw::default(), tc / 400.0, DVec3::ZERO);
+        add_plane(&mut w, 1, DVec3::ZERO, DVec3::Z);
+        w.add_particle(0, r, DVec3::new(0.0, 0.0, r + 1e-9), DVec3::new(0.0, 0.0, -3.9), DVec3::ZERO);
+        let k = impact(&mut w, 100_000);
+        let e_out = k.v_out.z / 3.9;
+        println!("test 3 {}: e_in {e_in} e_out {e_out:.5}", m.name);
+        if e_in == 0.0 {
+            assert!(e_out <= 0.02, "e_out {e_out}");
+        } else {
+            assert!((e_out - e_in).abs() < 0.01, "e_in {e_in} e_out {e_out}");
+        }
+    }
+}
+
+#[test]
+fn test3_alumina() {
+    test3(Material::new("alumina", 4000.0, 3.8e11, 0.23));
+}
+
+#[test]
+fn test3_cast_iron() {
+    test3(Material::new("cast_iron", 7000.0, 1.0e11, 0.25));
+}
+
+/// e = 1 under gravity: a sphere bouncing on a rigid floor keeps its energy over a series
+/// of bounces (≤ 0.5 % drift of the total energy after 5 bounces) and its rebound height.
+#[test]
+fn elastic_bounce_series_conserves_energy() {
+    let m = Material::new("glass", 2500.0, 4.8e10, 0.2);
+    let r = 0.005;
+    let mut w = world(vec![m, rigid()], 1.0, 0.3, ContactLaw::default(), 2e-7, DVec3::new(0.0, 0.0, -9.81));
+    add_plane(&mut w, 1, DVec3::ZERO, DVec3::Z);
+    w.add_particle(0, r, DVec3::new(0.0, 0.0, 0.01), DVec3::ZERO, DVec3::ZERO);
+    let energy = |w: &sypka::world::World| {
+        let p = &w.particles;
+        0.5 * p.mass[0] * p.velocity[0].length_squared() + p.mass[0] * 9.81 * p.position[0].z
+    };
+    let e0 = energy(&w);
+    let (mut bounces, mut was) = (0, false);
+    let mut peak = 0.0f64;
+    while bounces < 5 {
+        w.step().unwrap();
+        let c = w.contact_count() > 0;
+        if was && !c {
+            bounces += 1;
+        }
+        was = c;
+        if bounces == 4 {
+            peak = peak.max(w.particles.position[0].z);
+        }
+    }
+    let e1 = energy(&w);
+    println!("bounce series: E0 {e0:.6e} E5 {e1:.6e} drift {:.2e}, apex after 4 bounces {peak:.6} m", rel(e1, e0));
+    assert!(rel(e1, e0) < 0.005);
+    assert!((peak - 0.01).abs() < 0.01 * 0.005 + 1e-5, "apex {peak}");
+}
