@@ -64,7 +64,7 @@ pub fn parse(src: &str, file: &Path) -> Result<Scenario, Error> {
         }
         Err(e) => {
             let path = e.path().to_string();
-            let path = if path == "." { String::new() } else { path };
+            let path = if path == "." || path == "?" { String::new() } else { path };
             let s = de.span_error(e.into_inner());
             Err(err(Some(s.span.start.line), Some(s.span.start.col), path, s.code.to_string()))
         }
@@ -345,6 +345,7 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
         }
     }
     if !pr.list.is_empty() {
+        pr.list.sort_by_key(|e| e.line.unwrap_or(usize::MAX));
         return Err(Error::Input(pr.list));
     }
 
