@@ -69,6 +69,11 @@ fn cmd_run(path: &std::path::Path, output: Option<std::path::PathBuf>, quiet: bo
             return 2;
         }
     };
+    let layout_path = out.with_extension("layout.json");
+    let (center, extent) = sypka::record::scene_bounds(&built.world);
+    if let Err(e) = std::fs::write(&layout_path, sypka::record::layout_json(center, extent)) {
+        eprintln!("warning: cannot write the Foxglove layout {}: {e}", layout_path.display());
+    }
     let interrupt = Arc::new(AtomicUsize::new(0));
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         if let Err(e) = signal_hook::flag::register_usize(sig, Arc::clone(&interrupt), sig as usize) {
@@ -89,12 +94,13 @@ fn cmd_run(path: &std::path::Path, output: Option<std::path::PathBuf>, quiet: bo
     match run(&mut built.world, &plan, &mut rec, &interrupt) {
         Ok(s) => {
             println!(
-                "done: {} steps, {:.2} s wall, {:.3e} particle-steps/s, {} frames, output {}",
+                "done: {} steps, {:.2} s wall, {:.3e} particle-steps/s, {} frames, output {} (layout {})",
                 s.steps,
                 s.wall_seconds,
                 s.particle_steps_per_second,
                 s.frames,
-                out.display()
+                out.display(),
+                layout_path.display()
             );
             0
         }

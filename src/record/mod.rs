@@ -2,11 +2,13 @@
 //! `mcap` is the one place MCAP lives; `memory` keeps everything for tests.
 
 mod frame;
+mod layout;
 mod mcap_recorder;
 mod memory;
 mod recorder;
 
 pub use frame::{Frame, SurfaceGeometry};
+pub use layout::{layout_json, scene_bounds};
 pub use mcap_recorder::McapRecorder;
 pub use memory::MemoryRecorder;
 pub use recorder::{RecordError, Recorder};

@@ -1,0 +1,86 @@
+//! A Foxglove Studio layout fitted to one run: a 3D panel aimed at the scene with the
+//! surfaces and particles visible, and plots of the run's statistics.
+
+use crate::math::DVec3;
+use crate::world::World;
+use serde_json::json;
+
+/// The centre and half-size (m) of what a run shows at t = 0: particles and bounded
+/// surfaces (planes are unbounded and left out), at least 5 cm.
+pub fn scene_bounds(world: &World) -> (DVec3, f64) {
+    let mut lo = DVec3::splat(f64::INFINITY);
+    let mut hi = DVec3::splat(f64::NEG_INFINITY);
+    for (x, r) in world.particles.position.iter().zip(&world.particles.radius) {
+        lo = lo.min(*x - DVec3::splat(*r));
+        hi = hi.max(*x + DVec3::splat(*r));
+    }
+    for s in &world.surfaces.surfaces {
+        if let Some((a, b)) = s.aabb {
+            lo = lo.min(a);
+            hi = hi.max(b);
+        }
+    }
+    if !lo.is_finite() || !hi.is_finite() {
+        return (DVec3::ZERO, 0.5);
+    }
+    (0.5 * (lo + hi), (0.5 * (hi - lo).max_element()).max(0.05))
+}
+
+/// Layout JSON (Studio's `LayoutData`) for a scene centred at `center` with half-size
+/// `extent` (m), plotting kinetic energy and contact count.
+///
+/// # Example
+/// ```
+/// let l = sypka::record::layout_json(sypka::math::DVec3::ZERO, 0.1);
+/// assert!(l.contains("\"/particles\""));
+/// ```
+pub fn layout_json(center: DVec3, extent: f64) -> String {
+    let grid = (extent * 4.0 * 10.0).round().max(1.0) / 10.0;
+    let v = json!({
+        "configById": {
+            "3D!sypka": {
+                "followTf": "world",
+                "scene": { "transforms": { "axisScale": 0.3 * extent, "showLabel": false } },
+                "transforms": { "frame:world": { "visible": false } },
+                "cameraState": {
+                    "distance": 3.5 * extent, "perspective": true, "phi": 60, "thetaOffset": 35, "fovy": 45,
+                    "target": [0, 0, 0], "targetOffset": [center.x, center.y, center.z], "targetOrientation": [0, 0, 0, 1],
+                    "near": (extent * 1e-3).min(0.01), "far": extent * 1000.0
+                },
+                "topics": {
+                    "/geometry": { "visible": true },
+                    "/particles": { "visible": true },
+                    "/particles/state": { "visible": false }
+                },
+                "layers": {
+                    "grid": {
+                        "layerId": "foxglove.Grid", "instanceId": "grid", "label": "Grid", "visible": true, "frameLocked": true,
+                        "size": grid, "divisions": 20, "lineWidth": 1, "color": "#248eff",
+                        "position": [0, 0, 0], "rotation": [0, 0, 0], "order": 1
+                    }
+                }
+            },
+            "Plot!energy": {
+                "paths": [
+                    { "value": "/stats.kinetic_energy", "enabled": true, "timestampMethod": "receiveTime" },
+                    { "value": "/stats.rotational_energy", "enabled": true, "timestampMethod": "receiveTime" }
+                ],
+                "showLegend": true, "isSynced": true, "xAxisVal": "timestamp", "showXAxisLabels": true, "showYAxisLabels": true
+            },
+            "Plot!contacts": {
+                "paths": [ { "value": "/stats.contacts", "enabled": true, "timestampMethod": "receiveTime" } ],
+                "showLegend": true, "isSynced": true, "xAxisVal": "timestamp", "showXAxisLabels": true, "showYAxisLabels": true
+            }
+        },
+        "globalVariables": {},
+        "userNodes": {},
+        "playbackConfig": { "speed": 0.1 },
+        "layout": {
+            "first": "3D!sypka",
+            "second": { "first": "Plot!energy", "second": "Plot!contacts", "direction": "column", "splitPercentage": 50 },
+            "direction": "row",
+            "splitPercentage": 65
+        }
+    });
+    serde_json::to_string_pretty(&v).expect("layout serialises")
+}
