@@ -1,0 +1,133 @@
+//! The `sypka` binary end to end: exit codes (0 done, 1 unstable, 2 invalid input,
+//! 130/143 interrupted) and an MCAP that stays readable whatever the ending.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+fn sypka() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_sypka"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join("cli");
+    std::fs::create_dir_all(&d).unwrap();
+    d.join(name)
+}
+
+fn root(p: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(p)
+}
+
+/// Message counts per topic of a complete MCAP (its summary must be readable).
+fn topics(path: &Path) -> std::collections::BTreeMap<String, usize> {
+    let bytes = std::fs::read(path).unwrap();
+    let summary = mcap::Summary::read(&bytes).expect("readable summary").expect("summary present");
+    let mut out = std::collections::BTreeMap::new();
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        *out.entry(m.unwrap().channel.topic.clone()).or_insert(0) += 1;
+    }
+    assert_eq!(out.values().sum::<usize>() as u64, summary.stats.unwrap().message_count);
+    out
+}
+
+fn write(name: &str, text: &str) -> PathBuf {
+    let p = tmp(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+const GLASS_BOX: &str = r#"Scenario(version: 1, name: "t", duration: DURATION, time_step: STEP,
+    materials: { "glass": (density: 2500.0, youngs_modulus: MODULUS, poisson_ratio: 0.2) },
+    interactions: [ (materials: ("glass", "glass"), restitution: 0.5, friction: 0.5) ],
+    surfaces: [ (name: "floor", material: "glass", shape: Plane(point: (0.0, 0.0, 0.0), normal: (0.0, 0.0, 1.0))) ],
+    particles: [ (material: "glass", radius: 0.005, position: (0.0, 0.0, 0.0051), velocity: (0.0, 0.0, -2.0)),
+                 (material: "glass", radius: 0.005, position: (0.02, 0.0, 0.0051)) ],
+    output: (frame_rate: 100.0))"#;
+
+fn scenario(name: &str, duration: &str, step: &str, modulus: &str) -> PathBuf {
+    write(name, &GLASS_BOX.replace("DURATION", duration).replace("STEP", step).replace("MODULUS", modulus))
+}
+
+#[test]
+fn run_writes_the_contract_topics() {
+    let out = tmp("rebound.mcap");
+    let o = sypka().args(["run", root("scenarios/rebound.ron").to_str().unwrap(), "-o", out.to_str().unwrap(), "-q"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("particle-steps/s") && stdout.contains("rebound.mcap"), "{stdout}");
+    let t = topics(&out);
+    assert_eq!(t["/geometry"], 1);
+    // Frames at 1000 per second over 0.2 s: the start, 200 scheduled, the end coinciding.
+    assert!(t["/particles"] >= 200 && t["/particles"] <= 202, "{t:?}");
+    assert_eq!(t["/particles"], t["/particles/state"]);
+    assert!(t["/stats"] >= 40);
+    assert!(out.with_extension("layout.json").is_file());
+}
+
+#[test]
+fn check_prints_the_derived_numbers() {
+    let o = sypka().args(["check", root("scenarios/rebound.ron").to_str().unwrap()]).output().unwrap();
+    assert_eq!(o.status.code(), Some(0));
+    let s = String::from_utf8_lossy(&o.stdout);
+    for k in ["rayleigh time step", "time step", "steps", "hertz contact time", "glass–steel"] {
+        assert!(s.contains(k), "missing `{k}` in:\n{s}");
+    }
+}
+
+#[test]
+fn invalid_input_exits_2_before_running() {
+    let o = sypka().args(["run", "no/such/scenario.ron"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no/such/scenario.ron"));
+    let bad = root("tests/scenarios/bad/many_errors.ron");
+    let o = sypka().args(["check", bad.to_str().unwrap()]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(String::from_utf8_lossy(&o.stderr).lines().filter(|l| l.starts_with("error:")).count(), 7);
+    // A missing output folder is found before the run.
+    let s = scenario("ok.ron", "0.001", "Auto(fraction: 0.2)", "4.8e10");
+    let o = sypka().args(["run", s.to_str().unwrap(), "-o", "/no/such/folder/out.mcap"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("/no/such/folder/out.mcap"));
+    // Binary garbage is an error, not a panic.
+    let g = tmp("garbage.ron");
+    std::fs::write(&g, [0xff, 0xfe, 0x00, 0x41, 0x28]).unwrap();
+    let o = sypka().args(["check", g.to_str().unwrap()]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("panicked"));
+}
+
+#[test]
+fn an_unstable_run_exits_1_and_keeps_its_output() {
+    // E = 1e5 Pa at 2 m/s: the sphere sinks through half its radius.
+    let s = scenario("soft.ron", "0.05", "Fixed(1e-5)", "1.0e5");
+    let out = tmp("soft.mcap");
+    let o = sypka().args(["run", s.to_str().unwrap(), "-o", out.to_str().unwrap(), "-q"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("particle 0") && err.contains("overlap"), "{err}");
+    let t = topics(&out);
+    assert!(t["/particles"] >= 2, "{t:?}");
+}
+
+#[cfg(unix)]
+#[test]
+fn interrupts_close_the_file_and_exit_130_or_143() {
+    for (sig, code) in [("INT", 130), ("TERM", 143)] {
+        let s = scenario(&format!("long_{sig}.ron"), "1000.0", "Auto(fraction: 0.2)", "4.8e10");
+        let out = tmp(&format!("long_{sig}.mcap"));
+        let child = sypka()
+            .args(["run", s.to_str().unwrap(), "-o", out.to_str().unwrap(), "-q"])
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(700));
+        let k = Command::new("kill").args([&format!("-{sig}"), &child.id().to_string()]).status().unwrap();
+        assert!(k.success());
+        let o = child.wait_with_output().unwrap();
+        assert_eq!(o.status.code(), Some(code), "{}", String::from_utf8_lossy(&o.stderr));
+        assert!(String::from_utf8_lossy(&o.stderr).contains("interrupted"));
+        let t = topics(&out);
+        assert!(t["/particles"] >= 2 && t["/stats"] >= 2, "{t:?}");
+    }
+}
