@@ -31,4 +31,16 @@ pub enum Command {
         /// The scenario file (RON).
         scenario: PathBuf,
     },
+    /// Time steps on the settled polydisperse bed of the LIGGGHTS throughput anchor; prints JSON.
+    Bench {
+        /// Particles in the bed.
+        #[arg(long, default_value_t = 10_000)]
+        particles: usize,
+        /// Timed steps.
+        #[arg(long, default_value_t = 2_000)]
+        steps: u64,
+        /// Worker threads.
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
+    },
 }

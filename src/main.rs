@@ -20,6 +20,12 @@ fn main() -> ExitCode {
     let code = match cli.command {
         Command::Run { scenario, output, quiet } => cmd_run(&scenario, output, quiet),
         Command::Check { scenario } => cmd_check(&scenario),
+        Command::Bench { particles, steps, threads } => {
+            let mut w = sypka::bench::settled_bed(particles, &mut |l| eprintln!("{l}"));
+            let r = sypka::bench::time_steps(&mut w, steps, threads);
+            println!("{}", serde_json::to_string(&r).expect("json"));
+            0
+        }
     };
     ExitCode::from(code as u8)
 }

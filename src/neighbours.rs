@@ -113,3 +113,49 @@ mod tests {
         assert_eq!(found, brute);
     }
 }
+
+/// A Verlet neighbour list: every pair closer than R_i + R_j + `skin`, rebuilt from a
+/// [`CellGrid`] only when some particle has moved more than half the skin since the last
+/// build. Pairs are sorted by index, so contacts are always visited in the same order
+/// whenever the list was built (the force sums do not depend on rebuild times).
+#[derive(Clone, Debug, Default)]
+pub struct VerletList {
+    /// Skin distance, m.
+    pub skin: f64,
+    /// Candidate pairs (i, j), i < j, ascending.
+    pub pairs: Vec<(u32, u32)>,
+    reference: Vec<DVec3>,
+    grid: CellGrid,
+    /// Number of builds so far.
+    pub builds: u64,
+}
+
+impl VerletList {
+    /// True when the list must be rebuilt for these positions.
+    pub fn stale(&self, pos: &[DVec3]) -> bool {
+        if pos.len() != self.reference.len() {
+            return true;
+        }
+        let lim = 0.25 * self.skin * self.skin;
+        pos.iter().zip(&self.reference).any(|(a, b)| a.distance_squared(*b) > lim)
+    }
+
+    /// Rebuilds the pair list for positions `pos` and radii `radius` (m).
+    pub fn build(&mut self, pos: &[DVec3], radius: &[f64]) {
+        let r_max = radius.iter().cloned().fold(0.0, f64::max);
+        self.grid.build(pos, 2.0 * r_max + self.skin);
+        self.pairs.clear();
+        let skin = self.skin;
+        let pairs = &mut self.pairs;
+        self.grid.for_each_pair(|i, j| {
+            let s = radius[i] + radius[j] + skin;
+            if pos[i].distance_squared(pos[j]) < s * s {
+                pairs.push((i as u32, j as u32));
+            }
+        });
+        self.pairs.sort_unstable();
+        self.reference.clear();
+        self.reference.extend_from_slice(pos);
+        self.builds += 1;
+    }
+}

@@ -3,7 +3,7 @@
 use crate::contact::{Body, ContactGeometry, ContactHistory, PairHistory, PairTable, SurfaceHistory};
 use crate::materials::Material;
 use crate::math::DVec3;
-use crate::neighbours::CellGrid;
+use crate::neighbours::VerletList;
 use crate::particles::Particles;
 use crate::surfaces::{MeshScratch, SurfaceContact, SurfaceSet};
 
@@ -93,11 +93,11 @@ pub struct World {
     pub max_overlap_ratio: f64,
     /// Statistics of the last force evaluation.
     pub stats: ContactStats,
-    grid: CellGrid,
+    /// The particle–particle Verlet list.
+    pub neighbours: VerletList,
     pair_history: PairHistory,
     next_pair_history: PairHistory,
     surface_history: Vec<Vec<SurfaceHistory>>,
-    pairs_scratch: Vec<(u32, u32)>,
     contacts_scratch: Vec<SurfaceContact>,
     mesh_scratch: MeshScratch,
     hist_scratch: Vec<SurfaceHistory>,
@@ -121,11 +121,10 @@ impl World {
             surfaces: SurfaceSet::default(),
             max_overlap_ratio: 0.25,
             stats: ContactStats::default(),
-            grid: CellGrid::default(),
+            neighbours: VerletList::default(),
             pair_history: PairHistory::default(),
             next_pair_history: PairHistory::default(),
             surface_history: Vec::new(),
-            pairs_scratch: Vec::new(),
             contacts_scratch: Vec::new(),
             mesh_scratch: MeshScratch::default(),
             hist_scratch: Vec::new(),
@@ -233,29 +232,32 @@ impl World {
             self.pair_history.state.clear();
             return;
         }
-        let r_max = self.particles.radius.iter().cloned().fold(0.0, f64::max);
-        self.grid.build(&self.particles.position, 2.0 * r_max);
-        let mut pairs = std::mem::take(&mut self.pairs_scratch);
-        pairs.clear();
-        {
-            let p = &self.particles;
-            self.grid.for_each_pair(|i, j| {
-                let s = p.radius[i] + p.radius[j];
-                if p.position[i].distance_squared(p.position[j]) < s * s {
-                    pairs.push((i as u32, j as u32));
-                }
-            });
+        if self.neighbours.skin <= 0.0 {
+            let r_min = self.particles.radius.iter().cloned().fold(f64::INFINITY, f64::min);
+            self.neighbours.skin = 0.4 * r_min;
         }
-        pairs.sort_unstable();
+        if self.neighbours.stale(&self.particles.position) {
+            self.neighbours.build(&self.particles.position, &self.particles.radius);
+        }
         let mut next = std::mem::take(&mut self.next_pair_history);
         next.keys.clear();
         next.state.clear();
         let mut cursor = 0usize;
         let dt = self.dt;
-        for &(i, j) in &pairs {
+        for k in 0..self.neighbours.pairs.len() {
+            let (i, j) = self.neighbours.pairs[k];
             let (i, j) = (i as usize, j as usize);
+            let p = &self.particles;
+            let d_vec = p.position[j] - p.position[i];
+            let s = p.radius[i] + p.radius[j];
+            let d2 = d_vec.length_squared();
+            if d2 >= s * s || d2 == 0.0 {
+                continue;
+            }
+            let d = d2.sqrt();
+            let delta = s - d;
             let key = {
-                let (a, b) = (self.particles.id[i], self.particles.id[j]);
+                let (a, b) = (p.id[i], p.id[j]);
                 (a.min(b), a.max(b))
             };
             let old = &self.pair_history;
@@ -264,13 +266,6 @@ impl World {
             }
             let mut h = if cursor < old.keys.len() && old.keys[cursor] == key { old.state[cursor] } else { ContactHistory::default() };
             let (bi, bj) = (self.particle_body(i), self.particle_body(j));
-            let p = &self.particles;
-            let d_vec = p.position[j] - p.position[i];
-            let d = d_vec.length();
-            let delta = p.radius[i] + p.radius[j] - d;
-            if d <= 0.0 {
-                continue;
-            }
             let g = ContactGeometry::new(d_vec / d, delta, &bi, &bj);
             let Some(pair) = self.pairs.get(p.material[i] as usize, p.material[j] as usize) else { continue };
             let f = pair.law.evaluate(&g, pair, &mut h, dt);
@@ -291,7 +286,6 @@ impl World {
         // Keys are sorted because indices follow id order (particles keep their relative order).
         debug_assert!(next.keys.windows(2).all(|w| w[0] < w[1]));
         self.next_pair_history = std::mem::replace(&mut self.pair_history, next);
-        self.pairs_scratch = pairs;
     }
 
     fn surface_contacts(&mut self) {

@@ -1,0 +1,222 @@
+//! The throughput benchmark of `sypka bench`: the settled polydisperse bed of the
+//! LIGGGHTS anchor (`shared/anchors/liggghts/in.throughput`), built once and cached,
+//! then a fixed number of timed steps.
+//!
+//! Bed: radii 2.5 / 3.75 / 5 mm in equal numbers, ρ 2500 kg/m³, E 1e7 Pa, ν 0.3, e 0.5,
+//! μ 0.5 (particles and walls), Hertz–Mindlin with history and the pair model that
+//! matches LIGGGHTS (`PHYSICS.md` §7), Δt 4.3e-5 s, a floor and four side walls; base
+//! 0.2 × 0.2 m for 10k particles, scaled as √N for other sizes so the bed height stays
+//! the same (0.45 m at 50k).
+
+use crate::contact::{ContactLaw, DampingModel, PairProperties, PairTable, TwistingModel};
+use crate::materials::Material;
+use crate::math::{DQuat, DVec3};
+use crate::surfaces::SurfaceShape;
+use crate::world::World;
+use parry3d_f64::math::Pose;
+use serde::Serialize;
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
+
+/// Time step of the anchor bed, s (0.2 × the Rayleigh step of the 2.5 mm spheres).
+pub const BED_DT: f64 = 4.3e-5;
+
+/// The result line of `sypka bench`.
+#[derive(Clone, Debug, Serialize)]
+pub struct BenchResult {
+    /// Particles in the bed.
+    pub particles: usize,
+    /// Contacts at the end (particle–particle + wall).
+    pub contacts: usize,
+    /// Timed steps.
+    pub steps: u64,
+    /// Worker threads.
+    pub threads: usize,
+    /// Wall-clock seconds of the timed steps.
+    pub wall_seconds: f64,
+    /// Process CPU seconds (user + system) of the timed steps.
+    pub cpu_seconds: f64,
+    /// Particle-steps per second, by wall and by CPU time.
+    pub particle_steps_per_second: Rates,
+    /// Peak resident memory of the process, bytes.
+    pub peak_rss_bytes: u64,
+}
+
+/// Particle-steps per second.
+#[derive(Clone, Debug, Serialize)]
+pub struct Rates {
+    /// Per wall second.
+    pub wall: f64,
+    /// Per CPU second.
+    pub cpu: f64,
+}
+
+/// Base side of the box for `n` particles, m: 0.2 √(n / 10⁴).
+pub fn base_side(n: usize) -> f64 {
+    0.2 * (n as f64 / 1e4).sqrt()
+}
+
+/// An empty world with the bed's material, LIGGGHTS-matching pair law and box walls.
+pub fn bed_world(n: usize) -> World {
+    let m = Material::new("bed", 2500.0, 1e7, 0.3);
+    let law = ContactLaw { damping: DampingModel::Unclamped, twisting: TwistingModel::None, patch_shift: false, ..ContactLaw::default() };
+    let mut pairs = PairTable::new(1);
+    pairs.set(0, 0, PairProperties::new(&m, &m, 0.5, 0.5, 0.0, law));
+    let mut w = World::new(vec![m], pairs, BED_DT, DVec3::new(0.0, 0.0, -9.81));
+    let l = base_side(n);
+    for (p, nrm) in [
+        (DVec3::ZERO, DVec3::Z),
+        (DVec3::ZERO, DVec3::X),
+        (DVec3::new(l, 0.0, 0.0), -DVec3::X),
+        (DVec3::ZERO, DVec3::Y),
+        (DVec3::new(0.0, l, 0.0), -DVec3::Y),
+    ] {
+        w.surfaces.add("wall", 0, SurfaceShape::Plane, Pose::from_parts(p, DQuat::from_rotation_arc(DVec3::Z, nrm)));
+    }
+    w
+}
+
+/// Fills `w` with `n` spheres on a jittered lattice (spacing 10.5 mm) above the floor,
+/// radii cycling 2.5 / 3.75 / 5 mm; deterministic.
+pub fn fill_lattice(w: &mut World, n: usize) {
+    let l = base_side(n);
+    let s = 0.0105;
+    let per_row = ((l - 0.002) / s).floor().max(1.0) as usize;
+    let mut rng = 0x2545_F491_4F6C_DD1Du64;
+    let mut rnd = || {
+        rng ^= rng << 13;
+        rng ^= rng >> 7;
+        rng ^= rng << 17;
+        (rng >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    for k in 0..n {
+        let (i, j, layer) = (k % per_row, (k / per_row) % per_row, k / (per_row * per_row));
+        let r = [0.0025, 0.00375, 0.005][k % 3];
+        let jitter = DVec3::new(rnd(), rnd(), 0.0) * (s - 2.0 * r - 1e-4).max(0.0);
+        let x = DVec3::new(0.001 + s * (i as f64 + 0.5), 0.001 + s * (j as f64 + 0.5), 0.0055 + s * layer as f64) + jitter;
+        w.add_particle(0, r, x, DVec3::ZERO, DVec3::ZERO);
+    }
+}
+
+/// The cache file of the settled `n`-particle bed: `$HOME/.cache/sypka/bed_N.bin`.
+pub fn cache_path(n: usize) -> PathBuf {
+    let home = std::env::var_os("HOME").map(PathBuf::from).unwrap_or_else(|| PathBuf::from("."));
+    home.join(".cache").join("sypka").join(format!("bed_{n}.bin"))
+}
+
+const MAGIC: &[u8; 8] = b"SYPKBED1";
+
+fn save(w: &World, path: &Path) -> std::io::Result<()> {
+    std::fs::create_dir_all(path.parent().unwrap_or(Path::new(".")))?;
+    let mut b = Vec::new();
+    b.extend_from_slice(MAGIC);
+    b.extend_from_slice(&(w.particles.len() as u64).to_le_bytes());
+    let p = &w.particles;
+    for i in 0..p.len() {
+        for v in [p.position[i], p.velocity[i], p.angular_velocity[i]] {
+            for x in v.to_array() {
+                b.extend_from_slice(&x.to_le_bytes());
+            }
+        }
+        b.extend_from_slice(&p.radius[i].to_le_bytes());
+    }
+    let tmp = path.with_extension("tmp");
+    std::fs::File::create(&tmp)?.write_all(&b)?;
+    std::fs::rename(tmp, path)
+}
+
+fn load(n: usize, path: &Path) -> Option<World> {
+    let mut b = Vec::new();
+    std::fs::File::open(path).ok()?.read_to_end(&mut b).ok()?;
+    if b.len() != 16 + n * 80 || &b[..8] != MAGIC || u64::from_le_bytes(b[8..16].try_into().ok()?) != n as u64 {
+        return None;
+    }
+    let f = |o: usize| f64::from_le_bytes(b[o..o + 8].try_into().unwrap());
+    let mut w = bed_world(n);
+    for i in 0..n {
+        let o = 16 + 80 * i;
+        let v = |k: usize| DVec3::new(f(o + 24 * k), f(o + 24 * k + 8), f(o + 24 * k + 16));
+        w.add_particle(0, f(o + 72), v(0), v(1), v(2));
+    }
+    Some(w)
+}
+
+/// Builds (or loads from the cache) the settled bed of `n` particles. `log` receives
+/// progress lines. Settling: 16,000 steps (0.69 s) as the LIGGGHTS anchor, then saved.
+pub fn settled_bed(n: usize, log: &mut dyn FnMut(&str)) -> World {
+    let path = cache_path(n);
+    if let Some(w) = load(n, &path) {
+        log(&format!("loaded the settled bed from {}", path.display()));
+        return w;
+    }
+    let mut w = bed_world(n);
+    fill_lattice(&mut w, n);
+    let settle = 16_000;
+    log(&format!("settling {n} particles for {settle} steps ({:.2} s simulated)…", settle as f64 * BED_DT));
+    let t0 = std::time::Instant::now();
+    for k in 0..settle {
+        if w.step().is_err() {
+            break;
+        }
+        if (k + 1) % 4000 == 0 {
+            log(&format!(
+                "  step {}: KE {:.3e} J, {} contacts, {:.0} s",
+                k + 1,
+                w.particles.kinetic_energy(),
+                w.contact_count(),
+                t0.elapsed().as_secs_f64()
+            ));
+        }
+    }
+    match save(&w, &path) {
+        Ok(()) => log(&format!("cached the settled bed in {}", path.display())),
+        Err(e) => log(&format!("could not cache the bed in {}: {e}", path.display())),
+    }
+    let mut fresh = bed_world(n);
+    let p = &w.particles;
+    for i in 0..n {
+        fresh.add_particle(0, p.radius[i], p.position[i], p.velocity[i], p.angular_velocity[i]);
+    }
+    fresh
+}
+
+/// Process CPU time (user + system), s, from `/proc/self/stat` (0 where unavailable).
+pub fn cpu_seconds() -> f64 {
+    let Ok(s) = std::fs::read_to_string("/proc/self/stat") else { return 0.0 };
+    let Some(rest) = s.rsplit(')').next() else { return 0.0 };
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks = |k: usize| f.get(k).and_then(|x| x.parse::<f64>().ok()).unwrap_or(0.0);
+    (ticks(11) + ticks(12)) / 100.0
+}
+
+/// Peak resident set size, bytes, from `/proc/self/status` (0 where unavailable).
+pub fn peak_rss_bytes() -> u64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| s.lines().find(|l| l.starts_with("VmHWM:")).map(|l| l.to_string()))
+        .and_then(|l| l.split_whitespace().nth(1).and_then(|k| k.parse::<u64>().ok()))
+        .map_or(0, |kb| kb * 1024)
+}
+
+/// Relaxes the bed for 200 untimed steps (contact history is not cached), then times `steps`.
+pub fn time_steps(w: &mut World, steps: u64, threads: usize) -> BenchResult {
+    for _ in 0..200 {
+        let _ = w.step();
+    }
+    let (t0, c0) = (std::time::Instant::now(), cpu_seconds());
+    for _ in 0..steps {
+        let _ = w.step();
+    }
+    let (wall, cpu) = (t0.elapsed().as_secs_f64(), cpu_seconds() - c0);
+    let ps = w.particles.len() as f64 * steps as f64;
+    BenchResult {
+        particles: w.particles.len(),
+        contacts: w.contact_count(),
+        steps,
+        threads,
+        wall_seconds: wall,
+        cpu_seconds: cpu,
+        particle_steps_per_second: Rates { wall: ps / wall.max(1e-12), cpu: ps / cpu.max(1e-12) },
+        peak_rss_bytes: peak_rss_bytes(),
+    }
+}
