@@ -70,7 +70,7 @@ impl Material {
     /// ```
     /// let glass = sypka::materials::Material::new("glass", 2500.0, 4.8e10, 0.2);
     /// let dt = glass.rayleigh_time_step(0.005);
-    /// assert!(dt > 3.0e-7 && dt < 5.0e-7);
+    /// assert!(dt > 6.0e-6 && dt < 6.2e-6);
     /// ```
     pub fn rayleigh_time_step(&self, r: f64) -> f64 {
         let nu = self.poisson_ratio;

@@ -131,3 +131,15 @@ fn interrupts_close_the_file_and_exit_130_or_143() {
         assert!(t["/particles"] >= 2 && t["/stats"] >= 2, "{t:?}");
     }
 }
+
+/// A full disk while running (`/dev/full` accepts the open and fails every write) is
+/// exit code 3 with a sentence, not a panic.
+#[cfg(target_os = "linux")]
+#[test]
+fn output_failure_while_running_exits_3() {
+    let s = scenario("full.ron", "0.2", "Auto(fraction: 0.2)", "4.8e10");
+    let o = sypka().args(["run", s.to_str().unwrap(), "-o", "/dev/full", "-q"]).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(3), "{err}");
+    assert!(err.contains("output failed") && !err.contains("panicked"), "{err}");
+}

@@ -148,3 +148,37 @@ fn spin_down_dissipates_with_patch_shift() {
         assert!(a < b, "sample {k}: energy with the shift {a} ≥ without {b}");
     }
 }
+
+/// Rolling resistance (`PHYSICS.md` §4): a sphere rolling on a flat plane with a resisting
+/// moment μ_r R P decelerates at a = (5/7) μ_r g (rigid-body rolling with I = (2/5) m R²),
+/// for both `Cdt` and `Epsd` (whose spring saturates at the same moment while rolling).
+/// Tolerance 1 %: the branch vector R − δ/2 and the static overlap shift it by < 0.1 %.
+#[test]
+fn rolling_resistance_decelerates_at_five_sevenths_mu_r_g() {
+    use sypka::contact::RollingModel;
+    for model in [RollingModel::Cdt, RollingModel::Epsd] {
+        let m = Material::new("glass", 2500.0, 4.8e10, 0.2);
+        let law = ContactLaw { rolling: model, patch_shift: false, ..ContactLaw::default() };
+        let (r, mu_r, g) = (0.005, 0.02, 9.81);
+        let mut pairs = sypka::contact::PairTable::new(2);
+        pairs.set(0, 1, PairProperties::new(&m, &m, 0.5, 0.5, mu_r, law));
+        let mut w = sypka::world::World::new(vec![m.clone(), m], pairs, 1e-6, DVec3::new(0.0, 0.0, -g));
+        add_plane(&mut w, 1, DVec3::ZERO, DVec3::Z);
+        let mass = 2500.0 * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
+        let e_star = w.pairs.get(0, 1).unwrap().e_star;
+        let d0 = (mass * g / (4.0 / 3.0 * e_star * r.sqrt())).powf(2.0 / 3.0);
+        let v0 = 0.5;
+        w.add_particle(0, r, DVec3::new(0.0, 0.0, r - d0), DVec3::new(v0, 0.0, 0.0), DVec3::new(0.0, v0 / (r - d0), 0.0));
+        for _ in 0..5_000 {
+            w.step().unwrap();
+        }
+        let (t0, v1) = (w.time, w.particles.velocity[0].x);
+        for _ in 0..20_000 {
+            w.step().unwrap();
+        }
+        let a = (w.particles.velocity[0].x - v1) / (w.time - t0);
+        let expected = -5.0 / 7.0 * mu_r * g;
+        println!("{model:?}: a = {a:.6} m/s², theory {expected:.6}");
+        assert!(rel(a, expected) < 0.01, "{model:?}: {a} vs {expected}");
+    }
+}
