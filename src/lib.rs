@@ -18,6 +18,9 @@
 //! | [`neighbours`] | the cell grid for particle–particle pairs |
 //! | [`surfaces`] | working surfaces (rapier colliders), mesh I/O and mesh contacts |
 //! | [`integrate`] | time-step choice and guards |
+//! | [`insertion`] | particle factories |
+//! | [`sensors`] | mass-flow sensors |
+//! | [`rng`] | the deterministic random generator |
 //! | [`world`] | the world and its velocity-Verlet step |
 //! | [`analysis`] | run statistics |
 //! | [`record`] | recorders: MCAP (Foxglove), memory |
@@ -30,13 +33,16 @@ pub mod analysis;
 pub mod bench;
 pub mod contact;
 pub mod error;
+pub mod insertion;
 pub mod integrate;
 pub mod materials;
 pub mod math;
 pub mod neighbours;
 pub mod particles;
 pub mod record;
+pub mod rng;
 pub mod scenario;
+pub mod sensors;
 pub mod simulation;
 pub mod surfaces;
 pub mod world;

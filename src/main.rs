@@ -3,6 +3,7 @@
 //! failed, 130/143 interrupted).
 
 use clap::Parser;
+use std::io::IsTerminal;
 use std::process::ExitCode;
 use std::sync::atomic::AtomicUsize;
 use std::sync::Arc;
@@ -96,9 +97,36 @@ fn cmd_run(path: &std::path::Path, output: Option<std::path::PathBuf>, quiet: bo
             built.report.steps
         );
     }
-    let plan = RunPlan { duration: built.duration, frame_rate: built.frame_rate, stats_rate: built.stats_rate };
-    match run(&mut built.world, &plan, &mut rec, &interrupt) {
+    let plan = RunPlan { duration: built.duration, frame_rate: built.frame_rate, stats_rate: built.stats_rate, loads: built.loads.clone() };
+    let tty = !quiet && std::io::stderr().is_terminal();
+    let mut progress = |p: sypka::simulation::Progress| {
+        if tty {
+            let frac = (p.time / p.end.max(1e-300)).clamp(0.0, 1.0);
+            let eta = if frac > 0.0 { p.wall * (1.0 - frac) / frac } else { 0.0 };
+            let bar = "#".repeat((frac * 30.0) as usize);
+            eprint!("\r[{bar:<30}] t = {:.3}/{:.3} s  {} particles  ETA {:.0} s ", p.time, p.end, p.particles, eta);
+        }
+    };
+    let mut log = |l: &str| {
+        if tty {
+            eprintln!();
+        }
+        eprintln!("warning: {l}");
+    };
+    let result = run(&mut built.world, &plan, &mut rec, &interrupt, &mut progress, &mut log);
+    if tty {
+        eprintln!();
+    }
+    match result {
         Ok(s) => {
+            let m = s.mass;
+            println!(
+                "mass: inserted {:.6} kg ({} particles) = in the domain {:.6} kg ({}) + removed {:.6} kg ({})",
+                m.inserted, m.inserted_count, m.present, m.present_count, m.removed, m.removed_count
+            );
+            for (name, steps, backlog) in &s.shortfalls {
+                println!("warning: factory '{name}' could not keep its rate in {steps} steps (largest backlog {backlog:.3} kg)");
+            }
             println!(
                 "done: {} steps, {:.2} s wall, {:.3e} particle-steps/s, {} frames, output {} (layout {})",
                 s.steps,

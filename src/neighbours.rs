@@ -131,9 +131,14 @@ pub struct VerletList {
 }
 
 impl VerletList {
+    /// Forces a rebuild at the next check (particles were added or removed).
+    pub fn invalidate(&mut self) {
+        self.reference.clear();
+    }
+
     /// True when the list must be rebuilt for these positions.
     pub fn stale(&self, pos: &[DVec3]) -> bool {
-        if pos.len() != self.reference.len() {
+        if pos.len() != self.reference.len() || pos.is_empty() {
             return true;
         }
         let lim = 0.25 * self.skin * self.skin;

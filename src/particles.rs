@@ -39,6 +39,8 @@ pub struct Particles {
     pub force: Vec<DVec3>,
     /// Sum of torques about the centre of the last evaluation, N·m.
     pub torque: Vec<DVec3>,
+    /// The id the next particle gets (ids are never reused).
+    pub next_id: u32,
 }
 
 impl Particles {
@@ -55,7 +57,8 @@ impl Particles {
     /// Adds a solid sphere of radius `r` (m) and density `rho` (kg/m³); returns its index.
     pub fn push(&mut self, material: u16, r: f64, rho: f64, x: DVec3, v: DVec3, w: DVec3) -> usize {
         let m = rho * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
-        let id = self.id.last().map_or(0, |&i| i + 1);
+        let id = self.next_id;
+        self.next_id += 1;
         self.position.push(x);
         self.velocity.push(v);
         self.angular_velocity.push(w);
@@ -67,6 +70,32 @@ impl Particles {
         self.force.push(DVec3::ZERO);
         self.torque.push(DVec3::ZERO);
         self.len() - 1
+    }
+
+    /// Keeps the particles for which `keep[i]` is true, in their order.
+    pub fn retain(&mut self, keep: &[bool]) {
+        fn r<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
+            let mut k = 0;
+            v.retain(|_| {
+                k += 1;
+                keep[k - 1]
+            });
+        }
+        r(&mut self.position, keep);
+        r(&mut self.velocity, keep);
+        r(&mut self.angular_velocity, keep);
+        r(&mut self.radius, keep);
+        r(&mut self.mass, keep);
+        r(&mut self.inertia, keep);
+        r(&mut self.material, keep);
+        r(&mut self.id, keep);
+        r(&mut self.force, keep);
+        r(&mut self.torque, keep);
+    }
+
+    /// Total mass, kg.
+    pub fn total_mass(&self) -> f64 {
+        self.mass.iter().sum()
     }
 
     /// Translational kinetic energy Σ ½ m v², J.

@@ -4,7 +4,36 @@
 use crate::analysis::Stats;
 use crate::error::Error;
 use crate::record::{Frame, Recorder, SurfaceGeometry};
-use crate::world::World;
+use crate::world::{MassBalance, World};
+
+/// JSON schema of `/sensors/<name>`.
+pub const FLOW_SCHEMA: &str = r#"{"type":"object","title":"sypka.FlowSensor","properties":{
+"time":{"type":"number","description":"simulated time, s"},
+"mass_flow_rate":{"type":"number","description":"net mass crossing per second over the window, kg/s"},
+"cumulative_mass":{"type":"number","description":"net mass crossed since t = 0, kg"},
+"particles":{"type":"integer","description":"net particles crossed since t = 0"},
+"window":{"type":"number","description":"averaging window, s"}}}"#;
+
+/// JSON schema of `/surfaces/<name>/load`.
+pub const LOAD_SCHEMA: &str = r#"{"type":"object","title":"sypka.SurfaceLoad","properties":{
+"time":{"type":"number","description":"simulated time, s"},
+"normal_force":{"type":"number","description":"sum of contact normal forces, N"},
+"tangential_force":{"type":"number","description":"sum of contact tangential forces, N"},
+"impact_energy":{"type":"number","description":"normal kinetic energy of arriving contacts since t = 0, J"},
+"shear_work":{"type":"number","description":"work of tangential forces since t = 0, J"}}}"#;
+
+/// Progress of a run, given to the caller's callback about twice a second.
+#[derive(Clone, Copy, Debug)]
+pub struct Progress {
+    /// Simulated time, s.
+    pub time: f64,
+    /// Simulated end time, s.
+    pub end: f64,
+    /// Particles now.
+    pub particles: usize,
+    /// Wall seconds so far.
+    pub wall: f64,
+}
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// How long to run and how often to record.
@@ -12,7 +41,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 /// `duration` s of simulated time; `frame_rate` and `stats_rate` per simulated second.
 /// A frame is written at the start, at the first step with t ≥ k/frame_rate (stamped
 /// with that step's time) and at the end; statistics likewise at `stats_rate`.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct RunPlan {
     /// Simulated time, s.
     pub duration: f64,
@@ -20,11 +49,17 @@ pub struct RunPlan {
     pub frame_rate: f64,
     /// Statistics samples per simulated second.
     pub stats_rate: f64,
+    /// Load sensors: topic and surface index.
+    pub loads: Vec<(String, usize)>,
 }
 
 /// What a finished run did.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct RunSummary {
+    /// Mass bookkeeping at the end.
+    pub mass: MassBalance,
+    /// Factories that fell behind their rate: name, steps crowded, largest backlog (kg).
+    pub shortfalls: Vec<(String, u64, f64)>,
     /// Steps taken.
     pub steps: u64,
     /// Frames written.
@@ -56,7 +91,14 @@ impl Schedule {
 /// number of a signal that asked the run to stop (checked every step). On any ending —
 /// done, unstable, interrupted — the last frame and statistics are written and the
 /// recorder finished, so the output stays readable.
-pub fn run(world: &mut World, plan: &RunPlan, rec: &mut dyn Recorder, interrupt: &AtomicUsize) -> Result<RunSummary, Error> {
+pub fn run(
+    world: &mut World,
+    plan: &RunPlan,
+    rec: &mut dyn Recorder,
+    interrupt: &AtomicUsize,
+    progress: &mut dyn FnMut(Progress),
+    log: &mut dyn FnMut(&str),
+) -> Result<RunSummary, Error> {
     let out = |r: Result<(), crate::record::RecordError>| r.map_err(Error::Output);
     let t_end = world.time + plan.duration;
     let steps = ((plan.duration / world.dt) - 1e-9).ceil().max(0.0) as u64;
@@ -64,6 +106,7 @@ pub fn run(world: &mut World, plan: &RunPlan, rec: &mut dyn Recorder, interrupt:
     let mut stats = Schedule { rate: plan.stats_rate, next: 0 };
     let start = std::time::Instant::now();
     let mut n_frames = 0u64;
+    let mut particle_steps = 0u64;
     let result = (|| -> Result<(), Error> {
         out(rec.setup(&SurfaceGeometry::of(world)))?;
         world.compute_forces();
@@ -72,12 +115,15 @@ pub fn run(world: &mut World, plan: &RunPlan, rec: &mut dyn Recorder, interrupt:
         out(rec.frame(Frame::of(world)))?;
         n_frames += 1;
         out(rec.stats(&Stats::of(world)))?;
+        samples(world, plan, rec)?;
+        let mut last_report = std::time::Instant::now();
         for k in 0..steps {
             let sig = interrupt.load(Ordering::Relaxed) as i32;
             if sig != 0 {
                 return Err(Error::Interrupted(sig));
             }
             world.step().map_err(Error::Unstable)?;
+            particle_steps += world.particles.len() as u64;
             let last = k + 1 == steps;
             if frames.due(world.time) || last {
                 out(rec.frame(Frame::of(world)))?;
@@ -85,6 +131,14 @@ pub fn run(world: &mut World, plan: &RunPlan, rec: &mut dyn Recorder, interrupt:
             }
             if stats.due(world.time) || last {
                 out(rec.stats(&Stats::of(world)))?;
+                samples(world, plan, rec)?;
+            }
+            for line in world.log.drain(..) {
+                log(&line);
+            }
+            if k % 64 == 0 && last_report.elapsed().as_secs_f64() > 0.5 {
+                last_report = std::time::Instant::now();
+                progress(Progress { time: world.time, end: t_end, particles: world.particles.len(), wall: start.elapsed().as_secs_f64() });
             }
         }
         let _ = t_end;
@@ -94,8 +148,19 @@ pub fn run(world: &mut World, plan: &RunPlan, rec: &mut dyn Recorder, interrupt:
     match result {
         Ok(()) => {
             out(rec.finish())?;
-            let n = world.particles.len() as f64 * steps as f64;
-            Ok(RunSummary { steps, frames: n_frames, wall_seconds: wall, particle_steps_per_second: n / wall.max(1e-12) })
+            Ok(RunSummary {
+                mass: world.mass_balance(),
+                shortfalls: world
+                    .factories
+                    .iter()
+                    .filter(|f| f.crowded_steps > 0)
+                    .map(|f| (f.name.clone(), f.crowded_steps, f.max_backlog))
+                    .collect(),
+                steps,
+                frames: n_frames,
+                wall_seconds: wall,
+                particle_steps_per_second: particle_steps as f64 / wall.max(1e-12),
+            })
         }
         Err(Error::Output(e)) => {
             let _ = rec.finish();
@@ -105,8 +170,29 @@ pub fn run(world: &mut World, plan: &RunPlan, rec: &mut dyn Recorder, interrupt:
             // Unstable or interrupted: save the state we stopped at, then close.
             let _ = rec.frame(Frame::of(world));
             let _ = rec.stats(&Stats::of(world));
+            let _ = samples(world, plan, rec);
             rec.finish().map_err(Error::Output)?;
             Err(e)
         }
     }
+}
+
+/// Writes the sensor and surface-load samples of this moment.
+fn samples(world: &World, plan: &RunPlan, rec: &mut dyn Recorder) -> Result<(), Error> {
+    for s in &world.sensors {
+        let json = serde_json::to_vec(&s.sample(world.time)).expect("sample serialises");
+        rec.sample(&format!("/sensors/{}", s.name), "sypka.FlowSensor", FLOW_SCHEMA, world.time, json).map_err(Error::Output)?;
+    }
+    for (topic, i) in &plan.loads {
+        let l = world.surface_loads.get(*i).copied().unwrap_or_default();
+        let json = serde_json::json!({
+            "time": world.time,
+            "normal_force": l.normal_force,
+            "tangential_force": l.tangential_force,
+            "impact_energy": l.impact_energy,
+            "shear_work": l.shear_work,
+        });
+        rec.sample(topic, "sypka.SurfaceLoad", LOAD_SCHEMA, world.time, serde_json::to_vec(&json).expect("json")).map_err(Error::Output)?;
+    }
+    Ok(())
 }

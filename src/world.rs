@@ -4,7 +4,9 @@ use crate::contact::{Body, ContactGeometry, ContactHistory, PairHistory, PairTab
 use crate::materials::Material;
 use crate::math::DVec3;
 use crate::neighbours::VerletList;
+use crate::insertion::Factory;
 use crate::particles::Particles;
+use crate::sensors::FlowSensor;
 use crate::surfaces::{MeshScratch, SurfaceContact, SurfaceSet};
 
 /// The stages of one velocity-Verlet step, in order.
@@ -93,6 +95,23 @@ pub struct World {
     pub max_overlap_ratio: f64,
     /// Statistics of the last force evaluation.
     pub stats: ContactStats,
+    /// Loads on each working surface.
+    pub surface_loads: Vec<SurfaceLoad>,
+    /// Particle factories.
+    pub factories: Vec<Factory>,
+    /// Removal regions.
+    pub sinks: Vec<Sink>,
+    /// Particles leaving this box (min, max; m) are removed.
+    pub domain: Option<(DVec3, DVec3)>,
+    /// Particles and mass (kg) removed by the domain bounds.
+    pub domain_removed: (u64, f64),
+    /// Mass and count placed at t = 0 (kg, −).
+    pub initial: (f64, u64),
+    /// Mass-flow sensors.
+    pub sensors: Vec<FlowSensor>,
+    /// Messages for the user produced while stepping (crowded inlets); drained by the run loop.
+    pub log: Vec<String>,
+    previous_position: Vec<DVec3>,
     /// The particle–particle Verlet list.
     pub neighbours: VerletList,
     pair_history: PairHistory,
@@ -102,6 +121,54 @@ pub struct World {
     mesh_scratch: MeshScratch,
     hist_scratch: Vec<SurfaceHistory>,
     forces_ready: bool,
+}
+
+/// What a working surface carries: the force sums of the last step (N) and the energies
+/// accumulated since t = 0 (J). `impact_energy` is the normal kinetic energy ½ m v_n² of
+/// arriving contacts; `shear_work` is Σ |F_t · v_t| Δt, the work of the tangential forces
+/// (what wears a liner).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SurfaceLoad {
+    /// Σ P over the surface's contacts, N.
+    pub normal_force: f64,
+    /// Σ ‖F_t‖ over the surface's contacts, N.
+    pub tangential_force: f64,
+    /// Accumulated impact energy, J.
+    pub impact_energy: f64,
+    /// Accumulated shear work, J.
+    pub shear_work: f64,
+}
+
+/// A region where particles are removed (a sink), with what it has taken.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sink {
+    /// Name.
+    pub name: String,
+    /// Box corners, m.
+    pub min: DVec3,
+    /// Box corners, m.
+    pub max: DVec3,
+    /// Particles removed.
+    pub removed: u64,
+    /// Mass removed, kg.
+    pub removed_mass: f64,
+}
+
+/// Mass bookkeeping: what came in and where it is. Units kg.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MassBalance {
+    /// Placed at t = 0 plus inserted by factories, kg.
+    pub inserted: f64,
+    /// In the world now, kg.
+    pub present: f64,
+    /// Removed by sinks and the domain bounds, kg.
+    pub removed: f64,
+    /// Particles placed or inserted.
+    pub inserted_count: u64,
+    /// Particles in the world.
+    pub present_count: u64,
+    /// Particles removed.
+    pub removed_count: u64,
 }
 
 /// cos 30°: the widest normal turn over which a surface contact keeps its history.
@@ -121,6 +188,15 @@ impl World {
             surfaces: SurfaceSet::default(),
             max_overlap_ratio: 0.25,
             stats: ContactStats::default(),
+            surface_loads: Vec::new(),
+            factories: Vec::new(),
+            sinks: Vec::new(),
+            domain: None,
+            domain_removed: (0, 0.0),
+            initial: (0.0, 0),
+            sensors: Vec::new(),
+            log: Vec::new(),
+            previous_position: Vec::new(),
             neighbours: VerletList::default(),
             pair_history: PairHistory::default(),
             next_pair_history: PairHistory::default(),
@@ -136,7 +212,10 @@ impl World {
     pub fn add_particle(&mut self, material: u16, radius: f64, x: DVec3, v: DVec3, w: DVec3) -> usize {
         let rho = self.materials[material as usize].density;
         self.forces_ready = false;
-        self.particles.push(material, radius, rho, x, v, w)
+        let i = self.particles.push(material, radius, rho, x, v, w);
+        self.initial.0 += self.particles.mass[i];
+        self.initial.1 += 1;
+        i
     }
 
     /// The number of contacts (particle–particle + particle–surface) of the last evaluation.
@@ -152,15 +231,101 @@ impl World {
         }
         let dt = self.dt;
         self.kick(0.5 * dt);
+        if !self.sensors.is_empty() {
+            self.previous_position.clone_from(&self.particles.position);
+        }
         let p = &mut self.particles;
         for (x, v) in p.position.iter_mut().zip(&p.velocity) {
             *x += *v * dt;
         }
         self.time += dt;
         self.step += 1;
+        self.surfaces.update(self.time);
+        for s in &mut self.sensors {
+            s.update(&self.previous_position, &self.particles.position, &self.particles.mass, self.time);
+        }
+        self.remove_particles();
+        self.insert_particles();
         self.compute_forces();
         self.kick(0.5 * dt);
         self.guards()
+    }
+
+    /// Removes particles that left the domain or entered a sink, keeping the order of the rest.
+    fn remove_particles(&mut self) {
+        if self.sinks.is_empty() && self.domain.is_none() {
+            return;
+        }
+        let p = &self.particles;
+        let mut keep = vec![true; p.len()];
+        let mut any = false;
+        for i in 0..p.len() {
+            let x = p.position[i];
+            if let Some(s) = self.sinks.iter_mut().find(|s| x.cmpge(s.min).all() && x.cmple(s.max).all()) {
+                s.removed += 1;
+                s.removed_mass += p.mass[i];
+                keep[i] = false;
+                any = true;
+            } else if let Some((lo, hi)) = self.domain {
+                if !(x.cmpge(lo).all() && x.cmple(hi).all()) {
+                    self.domain_removed.0 += 1;
+                    self.domain_removed.1 += p.mass[i];
+                    keep[i] = false;
+                    any = true;
+                }
+            }
+        }
+        if any {
+            self.particles.retain(&keep);
+            let mut k = 0;
+            self.surface_history.retain(|_| {
+                k += 1;
+                keep.get(k - 1).copied().unwrap_or(false)
+            });
+            self.neighbours.invalidate();
+        }
+    }
+
+    fn insert_particles(&mut self) {
+        let before = self.particles.len();
+        for f in &mut self.factories {
+            let first = f.crowded_steps == 0;
+            if f.insert(self.time, &mut self.particles) && (first || f.crowded_steps % 1000 == 0) {
+                self.log.push(format!(
+                    "factory '{}' at t = {:.4} s: the inlet region is too crowded to keep the rate; {:.3} kg behind \
+                     ({} crowded steps so far); enlarge the region or lower the rate",
+                    f.name,
+                    self.time,
+                    f.backlog(self.time),
+                    f.crowded_steps
+                ));
+            }
+        }
+        if self.particles.len() != before {
+            self.neighbours.invalidate();
+        }
+    }
+
+    /// Mass bookkeeping: inserted = present + removed, to the particle.
+    pub fn mass_balance(&self) -> MassBalance {
+        let (mut removed, mut removed_count) = (self.domain_removed.1, self.domain_removed.0);
+        for s in &self.sinks {
+            removed += s.removed_mass;
+            removed_count += s.removed;
+        }
+        let (mut inserted, mut inserted_count) = self.initial;
+        for f in &self.factories {
+            inserted += f.inserted_mass;
+            inserted_count += f.inserted;
+        }
+        MassBalance {
+            inserted,
+            present: self.particles.total_mass(),
+            removed,
+            inserted_count,
+            present_count: self.particles.len() as u64,
+            removed_count,
+        }
     }
 
     fn kick(&mut self, h: f64) {
@@ -295,6 +460,11 @@ impl World {
             return;
         }
         let dt = self.dt;
+        self.surface_loads.resize(self.surfaces.len(), SurfaceLoad::default());
+        for l in &mut self.surface_loads {
+            l.normal_force = 0.0;
+            l.tangential_force = 0.0;
+        }
         let mut contacts = std::mem::take(&mut self.contacts_scratch);
         let mut fresh = std::mem::take(&mut self.hist_scratch);
         for i in 0..n {
@@ -307,6 +477,7 @@ impl World {
                     continue;
                 }
                 let surf_mat = self.surfaces.surfaces[s].material as usize;
+                let motion = self.surfaces.surfaces[s].motion;
                 let Some(pair) = self.pairs.get(self.particles.material[i] as usize, surf_mat) else { continue };
                 let bi = self.particle_body(i);
                 let old = &mut self.surface_history[i];
@@ -321,6 +492,7 @@ impl World {
                             }
                         }
                     }
+                    let is_new = best.is_none();
                     let mut h = match best {
                         Some((m, _)) => {
                             let h = old[m].state;
@@ -330,8 +502,8 @@ impl World {
                         None => ContactHistory::default(),
                     };
                     let bj = Body {
-                        velocity: DVec3::ZERO,
-                        angular_velocity: DVec3::ZERO,
+                        velocity: motion.velocity_at(k.point, k.normal),
+                        angular_velocity: motion.angular_velocity(),
                         radius: 0.0,
                         curvature: k.curvature,
                         mass: f64::INFINITY,
@@ -342,6 +514,13 @@ impl World {
                     let f = pair.law.evaluate(&g, pair, &mut h, dt);
                     self.particles.force[i] += f.force;
                     self.particles.torque[i] += f.torque_i;
+                    let load = &mut self.surface_loads[s];
+                    load.normal_force += f.normal;
+                    load.tangential_force += f.tangential;
+                    load.shear_work += (f.force - g.n * g.n.dot(f.force)).dot(g.v_t).abs() * dt;
+                    if is_new && g.v_n < 0.0 {
+                        load.impact_energy += 0.5 * self.particles.mass[i] * g.v_n * g.v_n;
+                    }
                     let ratio = k.delta / r;
                     if ratio > self.stats.max_overlap_ratio {
                         self.stats.max_overlap_ratio = ratio;

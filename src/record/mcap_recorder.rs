@@ -35,6 +35,7 @@ enum Msg {
     Geometry(Vec<SurfaceGeometry>),
     Frame(Frame),
     Stats(Stats),
+    Json { topic: String, schema: &'static str, json_schema: &'static str, time: f64, data: Vec<u8> },
 }
 
 /// Writes a run to an MCAP file (zstd, 8 MiB chunks) from a background thread.
@@ -95,6 +96,9 @@ impl Recorder for McapRecorder {
     fn stats(&mut self, stats: &Stats) -> Result<(), RecordError> {
         self.send(Msg::Stats(*stats))
     }
+    fn sample(&mut self, topic: &str, schema: &'static str, json_schema: &'static str, time: f64, json: Vec<u8>) -> Result<(), RecordError> {
+        self.send(Msg::Json { topic: topic.to_string(), schema, json_schema, time, data: json })
+    }
     fn finish(&mut self) -> Result<(), RecordError> {
         self.join()
     }
@@ -131,6 +135,7 @@ fn write_loop(mut w: mcap::Writer<BufWriter<File>>, rx: Receiver<Msg>) -> Result
             },
         };
         let mut seq = [0u32; 4];
+        let mut json_channels: BTreeMap<String, (u16, u32)> = BTreeMap::new();
         let mut buf = Vec::new();
         let mut put = |w: &mut mcap::Writer<BufWriter<File>>, chan: u16, k: usize, t: u64, data: &[u8]| {
             seq[k] += 1;
@@ -155,6 +160,18 @@ fn write_loop(mut w: mcap::Writer<BufWriter<File>>, rx: Receiver<Msg>) -> Result
                 Msg::Stats(s) => {
                     let json = serde_json::to_vec(&s).map_err(|e| e.to_string())?;
                     put(&mut w, ch.stats, 3, nanos(s.time), &json)?;
+                }
+                Msg::Json { topic, schema, json_schema, time, data } => {
+                    if !json_channels.contains_key(&topic) {
+                        let sid = w.add_schema(schema, "jsonschema", json_schema.as_bytes()).map_err(|e| e.to_string())?;
+                        let id = w.add_channel(sid, &topic, "json", &BTreeMap::new()).map_err(|e| e.to_string())?;
+                        json_channels.insert(topic.clone(), (id, 0));
+                    }
+                    let (id, n) = json_channels.get_mut(&topic).expect("channel just added");
+                    *n += 1;
+                    let t = nanos(time);
+                    let h = mcap::records::MessageHeader { channel_id: *id, sequence: *n, log_time: t, publish_time: t };
+                    w.write_to_known_channel(&h, &data).map_err(|e| e.to_string())?;
                 }
             }
         }

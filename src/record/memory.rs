@@ -14,6 +14,8 @@ pub struct MemoryRecorder {
     pub stats: Vec<Stats>,
     /// Whether `finish` was called.
     pub finished: bool,
+    /// JSON samples: topic, time, decoded value.
+    pub samples: Vec<(String, f64, serde_json::Value)>,
 }
 
 impl Recorder for MemoryRecorder {
@@ -27,6 +29,11 @@ impl Recorder for MemoryRecorder {
     }
     fn stats(&mut self, stats: &Stats) -> Result<(), RecordError> {
         self.stats.push(*stats);
+        Ok(())
+    }
+    fn sample(&mut self, topic: &str, _: &'static str, _: &'static str, time: f64, json: Vec<u8>) -> Result<(), RecordError> {
+        let v = serde_json::from_slice(&json).map_err(|e| RecordError(e.to_string()))?;
+        self.samples.push((topic.to_string(), time, v));
         Ok(())
     }
     fn finish(&mut self) -> Result<(), RecordError> {

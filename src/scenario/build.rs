@@ -7,7 +7,11 @@ use crate::error::{Error, InputError};
 use crate::integrate::{choose_time_step, Partner, TimeStepReport, TimeStepRule};
 use crate::materials::Material;
 use crate::math::{vec3, DQuat, DVec3};
-use crate::surfaces::{mesh_io, mesh_shape, SurfaceShape};
+use crate::insertion::{Basis, Factory, Rate, RadiusDistribution, Region};
+use crate::rng::Rng;
+use crate::sensors::{FlowSensor, SensorShape};
+use crate::surfaces::{mesh_io, mesh_shape, Active, Motion, SurfaceShape};
+use crate::world::Sink;
 use crate::world::World;
 use parry3d_f64::math::Pose;
 use std::collections::BTreeMap;
@@ -31,6 +35,8 @@ pub struct Built {
     pub report: TimeStepReport,
     /// Warnings to print before running.
     pub warnings: Vec<String>,
+    /// Load sensors: topic and surface index.
+    pub loads: Vec<(String, usize)>,
 }
 
 /// Reads and parses a scenario file; returns the scenario and its source text.
@@ -189,6 +195,123 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
         }
     }
 
+    // Factories.
+    let mut factories = Vec::new();
+    let mut factory_speed: f64 = 0.0;
+    for (k, f) in s.factories.iter().enumerate() {
+        let path = |x: &str| format!("factories[{k}].{x}");
+        let m = lookup(&mut pr, path("material"), &f.material);
+        let region = match f.region {
+            RegionSpec::Box { center, half_extents } => {
+                pr.finite(path("region.center"), center);
+                pr.positive(path("region.half_extents.0"), half_extents.0);
+                pr.positive(path("region.half_extents.1"), half_extents.1);
+                pr.positive(path("region.half_extents.2"), half_extents.2);
+                Region::Box { center: vec3(center), half_extents: vec3(half_extents) }
+            }
+            RegionSpec::Disk { center, normal, radius } => {
+                pr.finite(path("region.center"), center);
+                pr.direction(path("region.normal"), normal);
+                pr.positive(path("region.radius"), radius);
+                Region::Disk { center: vec3(center), normal: vec3(normal).normalize_or(DVec3::Z), radius }
+            }
+        };
+        let rate = match f.rate {
+            RateSpec::Mass(q) => {
+                pr.positive(path("rate"), q);
+                Rate::Mass(q)
+            }
+            RateSpec::Count(c) => {
+                pr.positive(path("rate"), c);
+                Rate::Count(c)
+            }
+        };
+        let radius = match &f.radius {
+            DistributionSpec::Mono(r) => {
+                pr.positive(path("radius"), *r);
+                RadiusDistribution::Mono(*r)
+            }
+            DistributionSpec::Uniform { min, max } => {
+                pr.positive(path("radius.min"), *min);
+                if !(max >= min) {
+                    pr.add(path("radius.max"), format!("must be ≥ min ({min}), got {max}"));
+                }
+                RadiusDistribution::Uniform(*min, *max)
+            }
+            DistributionSpec::Normal { mean, std, min, max } => {
+                pr.positive(path("radius.mean"), *mean);
+                pr.positive(path("radius.std"), *std);
+                pr.positive(path("radius.min"), *min);
+                if !(max >= min && *mean <= *max && *mean >= *min) {
+                    pr.add(path("radius"), format!("needs min ≤ mean ≤ max, got {min}, {mean}, {max}"));
+                }
+                RadiusDistribution::Normal(*mean, *std, *min, *max)
+            }
+            DistributionSpec::Table(t) => {
+                if t.is_empty() {
+                    pr.add(path("radius"), "a Table needs at least one (radius, fraction)");
+                }
+                for (j, (r, fr)) in t.iter().enumerate() {
+                    pr.positive(format!("factories[{k}].radius[{j}].0"), *r);
+                    if !(fr.is_finite() && *fr >= 0.0) {
+                        pr.add(format!("factories[{k}].radius[{j}].1"), format!("a fraction must be ≥ 0, got {fr}"));
+                    }
+                }
+                if !t.is_empty() && t.iter().map(|x| x.1).sum::<f64>() <= 0.0 {
+                    pr.add(path("radius"), "the fractions sum to zero");
+                }
+                RadiusDistribution::Table(t.clone())
+            }
+        };
+        pr.finite(path("velocity"), f.velocity);
+        pr.finite(path("angular_velocity"), f.angular_velocity);
+        if !(f.velocity_spread.is_finite() && f.velocity_spread >= 0.0) {
+            pr.add(path("velocity_spread"), format!("must be ≥ 0, got {}", f.velocity_spread));
+        }
+        if !f.start.is_finite() || f.start < 0.0 {
+            pr.add(path("start"), format!("must be ≥ 0, got {}", f.start));
+        }
+        if let Some(stop) = f.stop {
+            if !(stop > f.start) {
+                pr.add(path("stop"), format!("must be after start ({}), got {stop}", f.start));
+            }
+        }
+        if let Some(tm) = f.total_mass {
+            pr.positive(path("total_mass"), tm);
+        }
+        factory_speed = factory_speed.max(vec3(f.velocity).length() + f.velocity_spread);
+        let Some(m) = m else { continue };
+        count[m] += 2;
+        let rmin = radius.min();
+        if rmin.is_finite() && rmin > 0.0 {
+            smallest[m] = Some(smallest[m].map_or(rmin, |r: f64| r.min(rmin)));
+        }
+        factories.push(Factory {
+            name: f.name.clone().unwrap_or_else(|| format!("factories[{k}]")),
+            material: m as u16,
+            density: materials[m].density,
+            region,
+            rate,
+            radius,
+            basis: match f.basis {
+                BasisSpec::Number => Basis::Number,
+                BasisSpec::Mass => Basis::Mass,
+            },
+            velocity: vec3(f.velocity),
+            velocity_spread: f.velocity_spread,
+            angular_velocity: vec3(f.angular_velocity),
+            start: f.start,
+            stop: f.stop.unwrap_or(f64::INFINITY),
+            total_mass: f.total_mass.unwrap_or(f64::INFINITY),
+            rng: Rng::new(f.seed),
+            inserted: 0,
+            inserted_mass: 0.0,
+            pending: None,
+            crowded_steps: 0,
+            max_backlog: 0.0,
+        });
+    }
+
     // Interactions.
     let mut pairs = PairTable::new(materials.len());
     let mut given = vec![false; materials.len() * materials.len()];
@@ -232,7 +355,8 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
 
     // Surfaces.
     let base = file.parent().unwrap_or(Path::new("."));
-    let mut surfaces: Vec<(String, usize, SurfaceShape, Pose)> = Vec::new();
+    let mut surfaces: Vec<(String, usize, SurfaceShape, Pose, Motion, Active)> = Vec::new();
+    let mut surface_speed: f64 = 0.0;
     let mut warnings = Vec::new();
     for (k, sf) in s.surfaces.iter().enumerate() {
         let path = |f: &str| format!("surfaces[{k}].{f}");
@@ -308,8 +432,44 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
                 }
             }
         };
+        let motion = match sf.motion {
+            None => Motion::Fixed,
+            Some(MotionSpec::Belt { velocity }) => {
+                pr.finite(path("motion.velocity"), velocity);
+                Motion::Belt { velocity: vec3(velocity) }
+            }
+            Some(MotionSpec::Translating { velocity }) => {
+                pr.finite(path("motion.velocity"), velocity);
+                Motion::Translating { velocity: vec3(velocity) }
+            }
+            Some(MotionSpec::Rotating { axis_point, axis, angular_velocity }) => {
+                pr.finite(path("motion.axis_point"), axis_point);
+                pr.direction(path("motion.axis"), axis);
+                if !angular_velocity.is_finite() {
+                    pr.add(path("motion.angular_velocity"), format!("must be finite, got {angular_velocity}"));
+                }
+                Motion::Rotating { axis_point: vec3(axis_point), axis: vec3(axis).normalize_or(DVec3::Z), angular_velocity }
+            }
+        };
+        let active = match sf.active {
+            None => Active::default(),
+            Some(a) => {
+                if !(a.from.is_finite() && a.until > a.from) {
+                    pr.add(path("active"), format!("needs from < until, got ({}, {})", a.from, a.until));
+                }
+                Active { from: a.from, until: a.until }
+            }
+        };
         if let (Some(m), Some((shape, pose))) = (m, shape) {
-            surfaces.push((sf.name.clone(), m, shape, pose));
+            let reach = shape.local_aabb().map_or(0.0, |(a, b)| {
+                let c = match motion {
+                    Motion::Rotating { axis_point, .. } => axis_point,
+                    _ => pose.translation,
+                };
+                (pose.transform_point(a) - c).length().max((pose.transform_point(b) - c).length())
+            });
+            surface_speed = surface_speed.max(motion.max_speed(reach));
+            surfaces.push((sf.name.clone(), m, shape, pose, motion, active));
         }
     }
 
@@ -324,13 +484,13 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
             if meet {
                 partners.push(Partner { material: b, radius: smallest[b] });
                 if !given[a * materials.len() + b] {
-                    pr.add("interactions", format!("missing interaction between '{}' and '{}' (particles of both exist)", materials[a].name, materials[b].name));
+                    pr.add("interactions", format!("missing interaction between '{}' and '{}' (particles of both can occur)", materials[a].name, materials[b].name));
                 }
             }
         }
     }
     let mut seen = vec![false; materials.len()];
-    for (k, (_, m, _, _)) in surfaces.iter().enumerate() {
+    for (k, (_, m, _, _, _, _)) in surfaces.iter().enumerate() {
         for a in 0..materials.len() {
             if count[a] > 0 && !given[a * materials.len() + *m] {
                 pr.add(
@@ -342,6 +502,62 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
         if !seen[*m] {
             seen[*m] = true;
             partners.push(Partner { material: *m, radius: None });
+        }
+    }
+    let domain = s.domain.map(|d| {
+        pr.finite("domain.min", d.min);
+        pr.finite("domain.max", d.max);
+        if !(d.max.0 > d.min.0 && d.max.1 > d.min.1 && d.max.2 > d.min.2) {
+            pr.add("domain", "max must exceed min in x, y and z");
+        }
+        (vec3(d.min), vec3(d.max))
+    });
+    let mut sinks = Vec::new();
+    for (k, sk) in s.sinks.iter().enumerate() {
+        pr.finite(format!("sinks[{k}].min"), sk.min);
+        pr.finite(format!("sinks[{k}].max"), sk.max);
+        if !(sk.max.0 > sk.min.0 && sk.max.1 > sk.min.1 && sk.max.2 > sk.min.2) {
+            pr.add(format!("sinks[{k}]"), "max must exceed min in x, y and z");
+        }
+        sinks.push(Sink { name: sk.name.clone(), min: vec3(sk.min), max: vec3(sk.max), removed: 0, removed_mass: 0.0 });
+    }
+    let mut sensors = Vec::new();
+    let mut loads = Vec::new();
+    for (k, se) in s.sensors.iter().enumerate() {
+        let path = |x: &str| format!("sensors[{k}].{x}");
+        pr.positive(path("window"), se.window);
+        let shape = match &se.shape {
+            SensorShapeSpec::Plane { point, normal } => {
+                pr.finite(path("shape.point"), *point);
+                pr.direction(path("shape.normal"), *normal);
+                Some(SensorShape::Plane { point: vec3(*point), normal: vec3(*normal).normalize_or(DVec3::Z) })
+            }
+            SensorShapeSpec::Rectangle { center, normal, axis, half_extents } => {
+                pr.finite(path("shape.center"), *center);
+                pr.direction(path("shape.normal"), *normal);
+                pr.direction(path("shape.axis"), *axis);
+                pr.positive(path("shape.half_extents.0"), half_extents.0);
+                pr.positive(path("shape.half_extents.1"), half_extents.1);
+                let n = vec3(*normal).normalize_or(DVec3::Z);
+                let u = crate::math::tangential(vec3(*axis), n).normalize_or(n.any_orthonormal_vector());
+                Some(SensorShape::Rectangle { center: vec3(*center), normal: n, u, half_extents: *half_extents })
+            }
+            SensorShapeSpec::Disk { center, normal, radius } => {
+                pr.finite(path("shape.center"), *center);
+                pr.direction(path("shape.normal"), *normal);
+                pr.positive(path("shape.radius"), *radius);
+                Some(SensorShape::Disk { center: vec3(*center), normal: vec3(*normal).normalize_or(DVec3::Z), radius: *radius })
+            }
+            SensorShapeSpec::Load { surface } => {
+                match surfaces.iter().position(|x| &x.0 == surface) {
+                    Some(i) => loads.push((format!("/surfaces/{surface}/load"), i)),
+                    None => pr.add(path("shape.surface"), format!("no surface named '{surface}'")),
+                }
+                None
+            }
+        };
+        if let Some(sh) = shape {
+            sensors.push(FlowSensor::new(&se.name, sh, se.window));
         }
     }
     if !pr.list.is_empty() {
@@ -362,7 +578,15 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
             lo = lo.min(h);
             vmax = vmax.max(vec3(p.velocity).length());
         }
-        for (_, _, shape, pose) in &surfaces {
+        vmax = vmax.max(factory_speed).max(surface_speed);
+        for f in &factories {
+            let (a, b) = f.region.aabb();
+            for c in [a, b] {
+                hi = hi.max(c.dot(up));
+                lo = lo.min(c.dot(up));
+            }
+        }
+        for (_, _, shape, pose, _, _) in &surfaces {
             match shape.local_aabb() {
                 None => lo = lo.min(pose.translation.dot(up)),
                 Some((a, b)) => {
@@ -385,9 +609,13 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
 
     let mut world = World::new(materials, pairs, dt, g);
     world.max_overlap_ratio = s.max_overlap_ratio;
-    for (name, m, shape, pose) in surfaces {
-        world.surfaces.add(&name, m as u16, shape, pose);
+    for (name, m, shape, pose, motion, active) in surfaces {
+        world.surfaces.add_moving(&name, m as u16, shape, pose, motion, active);
     }
+    world.factories = factories;
+    world.sinks = sinks;
+    world.domain = domain;
+    world.sensors = sensors;
     for p in &s.particles {
         let m = index[p.material.as_str()];
         world.add_particle(m as u16, p.radius, vec3(p.position), vec3(p.velocity), vec3(p.angular_velocity));
@@ -401,5 +629,6 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
         output: PathBuf::from(s.output.file.clone().unwrap_or_else(|| format!("{}.mcap", s.name))),
         report,
         warnings,
+        loads,
     })
 }

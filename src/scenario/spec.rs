@@ -34,6 +34,18 @@ pub struct Scenario {
     /// Particles placed one by one.
     #[serde(default)]
     pub particles: Vec<ParticleSpec>,
+    /// Particle factories (inlets).
+    #[serde(default)]
+    pub factories: Vec<FactorySpec>,
+    /// Particles leaving this box are removed and counted.
+    #[serde(default)]
+    pub domain: Option<DomainSpec>,
+    /// Regions that remove particles entering them.
+    #[serde(default)]
+    pub sinks: Vec<SinkSpec>,
+    /// Mass-flow and surface-load sensors.
+    #[serde(default)]
+    pub sensors: Vec<SensorSpec>,
     /// Output settings.
     #[serde(default)]
     pub output: OutputSpec,
@@ -142,6 +154,244 @@ pub struct SurfaceSpec {
     /// Placement of a mesh or box (translation m, rotation degrees about x, then y, then z).
     #[serde(default)]
     pub pose: Option<PoseSpec>,
+    /// Prescribed motion (default: fixed).
+    #[serde(default)]
+    pub motion: Option<MotionSpec>,
+    /// When the surface exists (default: always).
+    #[serde(default)]
+    pub active: Option<ActiveSpec>,
+}
+
+/// Prescribed surface motion.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum MotionSpec {
+    /// A conveyor belt surface moving at `velocity` (m/s); the surface itself stays put.
+    Belt {
+        /// m/s.
+        velocity: Triple,
+    },
+    /// Rotation about the axis through `axis_point` along `axis`, at `angular_velocity` rad/s.
+    Rotating {
+        /// m.
+        axis_point: Triple,
+        /// Direction.
+        axis: Triple,
+        /// rad/s, right-handed about `axis`.
+        angular_velocity: f64,
+    },
+    /// Translation at `velocity` (m/s).
+    Translating {
+        /// m/s.
+        velocity: Triple,
+    },
+}
+
+/// A time window, s: the surface exists for `from` ≤ t < `until`.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ActiveSpec {
+    /// s (default 0).
+    #[serde(default)]
+    pub from: f64,
+    /// s (default: forever).
+    #[serde(default = "forever")]
+    pub until: f64,
+}
+
+fn forever() -> f64 {
+    f64::INFINITY
+}
+
+/// An inlet region.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum RegionSpec {
+    /// A box (whole particles inside).
+    Box {
+        /// m.
+        center: Triple,
+        /// m.
+        half_extents: Triple,
+    },
+    /// A flat disk.
+    Disk {
+        /// m.
+        center: Triple,
+        /// Direction.
+        normal: Triple,
+        /// m.
+        radius: f64,
+    },
+}
+
+/// Insertion rate.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
+pub enum RateSpec {
+    /// kg/s.
+    Mass(f64),
+    /// Particles per second.
+    Count(f64),
+}
+
+/// A radius distribution, m.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum DistributionSpec {
+    /// One radius.
+    Mono(f64),
+    /// Uniform in [min, max].
+    Uniform {
+        /// m.
+        min: f64,
+        /// m.
+        max: f64,
+    },
+    /// Normal, truncated to [min, max].
+    Normal {
+        /// m.
+        mean: f64,
+        /// m.
+        std: f64,
+        /// m.
+        min: f64,
+        /// m.
+        max: f64,
+    },
+    /// Radii with fractions.
+    Table(Vec<(f64, f64)>),
+}
+
+/// What distribution fractions count.
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize)]
+pub enum BasisSpec {
+    /// Number fractions.
+    #[default]
+    Number,
+    /// Mass fractions.
+    Mass,
+}
+
+/// A particle factory.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FactorySpec {
+    /// Name for logs (default `factories[k]`).
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Material name.
+    pub material: String,
+    /// Where particles appear.
+    pub region: RegionSpec,
+    /// How fast.
+    pub rate: RateSpec,
+    /// Radius distribution.
+    pub radius: DistributionSpec,
+    /// What the distribution's fractions count (default Number).
+    #[serde(default)]
+    pub basis: BasisSpec,
+    /// Initial velocity, m/s.
+    #[serde(default)]
+    pub velocity: Triple,
+    /// Random velocity added, uniform in a ball of this radius, m/s.
+    #[serde(default)]
+    pub velocity_spread: f64,
+    /// Initial angular velocity, rad/s.
+    #[serde(default)]
+    pub angular_velocity: Triple,
+    /// s (default 0).
+    #[serde(default)]
+    pub start: f64,
+    /// s (default: never).
+    #[serde(default)]
+    pub stop: Option<f64>,
+    /// kg after which it stops (default: no limit).
+    #[serde(default)]
+    pub total_mass: Option<f64>,
+    /// Random seed (default 1).
+    #[serde(default = "one_u64")]
+    pub seed: u64,
+}
+
+fn one_u64() -> u64 {
+    1
+}
+
+/// The domain box.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DomainSpec {
+    /// Lower corner, m.
+    pub min: Triple,
+    /// Upper corner, m.
+    pub max: Triple,
+}
+
+/// A removal region.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SinkSpec {
+    /// Name.
+    pub name: String,
+    /// Lower corner, m.
+    pub min: Triple,
+    /// Upper corner, m.
+    pub max: Triple,
+}
+
+/// A sensor.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorSpec {
+    /// Name: topic `/sensors/<name>` (flow) or `/surfaces/<surface>/load` (load).
+    pub name: String,
+    /// What it measures.
+    pub shape: SensorShapeSpec,
+    /// Flow-rate averaging window, s (default 0.5).
+    #[serde(default = "half")]
+    pub window: f64,
+}
+
+fn half() -> f64 {
+    0.5
+}
+
+/// Sensor geometry, or a surface load.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum SensorShapeSpec {
+    /// Mass crossing an unbounded plane along `normal`.
+    Plane {
+        /// m.
+        point: Triple,
+        /// Counted direction.
+        normal: Triple,
+    },
+    /// Mass crossing a rectangle: `axis` is the in-plane direction of `half_extents.0`.
+    Rectangle {
+        /// m.
+        center: Triple,
+        /// Counted direction.
+        normal: Triple,
+        /// In-plane direction.
+        axis: Triple,
+        /// m.
+        half_extents: (f64, f64),
+    },
+    /// Mass crossing a disk.
+    Disk {
+        /// m.
+        center: Triple,
+        /// Counted direction.
+        normal: Triple,
+        /// m.
+        radius: f64,
+    },
+    /// Forces and energies on a working surface.
+    Load {
+        /// The surface's name.
+        surface: String,
+    },
 }
 
 /// Surface geometry.

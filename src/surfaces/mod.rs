@@ -4,11 +4,13 @@
 
 mod mesh_contacts;
 pub mod mesh_io;
+mod motion;
 mod shape;
 mod surface_contact;
 mod surface_set;
 
 pub use mesh_contacts::{sphere_mesh_contacts, MeshScratch};
+pub use motion::{Active, Motion};
 pub use shape::SurfaceShape;
 pub use surface_contact::SurfaceContact;
 pub use surface_set::{mesh_shape, SurfaceSet, WorkingSurface};

@@ -1,6 +1,6 @@
 //! The set of working surfaces, kept in rapier's body and collider sets.
 
-use super::{MeshScratch, SurfaceContact, SurfaceShape};
+use super::{Active, MeshScratch, Motion, SurfaceContact, SurfaceShape};
 use crate::math::{DQuat, DVec3};
 use parry3d_f64::math::Pose;
 use parry3d_f64::shape::{SharedShape, TriMesh, TriMeshFlags};
@@ -21,6 +21,14 @@ pub struct WorkingSurface {
     pub collider: ColliderHandle,
     /// World pose of the local frame (cached from rapier each step).
     pub pose: Pose,
+    /// Pose at t = 0.
+    pub initial_pose: Pose,
+    /// Prescribed motion.
+    pub motion: Motion,
+    /// When the surface exists.
+    pub active: Active,
+    /// Whether it exists now.
+    pub present: bool,
     /// World bounding box (min, max), m; `None` for planes (unbounded).
     pub aabb: Option<(DVec3, DVec3)>,
 }
@@ -39,7 +47,17 @@ pub struct SurfaceSet {
 impl SurfaceSet {
     /// Adds a surface with the local-frame shape `shape` at world `pose`; returns its index.
     pub fn add(&mut self, name: &str, material: u16, shape: SurfaceShape, pose: Pose) -> usize {
-        let body = self.bodies.insert(RigidBodyBuilder::fixed().pose(pose));
+        self.add_moving(name, material, shape, pose, Motion::Fixed, Active::default())
+    }
+
+    /// Adds a surface with a prescribed motion and time window; moving surfaces are kinematic
+    /// rapier bodies whose poses are set every step.
+    pub fn add_moving(&mut self, name: &str, material: u16, shape: SurfaceShape, pose: Pose, motion: Motion, active: Active) -> usize {
+        let builder = match motion {
+            Motion::Rotating { .. } | Motion::Translating { .. } => RigidBodyBuilder::kinematic_position_based(),
+            _ => RigidBodyBuilder::fixed(),
+        };
+        let body = self.bodies.insert(builder.pose(pose));
         let builder = match &shape {
             SurfaceShape::Plane => ColliderBuilder::new(SharedShape::halfspace(DVec3::Z)),
             SurfaceShape::Box { half_extents } => ColliderBuilder::cuboid(half_extents.x, half_extents.y, half_extents.z),
@@ -48,7 +66,19 @@ impl SurfaceSet {
             SurfaceShape::Mesh(mesh) => ColliderBuilder::new(mesh.clone()),
         };
         let collider = self.colliders.insert_with_parent(builder.user_data(self.surfaces.len() as u128), body, &mut self.bodies);
-        let mut s = WorkingSurface { name: name.into(), material, shape, body, collider, pose, aabb: None };
+        let mut s = WorkingSurface {
+            name: name.into(),
+            material,
+            shape,
+            body,
+            collider,
+            pose,
+            initial_pose: pose,
+            motion,
+            active,
+            present: active.contains(0.0),
+            aabb: None,
+        };
         s.aabb = world_aabb(&s);
         self.surfaces.push(s);
         self.surfaces.len() - 1
@@ -64,11 +94,36 @@ impl SurfaceSet {
         self.surfaces.is_empty()
     }
 
+    /// Moves every surface to its pose at time `t` (s): kinematic rapier bodies and their
+    /// colliders are set, and the cached pose and bounding box follow.
+    pub fn update(&mut self, t: f64) {
+        for s in &mut self.surfaces {
+            s.present = s.active.contains(t);
+            if matches!(s.motion, Motion::Fixed | Motion::Belt { .. }) {
+                continue;
+            }
+            let pose = s.motion.pose_at(&s.initial_pose, t);
+            if let Some(b) = self.bodies.get_mut(s.body) {
+                b.set_next_kinematic_position(pose);
+                b.set_position(pose, false);
+            }
+            if let Some(c) = self.colliders.get_mut(s.collider) {
+                let local = c.position_wrt_parent().copied().unwrap_or(Pose::IDENTITY);
+                c.set_position(pose * local);
+            }
+            s.pose = pose;
+            s.aabb = world_aabb(s);
+        }
+    }
+
     /// Appends the world-frame contacts of a sphere (centre `c`, radius `r`, m) with
     /// surface `s` to `out` (normals rotated to world, points transformed).
     #[inline]
     pub fn contacts(&self, s: usize, c: DVec3, r: f64, scratch: &mut MeshScratch, out: &mut Vec<SurfaceContact>) {
         let surf = &self.surfaces[s];
+        if !surf.present {
+            return;
+        }
         if let Some((lo, hi)) = surf.aabb {
             if c.x + r < lo.x || c.y + r < lo.y || c.z + r < lo.z || c.x - r > hi.x || c.y - r > hi.y || c.z - r > hi.z {
                 return;

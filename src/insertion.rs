@@ -1,0 +1,281 @@
+//! Particle factories: inlets that generate particles (material, radius) at a mass or
+//! count rate and place them (pose, velocity) without overlap — MercuryDPM's
+//! generate/place split, LIGGGHTS' `insert/rate/region` with `particledistribution`.
+
+use crate::math::DVec3;
+use crate::particles::Particles;
+use crate::rng::Rng;
+
+/// Where a factory places particle centres. Lengths m.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Region {
+    /// A box; whole particles fit inside.
+    Box {
+        /// Centre, m.
+        center: DVec3,
+        /// Half extents, m.
+        half_extents: DVec3,
+    },
+    /// A flat disk (centres on the disk).
+    Disk {
+        /// Centre, m.
+        center: DVec3,
+        /// Unit normal.
+        normal: DVec3,
+        /// Radius, m.
+        radius: f64,
+    },
+}
+
+impl Region {
+    /// A random centre for a particle of radius `r` (m).
+    fn sample(&self, rng: &mut Rng, r: f64) -> DVec3 {
+        match *self {
+            Region::Box { center, half_extents } => {
+                let h = (half_extents - DVec3::splat(r)).max(DVec3::ZERO);
+                center + DVec3::new(h.x * (2.0 * rng.uniform() - 1.0), h.y * (2.0 * rng.uniform() - 1.0), h.z * (2.0 * rng.uniform() - 1.0))
+            }
+            Region::Disk { center, normal, radius } => {
+                let (u, v) = normal.any_orthonormal_pair();
+                let rho = (radius - r).max(0.0) * rng.uniform().sqrt();
+                let phi = std::f64::consts::TAU * rng.uniform();
+                center + u * (rho * phi.cos()) + v * (rho * phi.sin())
+            }
+        }
+    }
+
+    /// Bounding box (min, max), m.
+    pub fn aabb(&self) -> (DVec3, DVec3) {
+        match *self {
+            Region::Box { center, half_extents } => (center - half_extents, center + half_extents),
+            Region::Disk { center, radius, .. } => (center - DVec3::splat(radius), center + DVec3::splat(radius)),
+        }
+    }
+}
+
+/// How fast a factory inserts.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Rate {
+    /// kg/s.
+    Mass(f64),
+    /// Particles per second.
+    Count(f64),
+}
+
+/// What the fractions of a size distribution count.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Basis {
+    /// Fractions of the number of particles.
+    #[default]
+    Number,
+    /// Fractions of the mass.
+    Mass,
+}
+
+/// A radius distribution, m.
+#[derive(Clone, Debug, PartialEq)]
+pub enum RadiusDistribution {
+    /// One radius.
+    Mono(f64),
+    /// Uniform between `min` and `max`.
+    Uniform(f64, f64),
+    /// Normal (mean, std), truncated to [min, max].
+    Normal(f64, f64, f64, f64),
+    /// Discrete radii with fractions (normalised).
+    Table(Vec<(f64, f64)>),
+}
+
+impl RadiusDistribution {
+    /// The smallest radius it can produce, m.
+    pub fn min(&self) -> f64 {
+        match self {
+            RadiusDistribution::Mono(r) => *r,
+            RadiusDistribution::Uniform(a, _) => *a,
+            RadiusDistribution::Normal(_, _, a, _) => *a,
+            RadiusDistribution::Table(t) => t.iter().map(|x| x.0).fold(f64::INFINITY, f64::min),
+        }
+    }
+
+    /// The largest radius it can produce, m.
+    pub fn max(&self) -> f64 {
+        match self {
+            RadiusDistribution::Mono(r) => *r,
+            RadiusDistribution::Uniform(_, b) => *b,
+            RadiusDistribution::Normal(_, _, _, b) => *b,
+            RadiusDistribution::Table(t) => t.iter().map(|x| x.0).fold(0.0, f64::max),
+        }
+    }
+
+    /// Draws a radius. With `Basis::Mass` the fractions weigh mass, so a radius is kept
+    /// with probability (r_min / r)³ (number ∝ mass / r³).
+    pub fn sample(&self, basis: Basis, rng: &mut Rng) -> f64 {
+        loop {
+            let r = match self {
+                RadiusDistribution::Mono(r) => return *r,
+                RadiusDistribution::Uniform(a, b) => a + (b - a) * rng.uniform(),
+                RadiusDistribution::Normal(mean, std, a, b) => loop {
+                    let r = mean + std * rng.normal();
+                    if r >= *a && r <= *b {
+                        break r;
+                    }
+                },
+                RadiusDistribution::Table(t) => {
+                    let total: f64 = t.iter().map(|x| x.1).sum();
+                    let mut u = rng.uniform() * total;
+                    let mut pick = t[t.len() - 1].0;
+                    for (r, f) in t {
+                        if u < *f {
+                            pick = *r;
+                            break;
+                        }
+                        u -= f;
+                    }
+                    pick
+                }
+            };
+            if basis == Basis::Number || rng.uniform() < (self.min() / r).powi(3) {
+                return r;
+            }
+        }
+    }
+}
+
+/// One inlet and its accounting.
+///
+/// Inserts while the inserted amount is behind `rate × (t − start)` (capped by
+/// `total_mass`, stopped at `stop`); a particle that finds no free place after
+/// [`PLACEMENT_ATTEMPTS`] tries waits for the next step, and the shortfall is reported.
+#[derive(Clone, Debug)]
+pub struct Factory {
+    /// Name (for logs).
+    pub name: String,
+    /// Material index.
+    pub material: u16,
+    /// Density of that material, kg/m³.
+    pub density: f64,
+    /// Inlet region.
+    pub region: Region,
+    /// Insertion rate.
+    pub rate: Rate,
+    /// Radius distribution.
+    pub radius: RadiusDistribution,
+    /// What its fractions count.
+    pub basis: Basis,
+    /// Initial velocity, m/s.
+    pub velocity: DVec3,
+    /// Magnitude of a random velocity added (uniform in a ball), m/s.
+    pub velocity_spread: f64,
+    /// Initial angular velocity, rad/s.
+    pub angular_velocity: DVec3,
+    /// Start time, s.
+    pub start: f64,
+    /// Stop time, s.
+    pub stop: f64,
+    /// Mass after which it stops, kg.
+    pub total_mass: f64,
+    /// Random state.
+    pub rng: Rng,
+    /// Particles inserted so far.
+    pub inserted: u64,
+    /// Mass inserted so far, kg.
+    pub inserted_mass: f64,
+    /// The next particle's radius, drawn but not yet placed, m.
+    pub pending: Option<f64>,
+    /// Steps in which the region was too crowded to keep the rate.
+    pub crowded_steps: u64,
+    /// Largest backlog seen, kg.
+    pub max_backlog: f64,
+}
+
+/// Placement tries per particle per step.
+pub const PLACEMENT_ATTEMPTS: usize = 40;
+
+impl Factory {
+    fn mass_of(&self, r: f64) -> f64 {
+        self.density * 4.0 / 3.0 * std::f64::consts::PI * r * r * r
+    }
+
+    /// The mass (kg) or count the factory should have inserted by `t`.
+    fn behind(&self, t: f64) -> bool {
+        if t < self.start || self.inserted_mass >= self.total_mass {
+            return false;
+        }
+        let span = t.min(self.stop) - self.start;
+        match self.rate {
+            Rate::Mass(q) => self.inserted_mass < (q * span).min(self.total_mass),
+            Rate::Count(c) => (self.inserted as f64) < (c * span).floor() && self.inserted_mass < self.total_mass,
+        }
+    }
+
+    /// Backlog at `t`, kg (what the rate asks for and is not yet inserted).
+    pub fn backlog(&self, t: f64) -> f64 {
+        if t < self.start {
+            return 0.0;
+        }
+        let span = t.min(self.stop) - self.start;
+        let due = match self.rate {
+            Rate::Mass(q) => q * span,
+            Rate::Count(c) => (c * span).floor() * self.mass_of(0.5 * (self.radius.min() + self.radius.max())),
+        };
+        (due.min(self.total_mass) - self.inserted_mass).max(0.0)
+    }
+
+    /// Inserts what is due at time `t` into `p` (material density `self.density`), never
+    /// overlapping an existing particle. Returns true when the region was too crowded.
+    pub fn insert(&mut self, t: f64, p: &mut Particles) -> bool {
+        if !self.behind(t) {
+            return false;
+        }
+        let (lo, hi) = self.region.aabb();
+        let reach = DVec3::splat(2.0 * self.radius.max());
+        let mut near: Vec<usize> = (0..p.len())
+            .filter(|&i| {
+                let x = p.position[i];
+                x.cmpge(lo - reach).all() && x.cmple(hi + reach).all()
+            })
+            .collect();
+        let mut crowded = false;
+        while self.behind(t) {
+            let r = match self.pending {
+                Some(r) => r,
+                None => {
+                    let r = self.radius.sample(self.basis, &mut self.rng);
+                    self.pending = Some(r);
+                    r
+                }
+            };
+            let mut placed = None;
+            for _ in 0..PLACEMENT_ATTEMPTS {
+                let x = self.region.sample(&mut self.rng, r);
+                if near.iter().all(|&j| p.position[j].distance_squared(x) >= (r + p.radius[j]).powi(2)) {
+                    placed = Some(x);
+                    break;
+                }
+            }
+            let Some(x) = placed else {
+                crowded = true;
+                break;
+            };
+            let mut v = self.velocity;
+            if self.velocity_spread > 0.0 {
+                let d = loop {
+                    let d = DVec3::new(self.rng.uniform(), self.rng.uniform(), self.rng.uniform()) * 2.0 - DVec3::ONE;
+                    if d.length_squared() <= 1.0 {
+                        break d;
+                    }
+                };
+                v += d * self.velocity_spread;
+            }
+            let i = p.push(self.material, r, self.density, x, v, self.angular_velocity);
+            near.push(i);
+            self.pending = None;
+            self.inserted += 1;
+            self.inserted_mass += p.mass[i];
+        }
+        if crowded {
+            self.crowded_steps += 1;
+            self.max_backlog = self.max_backlog.max(self.backlog(t));
+        }
+        crowded
+    }
+}

@@ -1,0 +1,141 @@
+//! Mass-flow sensors: a plane, rectangle or disk that counts the mass of particle centres
+//! crossing it (signed: along its normal counts +, against it −), with a flow rate over a
+//! sliding time window.
+
+use crate::math::DVec3;
+use serde::Serialize;
+use std::collections::VecDeque;
+
+/// The shape of a sensor surface. Lengths m; `normal` unit, the counted direction.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SensorShape {
+    /// An unbounded plane.
+    Plane {
+        /// A point on it, m.
+        point: DVec3,
+        /// Counted direction.
+        normal: DVec3,
+    },
+    /// A rectangle with edges along `u` and n × u.
+    Rectangle {
+        /// Centre, m.
+        center: DVec3,
+        /// Counted direction.
+        normal: DVec3,
+        /// Unit in-plane direction of the first half extent.
+        u: DVec3,
+        /// Half extents along u and n × u, m.
+        half_extents: (f64, f64),
+    },
+    /// A disk.
+    Disk {
+        /// Centre, m.
+        center: DVec3,
+        /// Counted direction.
+        normal: DVec3,
+        /// Radius, m.
+        radius: f64,
+    },
+}
+
+impl SensorShape {
+    fn frame(&self) -> (DVec3, DVec3) {
+        match *self {
+            SensorShape::Plane { point, normal } => (point, normal),
+            SensorShape::Rectangle { center, normal, .. } | SensorShape::Disk { center, normal, .. } => (center, normal),
+        }
+    }
+
+    /// +1 when the segment x0 → x1 crosses along the normal inside the shape, −1 against
+    /// it, 0 otherwise.
+    #[inline]
+    pub fn crossing(&self, x0: DVec3, x1: DVec3) -> i32 {
+        let (c, n) = self.frame();
+        let (s0, s1) = ((x0 - c).dot(n), (x1 - c).dot(n));
+        let dir = if s0 < 0.0 && s1 >= 0.0 {
+            1
+        } else if s0 >= 0.0 && s1 < 0.0 {
+            -1
+        } else {
+            return 0;
+        };
+        let x = x0 + (x1 - x0) * (s0 / (s0 - s1));
+        let inside = match *self {
+            SensorShape::Plane { .. } => true,
+            SensorShape::Rectangle { u, half_extents, .. } => {
+                let d = x - c;
+                d.dot(u).abs() <= half_extents.0 && d.dot(n.cross(u)).abs() <= half_extents.1
+            }
+            SensorShape::Disk { radius, .. } => (x - c).length_squared() <= radius * radius,
+        };
+        if inside {
+            dir
+        } else {
+            0
+        }
+    }
+}
+
+/// A mass-flow sensor with its accumulators.
+#[derive(Clone, Debug)]
+pub struct FlowSensor {
+    /// Name (topic `/sensors/<name>`).
+    pub name: String,
+    /// Geometry.
+    pub shape: SensorShape,
+    /// Averaging window of the flow rate, s.
+    pub window: f64,
+    /// Net mass crossed since t = 0, kg.
+    pub cumulative_mass: f64,
+    /// Net particles crossed since t = 0.
+    pub particles: i64,
+    events: VecDeque<(f64, f64)>,
+}
+
+/// One `/sensors/<name>` sample. Units: `time` s, `mass_flow_rate` kg/s over `window` s,
+/// `cumulative_mass` kg.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct FlowSample {
+    /// Simulated time, s.
+    pub time: f64,
+    /// Net mass crossed in the last `window` seconds over `window`, kg/s.
+    pub mass_flow_rate: f64,
+    /// Net mass crossed since t = 0, kg.
+    pub cumulative_mass: f64,
+    /// Net particles crossed since t = 0.
+    pub particles: i64,
+    /// Averaging window, s.
+    pub window: f64,
+}
+
+impl FlowSensor {
+    /// A sensor with empty accumulators.
+    pub fn new(name: &str, shape: SensorShape, window: f64) -> Self {
+        FlowSensor { name: name.into(), shape, window, cumulative_mass: 0.0, particles: 0, events: VecDeque::new() }
+    }
+
+    /// Records the crossings of one step (`x0` before, `x1` after, masses `m`, time `t`).
+    pub fn update(&mut self, x0: &[DVec3], x1: &[DVec3], m: &[f64], t: f64) {
+        let mut step_mass = 0.0;
+        for i in 0..x0.len().min(x1.len()) {
+            let c = self.shape.crossing(x0[i], x1[i]);
+            if c != 0 {
+                step_mass += c as f64 * m[i];
+                self.particles += c as i64;
+            }
+        }
+        if step_mass != 0.0 {
+            self.cumulative_mass += step_mass;
+            self.events.push_back((t, step_mass));
+        }
+        while self.events.front().is_some_and(|(te, _)| *te <= t - self.window) {
+            self.events.pop_front();
+        }
+    }
+
+    /// The sample at time `t`.
+    pub fn sample(&self, t: f64) -> FlowSample {
+        let recent: f64 = self.events.iter().filter(|(te, _)| *te > t - self.window).map(|(_, m)| m).sum();
+        FlowSample { time: t, mass_flow_rate: recent / self.window, cumulative_mass: self.cumulative_mass, particles: self.particles, window: self.window }
+    }
+}
