@@ -41,7 +41,46 @@ def plate(size=0.04, n=8):
     return tris
 
 
+def arc_sheet(center, radius, th0, th1, n_arc, span, n_span, plane):
+    """A curved sheet: an arc (degrees th0 -> th1 about `center`, in the given plane) swept
+    along the third axis over `span` = (lo, hi). plane "xz": the arc lies in x-z and is swept
+    along y; plane "yz": the arc lies in y-z and is swept along x. Coordinates in m."""
+    import math
+    pts = []
+    for i in range(n_arc + 1):
+        th = math.radians(th0 + (th1 - th0) * i / n_arc)
+        a, b = center[0] + radius * math.cos(th), center[1] + radius * math.sin(th)
+        row = []
+        for j in range(n_span + 1):
+            w = span[0] + (span[1] - span[0]) * j / n_span
+            row.append((a, w, b) if plane == "xz" else (w, a, b))
+        pts.append(row)
+    tris = []
+    for i in range(n_arc):
+        for j in range(n_span):
+            p00, p10, p11, p01 = pts[i][j], pts[i + 1][j], pts[i + 1][j + 1], pts[i][j + 1]
+            tris += [(p00, p10, p11), (p00, p11, p01)]
+    return tris
+
+
+# Transfer chute (scenarios/transfer_chute.ron), world coordinates, m. The feed belt runs
+# along +x and ends at the head pulley at x = 0 (belt top z = 2.0); the receiving belt runs
+# along +y at z = 0.2 below the chute.
+def hood():
+    """Hood: a concave arc in x-z (centre (0.05, 1.55), R 0.85 m, from 75 deg down to -15 deg)
+    across y = -0.45..0.45: it catches the trajectory off the head pulley and turns it down."""
+    return arc_sheet((0.05, 1.55), 0.85, 75.0, -15.0, 30, (-0.45, 0.45), 6, "xz")
+
+
+def spoon():
+    """Spoon: a concave arc in y-z (centre (0.7, 1.3), R 1.05 m, from 180 deg to 270 deg) across
+    x = 0.4..1.2: it turns the falling stream into the receiving belt's direction (+y) and
+    sets it down tangentially at z = 0.25."""
+    return arc_sheet((0.7, 1.3), 1.05, 180.0, 270.0, 30, (0.4, 1.2), 8, "yz")
+
+
 if __name__ == "__main__":
     os.makedirs(ASSETS, exist_ok=True)
-    write_stl(os.path.join(ASSETS, "plate.stl"), plate())
-    print("wrote assets/plate.stl")
+    for name, tris in [("plate.stl", plate()), ("hood.stl", hood()), ("spoon.stl", spoon())]:
+        write_stl(os.path.join(ASSETS, name), tris)
+        print(f"wrote assets/{name} ({len(tris)} triangles)")

@@ -228,7 +228,7 @@ fn geometry_update(surfaces: &[SurfaceGeometry]) -> SceneUpdate {
                 e.cubes.push(CubePrimitive {
                     pose: Some(pose(*center, DQuat::from_array(*rotation))),
                     size: Some(Vector3 { x: size.x, y: size.y, z: size.z }),
-                    color: grey,
+                    color: color(0.5, 0.52, 0.55, 0.55),
                 });
                 e
             }
@@ -248,7 +248,7 @@ fn geometry_update(surfaces: &[SurfaceGeometry]) -> SceneUpdate {
                 e.triangles.push(TriangleListPrimitive {
                     pose: Some(pose(DVec3::ZERO, DQuat::IDENTITY)),
                     points: vertices.iter().map(|v| Point3 { x: v.x, y: v.y, z: v.z }).collect(),
-                    color: grey,
+                    color: color(0.35, 0.45, 0.6, 1.0),
                     colors: vec![],
                     indices: triangles.iter().flatten().copied().collect(),
                 });
