@@ -25,11 +25,18 @@ pub enum Command {
         /// No progress output.
         #[arg(short, long)]
         quiet: bool,
+        /// Override a scenario field: PATH=VALUE in RON (`duration=0.5`,
+        /// `factories[0].rate=Mass(25.0)`, `materials.ore.density=2600`); repeatable.
+        #[arg(long = "set", value_name = "PATH=VALUE")]
+        sets: Vec<String>,
     },
     /// Validate a scenario and print the derived numbers (time step, contact durations).
     Check {
         /// The scenario file (RON).
         scenario: PathBuf,
+        /// Override a scenario field (as for `run`).
+        #[arg(long = "set", value_name = "PATH=VALUE")]
+        sets: Vec<String>,
     },
     /// Time steps on the settled polydisperse bed of the LIGGGHTS throughput anchor; prints JSON.
     Bench {

@@ -19,8 +19,8 @@ use cli::{Cli, Command};
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let code = match cli.command {
-        Command::Run { scenario, output, quiet } => cmd_run(&scenario, output, quiet),
-        Command::Check { scenario } => cmd_check(&scenario),
+        Command::Run { scenario, output, quiet, sets } => cmd_run(&scenario, output, quiet, &sets),
+        Command::Check { scenario, sets } => cmd_check(&scenario, &sets),
         Command::Bench { particles, steps, threads } => {
             let mut w = sypka::bench::settled_bed(particles, &mut |l| eprintln!("{l}"));
             let r = sypka::bench::time_steps(&mut w, steps, threads);
@@ -36,8 +36,8 @@ fn fail(e: &Error) -> i32 {
     e.exit_code()
 }
 
-fn cmd_check(path: &std::path::Path) -> i32 {
-    let built = match scenario::load(path).and_then(|(s, src)| scenario::build(&s, &src, path)) {
+fn cmd_check(path: &std::path::Path, sets: &[String]) -> i32 {
+    let built = match scenario::load_with(path, sets).and_then(|(s, src)| scenario::build(&s, &src, path)) {
         Ok(b) => b,
         Err(e) => return fail(&e),
     };
@@ -60,8 +60,8 @@ fn cmd_check(path: &std::path::Path) -> i32 {
     0
 }
 
-fn cmd_run(path: &std::path::Path, output: Option<std::path::PathBuf>, quiet: bool) -> i32 {
-    let mut built = match scenario::load(path).and_then(|(s, src)| scenario::build(&s, &src, path)) {
+fn cmd_run(path: &std::path::Path, output: Option<std::path::PathBuf>, quiet: bool, sets: &[String]) -> i32 {
+    let mut built = match scenario::load_with(path, sets).and_then(|(s, src)| scenario::build(&s, &src, path)) {
         Ok(b) => b,
         Err(e) => return fail(&e),
     };

@@ -208,7 +208,6 @@ fn entity(id: &str, t: f64) -> SceneEntity {
 }
 
 fn geometry_update(surfaces: &[SurfaceGeometry]) -> SceneUpdate {
-    let grey = color(0.55, 0.57, 0.6, 1.0);
     let entities = surfaces
         .iter()
         .map(|s| match s {

@@ -41,7 +41,13 @@ pub struct Built {
 
 /// Reads and parses a scenario file; returns the scenario and its source text.
 pub fn load(path: &Path) -> Result<(Scenario, String), Error> {
-    let src = std::fs::read_to_string(path).map_err(|e| {
+    load_with(path, &[])
+}
+
+/// Reads a scenario file, applies `PATH=VALUE` overrides (RON values, e.g.
+/// `duration=0.5`, `factories[0].rate=Mass(25.0)`, `materials.ore.density=2600`) and parses it.
+pub fn load_with(path: &Path, sets: &[String]) -> Result<(Scenario, String), Error> {
+    let mut src = std::fs::read_to_string(path).map_err(|e| {
         Error::Input(vec![InputError {
             file: path.into(),
             line: None,
@@ -50,6 +56,25 @@ pub fn load(path: &Path) -> Result<(Scenario, String), Error> {
             message: format!("cannot read the scenario: {e}"),
         }])
     })?;
+    let mut problems = Vec::new();
+    for set in sets {
+        let (p, v) = match set.split_once('=') {
+            Some((p, v)) => (p.trim(), v.trim()),
+            None => {
+                problems.push(format!("--set {set}: expected PATH=VALUE"));
+                continue;
+            }
+        };
+        match super::set_value(&src, p, v) {
+            Ok(s) => src = s,
+            Err(e) => problems.push(e),
+        }
+    }
+    if !problems.is_empty() {
+        return Err(Error::Input(
+            problems.into_iter().map(|message| InputError { file: path.into(), line: None, column: None, path: String::new(), message }).collect(),
+        ));
+    }
     let s = parse(&src, path)?;
     Ok((s, src))
 }

@@ -9,7 +9,7 @@ enum Tok<'a> {
     Other,
 }
 
-fn tokens(src: &str) -> Vec<(Tok<'_>, usize)> {
+fn tokens(src: &str) -> Vec<(Tok<'_>, usize, usize, usize)> {
     let b = src.as_bytes();
     let (mut i, mut line) = (0usize, 1usize);
     let mut out = Vec::new();
@@ -48,11 +48,11 @@ fn tokens(src: &str) -> Vec<(Tok<'_>, usize)> {
                     }
                     i += 1;
                 }
-                out.push((Tok::Str(&src[start..i.min(b.len())]), l0));
+                out.push((Tok::Str(&src[start..i.min(b.len())]), l0, start - 1, (i + 1).min(b.len())));
                 i += 1;
             }
             b'(' | b')' | b'[' | b']' | b'{' | b'}' | b':' | b',' => {
-                out.push((Tok::Punct(c as char), line));
+                out.push((Tok::Punct(c as char), line, i, i + 1));
                 i += 1;
             }
             _ if c.is_ascii_alphabetic() || c == b'_' => {
@@ -60,13 +60,15 @@ fn tokens(src: &str) -> Vec<(Tok<'_>, usize)> {
                 while i < b.len() && (b[i].is_ascii_alphanumeric() || b[i] == b'_') {
                     i += 1;
                 }
-                out.push((Tok::Ident(&src[s..i]), line));
+                out.push((Tok::Ident(&src[s..i]), line, s, i));
             }
             _ => {
+                let s = i;
                 while i < b.len() && !b" \t\r\n()[]{}:,\"".contains(&b[i]) {
                     i += 1;
                 }
-                out.push((Tok::Other, line));
+                out.push((Tok::Other, line, s, i.max(s + 1)));
+                i = i.max(s + 1);
             }
         }
     }
@@ -74,15 +76,15 @@ fn tokens(src: &str) -> Vec<(Tok<'_>, usize)> {
 }
 
 /// Skips one value starting at `k`; returns the index after it.
-fn skip_value(t: &[(Tok<'_>, usize)], mut k: usize) -> usize {
-    if matches!(t.get(k), Some((Tok::Ident(_), _))) {
+fn skip_value(t: &[(Tok<'_>, usize, usize, usize)], mut k: usize) -> usize {
+    if matches!(t.get(k), Some((Tok::Ident(_), ..))) {
         k += 1;
-        if !matches!(t.get(k), Some((Tok::Punct('('), _))) {
+        if !matches!(t.get(k), Some((Tok::Punct('('), ..))) {
             return k;
         }
     }
     match t.get(k) {
-        Some((Tok::Punct(c @ ('(' | '[' | '{')), _)) => {
+        Some((Tok::Punct(c @ ('(' | '[' | '{')), ..)) => {
             let close = match c {
                 '(' => ')',
                 '[' => ']',
@@ -147,6 +149,65 @@ pub fn parse_path(path: &str) -> Vec<Seg> {
     out
 }
 
+/// Where a path leads in the source.
+#[derive(Debug, PartialEq)]
+enum Walk {
+    /// The value was found: its line and byte span.
+    Found { line: usize, start: usize, end: usize },
+    /// The last field is absent from its struct: the line reached, and the byte offset of
+    /// the struct's closing parenthesis.
+    Missing { line: Option<usize>, close: Option<usize> },
+}
+
+fn walk(src: &str, path: &str) -> Walk {
+    let t = tokens(src);
+    let segs = parse_path(path);
+    let mut k = 0usize;
+    let mut line = None;
+    for (si, seg) in segs.iter().enumerate() {
+        if matches!(t.get(k), Some((Tok::Ident(_), ..))) && matches!(t.get(k + 1), Some((Tok::Punct('('), ..))) {
+            k += 1;
+        }
+        let open = match t.get(k) {
+            Some((Tok::Punct(c @ ('(' | '[' | '{')), ..)) => *c,
+            _ => return Walk::Missing { line, close: None },
+        };
+        k += 1;
+        let mut found = false;
+        let mut index = 0usize;
+        while k < t.len() {
+            if let (Tok::Punct(')' | ']' | '}'), ..) = t[k] {
+                break;
+            }
+            let (is_match, value_at) = match (&t[k].0, t.get(k + 1).map(|x| &x.0)) {
+                (Tok::Ident(n), Some(Tok::Punct(':'))) if open == '(' => (matches!(seg, Seg::Field(f) if f == n), k + 2),
+                (Tok::Str(n), Some(Tok::Punct(':'))) if open == '{' => (matches!(seg, Seg::Field(f) | Seg::Key(f) if f == n), k + 2),
+                _ => (matches!(seg, Seg::Index(i) if *i == index), k),
+            };
+            if is_match {
+                line = Some(t[k].1);
+                k = value_at;
+                found = true;
+                break;
+            }
+            k = skip_value(&t, value_at);
+            index += 1;
+            if matches!(t.get(k), Some((Tok::Punct(','), ..))) {
+                k += 1;
+            }
+        }
+        if !found {
+            let close = if si + 1 == segs.len() && open == '(' { t.get(k).map(|x| x.2) } else { None };
+            return Walk::Missing { line, close };
+        }
+    }
+    if k >= t.len() {
+        return Walk::Missing { line, close: None };
+    }
+    let end = skip_value(&t, k);
+    Walk::Found { line: line.unwrap_or(t[k].1), start: t[k].2, end: t[end.saturating_sub(1).max(k)].3 }
+}
+
 /// The 1-based line where the value at `path` starts in `src`, if it can be found.
 ///
 /// # Example
@@ -155,51 +216,35 @@ pub fn parse_path(path: &str) -> Vec<Seg> {
 /// assert_eq!(sypka::scenario::line_of(src, "b[1].r"), Some(5));
 /// ```
 pub fn line_of(src: &str, path: &str) -> Option<usize> {
-    let t = tokens(src);
-    let mut k = 0usize;
-    let mut line = None;
-    for seg in parse_path(path) {
-        // Step over an optional struct/variant name.
-        if matches!(t.get(k), Some((Tok::Ident(_), _))) && matches!(t.get(k + 1), Some((Tok::Punct('('), _))) {
-            k += 1;
-        }
-        let open = match t.get(k) {
-            Some((Tok::Punct(c @ ('(' | '[' | '{')), _)) => *c,
-            _ => return line,
-        };
-        k += 1;
-        let mut found = false;
-        let mut index = 0usize;
-        while k < t.len() {
-            if let (Tok::Punct(')' | ']' | '}'), _) = t[k] {
-                break;
-            }
-            // Entry: `name: value` in structs, `"key": value` in maps, `value` in lists.
-            let (is_match, value_at) = match (&t[k].0, t.get(k + 1).map(|x| &x.0)) {
-                (Tok::Ident(n), Some(Tok::Punct(':'))) if open == '(' => (matches!(&seg, Seg::Field(f) if f == n), k + 2),
-                (Tok::Str(n), Some(Tok::Punct(':'))) if open == '{' => {
-                    (matches!(&seg, Seg::Field(f) | Seg::Key(f) if f == n), k + 2)
-                }
-                _ => (matches!(seg, Seg::Index(i) if i == index), k),
-            };
-            if is_match {
-                line = Some(t[value_at.min(t.len() - 1)].1);
-                if value_at != k {
-                    line = Some(t[k].1);
-                }
-                k = value_at;
-                found = true;
-                break;
-            }
-            k = skip_value(&t, value_at);
-            index += 1;
-            if matches!(t.get(k), Some((Tok::Punct(','), _))) {
-                k += 1;
-            }
-        }
-        if !found {
-            return line;
-        }
+    match walk(src, path) {
+        Walk::Found { line, .. } => Some(line),
+        Walk::Missing { line, .. } => line,
     }
-    line
+}
+
+/// Applies `--set PATH=VALUE`: replaces the value at `path` in the RON source with
+/// `value` (RON text), or adds the field to its struct when absent.
+///
+/// # Example
+/// ```
+/// let src = "Scenario(duration: 1.0, output: (frame_rate: 25.0))";
+/// let out = sypka::scenario::set_value(src, "output.frame_rate", "10.0").unwrap();
+/// assert_eq!(out, "Scenario(duration: 1.0, output: (frame_rate: 10.0))");
+/// let out = sypka::scenario::set_value(src, "output.stats_rate", "5.0").unwrap();
+/// assert!(out.contains("stats_rate: 5.0"));
+/// ```
+pub fn set_value(src: &str, path: &str, value: &str) -> Result<String, String> {
+    match walk(src, path) {
+        Walk::Found { start, end, .. } => Ok(format!("{}{}{}", &src[..start], value, &src[end..])),
+        Walk::Missing { close: Some(c), .. } => {
+            let field = match parse_path(path).pop() {
+                Some(Seg::Field(f)) => f,
+                _ => return Err(format!("--set {path}: no such element")),
+            };
+            let before = src[..c].trim_end();
+            let sep = if before.ends_with(',') || before.ends_with('(') { "" } else { ", " };
+            Ok(format!("{before}{sep}{field}: {value}{}", &src[c..]))
+        }
+        Walk::Missing { .. } => Err(format!("--set {path}: the path does not lead to a field of the scenario")),
+    }
 }

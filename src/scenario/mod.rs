@@ -6,6 +6,6 @@ mod build;
 mod locate;
 mod spec;
 
-pub use build::{build, load, parse, Built};
-pub use locate::{line_of, parse_path, Seg};
+pub use build::{build, load, load_with, parse, Built};
+pub use locate::{line_of, parse_path, set_value, Seg};
 pub use spec::*;
