@@ -38,6 +38,17 @@ pub enum Command {
         #[arg(long = "set", value_name = "PATH=VALUE")]
         sets: Vec<String>,
     },
+    /// Print what a run's MCAP holds: topics, frames, time span, final stats, sensor totals.
+    Inspect {
+        /// The MCAP file.
+        file: PathBuf,
+        /// Also write the stats and sensor series as CSV files into this folder.
+        #[arg(long, value_name = "DIR")]
+        csv: Option<PathBuf>,
+        /// Write a complete, indexed copy of a truncated file to this path.
+        #[arg(long, value_name = "OUT.mcap")]
+        repair: Option<PathBuf>,
+    },
     /// Time steps on the settled polydisperse bed of the LIGGGHTS throughput anchor; prints JSON.
     Bench {
         /// Particles in the bed.

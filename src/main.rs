@@ -21,6 +21,7 @@ fn main() -> ExitCode {
     let code = match cli.command {
         Command::Run { scenario, output, quiet, sets } => cmd_run(&scenario, output, quiet, &sets),
         Command::Check { scenario, sets } => cmd_check(&scenario, &sets),
+        Command::Inspect { file, csv, repair } => cmd_inspect(&file, csv.as_deref(), repair.as_deref()),
         Command::Bench { particles, steps, threads } => {
             let mut w = sypka::bench::settled_bed(particles, &mut |l| eprintln!("{l}"));
             let r = sypka::bench::time_steps(&mut w, steps, threads);
@@ -34,6 +35,54 @@ fn main() -> ExitCode {
 fn fail(e: &Error) -> i32 {
     eprintln!("{e}");
     e.exit_code()
+}
+
+fn cmd_inspect(file: &std::path::Path, csv: Option<&std::path::Path>, repair: Option<&std::path::Path>) -> i32 {
+    use sypka::record::inspect;
+    let ins = match repair {
+        Some(to) => inspect::repair(file, to),
+        None => inspect::inspect(file, |_| {}),
+    };
+    let ins = match ins {
+        Ok(i) => i,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return 2;
+        }
+    };
+    println!("file: {}", file.display());
+    if ins.complete {
+        println!("complete: yes (summary and index present)");
+    } else {
+        println!(
+            "complete: NO — the file is truncated (no summary); recovered {} messages from its complete chunks{}",
+            ins.messages,
+            ins.stopped.as_ref().map_or(String::new(), |s| format!(" (stopped at: {s})"))
+        );
+    }
+    println!("time span: {:.6} .. {:.6} s", ins.span.0, ins.span.1);
+    for (topic, (schema, n)) in &ins.topics {
+        println!("topic {topic}: {n} messages ({schema})");
+    }
+    if let Some((_, n)) = ins.topics.get("/particles") {
+        println!("frames: {n}");
+    }
+    for (topic, v) in &ins.last {
+        println!("last {topic}: {v}");
+    }
+    if let Some(dir) = csv {
+        match inspect::write_csv(&ins, dir) {
+            Ok(files) => files.iter().for_each(|f| println!("wrote {}", f.display())),
+            Err(e) => {
+                eprintln!("error: {e}");
+                return 3;
+            }
+        }
+    }
+    if let Some(to) = repair {
+        println!("repaired copy: {} ({} messages)", to.display(), ins.messages);
+    }
+    0
 }
 
 fn cmd_check(path: &std::path::Path, sets: &[String]) -> i32 {

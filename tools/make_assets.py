@@ -79,8 +79,23 @@ def spoon():
     return arc_sheet((0.7, 1.3), 1.05, 180.0, 270.0, 30, (0.4, 1.2), 8, "yz")
 
 
+def annulus(d_orifice, r_outer=0.105, nseg=64):
+    """Silo bottom plate at z = 0: an annulus with a central orifice of diameter d_orifice,
+    outer radius r_outer, 64 segments (as ../shared/anchors/make_plate_stl.py)."""
+    import math
+    ri = d_orifice / 2.0
+    p = lambda r, k: (r * math.cos(2 * math.pi * k / nseg), r * math.sin(2 * math.pi * k / nseg), 0.0)
+    tris = []
+    for k in range(nseg):
+        a, b, c, d = p(ri, k), p(ri, k + 1), p(r_outer, k), p(r_outer, k + 1)
+        tris += [(a, c, d), (a, d, b)]
+    return tris
+
+
 if __name__ == "__main__":
     os.makedirs(ASSETS, exist_ok=True)
-    for name, tris in [("plate.stl", plate()), ("hood.stl", hood()), ("spoon.stl", spoon())]:
+    meshes = [("plate.stl", plate()), ("hood.stl", hood()), ("spoon.stl", spoon()),
+              ("hopper_plate_D060.stl", annulus(0.06)), ("hopper_plate_D080.stl", annulus(0.08))]
+    for name, tris in meshes:
         write_stl(os.path.join(ASSETS, name), tris)
         print(f"wrote assets/{name} ({len(tris)} triangles)")

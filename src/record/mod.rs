@@ -2,6 +2,7 @@
 //! `mcap` is the one place MCAP lives; `memory` keeps everything for tests.
 
 mod frame;
+pub mod inspect;
 mod layout;
 mod mcap_recorder;
 mod memory;
