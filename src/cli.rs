@@ -29,6 +29,9 @@ pub enum Command {
         /// `factories[0].rate=Mass(25.0)`, `materials.ore.density=2600`); repeatable.
         #[arg(long = "set", value_name = "PATH=VALUE")]
         sets: Vec<String>,
+        /// Worker threads (default: all cores; results are identical for any count).
+        #[arg(long)]
+        threads: Option<usize>,
     },
     /// Validate a scenario and print the derived numbers (time step, contact durations).
     Check {

@@ -19,17 +19,35 @@ use cli::{Cli, Command};
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let code = match cli.command {
-        Command::Run { scenario, output, quiet, sets } => cmd_run(&scenario, output, quiet, &sets),
+        Command::Run { scenario, output, quiet, sets, threads } => {
+            with_threads(threads.unwrap_or_else(default_threads), || cmd_run(&scenario, output, quiet, &sets))
+        }
         Command::Check { scenario, sets } => cmd_check(&scenario, &sets),
         Command::Inspect { file, csv, repair } => cmd_inspect(&file, csv.as_deref(), repair.as_deref()),
-        Command::Bench { particles, steps, threads } => {
+        Command::Bench { particles, steps, threads } => with_threads(threads, || {
             let mut w = sypka::bench::settled_bed(particles, &mut |l| eprintln!("{l}"));
             let r = sypka::bench::time_steps(&mut w, steps, threads);
             println!("{}", serde_json::to_string(&r).expect("json"));
             0
-        }
+        }),
     };
     ExitCode::from(code as u8)
+}
+
+/// All cores by default (results do not depend on the thread count).
+fn default_threads() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+/// Runs `f` on a pool of `n` worker threads.
+fn with_threads(n: usize, f: impl FnOnce() -> i32 + Send) -> i32 {
+    match rayon::ThreadPoolBuilder::new().num_threads(n.max(1)).build() {
+        Ok(pool) => pool.install(f),
+        Err(e) => {
+            eprintln!("error: cannot start {n} worker threads: {e}");
+            2
+        }
+    }
 }
 
 fn fail(e: &Error) -> i32 {

@@ -142,7 +142,8 @@ impl VerletList {
             return true;
         }
         let lim = 0.25 * self.skin * self.skin;
-        pos.iter().zip(&self.reference).any(|(a, b)| a.distance_squared(*b) > lim)
+        use rayon::prelude::*;
+        pos.par_iter().zip(self.reference.par_iter()).with_min_len(4096).any(|(a, b)| a.distance_squared(*b) > lim)
     }
 
     /// Rebuilds the pair list for positions `pos` and radii `radius` (m).

@@ -4,6 +4,7 @@ use crate::contact::{Body, ContactGeometry, ContactHistory, PairHistory, PairTab
 use crate::materials::Material;
 use crate::math::DVec3;
 use crate::neighbours::VerletList;
+use rayon::prelude::*;
 use crate::insertion::Factory;
 use crate::particles::Particles;
 use crate::sensors::FlowSensor;
@@ -85,6 +86,7 @@ pub struct World {
     pub gravity: DVec3,
     /// Materials by index.
     pub materials: Vec<Material>,
+    patch_factor: Vec<f64>,
     /// Pair properties by material indices.
     pub pairs: PairTable,
     /// The particles.
@@ -114,12 +116,12 @@ pub struct World {
     previous_position: Vec<DVec3>,
     /// The particle–particle Verlet list.
     pub neighbours: VerletList,
+    /// Contact histories aligned with the Verlet list entries.
     pair_history: PairHistory,
-    next_pair_history: PairHistory,
+    pair_out: Vec<PairOut>,
+    adjacency_start: Vec<u32>,
+    adjacency: Vec<u32>,
     surface_history: Vec<Vec<SurfaceHistory>>,
-    contacts_scratch: Vec<SurfaceContact>,
-    mesh_scratch: MeshScratch,
-    hist_scratch: Vec<SurfaceHistory>,
     forces_ready: bool,
 }
 
@@ -171,6 +173,16 @@ pub struct MassBalance {
     pub removed_count: u64,
 }
 
+/// What one Verlet-list entry exerted this step.
+#[derive(Clone, Copy, Debug, Default)]
+struct PairOut {
+    force: DVec3,
+    torque_i: DVec3,
+    torque_j: DVec3,
+    ratio: f64,
+    touching: bool,
+}
+
 /// cos 30°: the widest normal turn over which a surface contact keeps its history.
 const COS_MATCH: f64 = 0.866_025_403_784_438_6;
 
@@ -178,6 +190,7 @@ impl World {
     /// A world with no particles or surfaces.
     pub fn new(materials: Vec<Material>, pairs: PairTable, dt: f64, gravity: DVec3) -> Self {
         World {
+            patch_factor: materials.iter().map(|m| m.patch_shift_factor()).collect(),
             time: 0.0,
             step: 0,
             dt,
@@ -199,11 +212,10 @@ impl World {
             previous_position: Vec::new(),
             neighbours: VerletList::default(),
             pair_history: PairHistory::default(),
-            next_pair_history: PairHistory::default(),
+            pair_out: Vec::new(),
+            adjacency_start: Vec::new(),
+            adjacency: Vec::new(),
             surface_history: Vec::new(),
-            contacts_scratch: Vec::new(),
-            mesh_scratch: MeshScratch::default(),
-            hist_scratch: Vec::new(),
             forces_ready: false,
         }
     }
@@ -235,9 +247,7 @@ impl World {
             self.previous_position.clone_from(&self.particles.position);
         }
         let p = &mut self.particles;
-        for (x, v) in p.position.iter_mut().zip(&p.velocity) {
-            *x += *v * dt;
-        }
+        p.position.par_iter_mut().zip(p.velocity.par_iter()).with_min_len(2048).for_each(|(x, v)| *x += *v * dt);
         self.time += dt;
         self.step += 1;
         self.surfaces.update(self.time);
@@ -330,16 +340,24 @@ impl World {
 
     fn kick(&mut self, h: f64) {
         let p = &mut self.particles;
-        for i in 0..p.len() {
-            p.velocity[i] += p.force[i] * (h / p.mass[i]);
-            p.angular_velocity[i] += p.torque[i] * (h / p.inertia[i]);
-        }
+        (p.velocity.par_iter_mut(), p.force.par_iter(), p.mass.par_iter())
+            .into_par_iter()
+            .with_min_len(2048)
+            .for_each(|(v, f, m)| *v += *f * (h / m));
+        (p.angular_velocity.par_iter_mut(), p.torque.par_iter(), p.inertia.par_iter())
+            .into_par_iter()
+            .with_min_len(2048)
+            .for_each(|(w, t, i)| *w += *t * (h / i));
     }
 
     fn guards(&self) -> Result<(), Instability> {
         let p = &self.particles;
-        for i in 0..p.len() {
-            if !(p.position[i].is_finite() && p.velocity[i].is_finite() && p.angular_velocity[i].is_finite()) {
+        let bad = (0..p.len())
+            .into_par_iter()
+            .with_min_len(4096)
+            .find_first(|&i| !(p.position[i].is_finite() && p.velocity[i].is_finite() && p.angular_velocity[i].is_finite()));
+        if let Some(i) = bad {
+            {
                 return Err(Instability {
                     particle: p.id[i],
                     time: self.time,
@@ -368,10 +386,10 @@ impl World {
     pub fn compute_forces(&mut self) {
         let n = self.particles.len();
         let p = &mut self.particles;
-        for i in 0..n {
-            p.force[i] = self.gravity * p.mass[i];
-            p.torque[i] = DVec3::ZERO;
-        }
+        let g = self.gravity;
+        p.force.par_iter_mut().zip(p.mass.par_iter()).with_min_len(4096).for_each(|(f, m)| *f = g * *m);
+        p.torque.par_iter_mut().with_min_len(4096).for_each(|t| *t = DVec3::ZERO);
+        let _ = n;
         self.stats = ContactStats::default();
         self.particle_contacts();
         self.surface_contacts();
@@ -386,153 +404,306 @@ impl World {
             curvature: 1.0 / p.radius[i],
             mass: p.mass[i],
             inertia: p.inertia[i],
-            patch_shift: self.materials[p.material[i] as usize].patch_shift_factor(),
+            patch_shift: self.patch_factor[p.material[i] as usize],
         }
     }
 
-    fn particle_contacts(&mut self) {
-        let n = self.particles.len();
-        if n < 2 {
-            self.pair_history.keys.clear();
-            self.pair_history.state.clear();
-            return;
-        }
+    /// Rebuilds the Verlet list when stale and carries the contact histories over to the
+    /// new list by a merge walk on the pairs' ids.
+    fn refresh_neighbours(&mut self) {
         if self.neighbours.skin <= 0.0 {
             let r_min = self.particles.radius.iter().cloned().fold(f64::INFINITY, f64::min);
             self.neighbours.skin = 0.4 * r_min;
         }
-        if self.neighbours.stale(&self.particles.position) {
-            self.neighbours.build(&self.particles.position, &self.particles.radius);
+        if !self.neighbours.stale(&self.particles.position) {
+            return;
         }
-        let mut next = std::mem::take(&mut self.next_pair_history);
-        next.keys.clear();
-        next.state.clear();
+        self.neighbours.build(&self.particles.position, &self.particles.radius);
+        let id = &self.particles.id;
+        let old = std::mem::take(&mut self.pair_history);
+        let mut new = PairHistory { keys: Vec::with_capacity(self.neighbours.pairs.len()), state: Vec::with_capacity(self.neighbours.pairs.len()) };
         let mut cursor = 0usize;
-        let dt = self.dt;
-        for k in 0..self.neighbours.pairs.len() {
-            let (i, j) = self.neighbours.pairs[k];
-            let (i, j) = (i as usize, j as usize);
-            let p = &self.particles;
-            let d_vec = p.position[j] - p.position[i];
-            let s = p.radius[i] + p.radius[j];
-            let d2 = d_vec.length_squared();
-            if d2 >= s * s || d2 == 0.0 {
-                continue;
-            }
-            let d = d2.sqrt();
-            let delta = s - d;
-            let key = {
-                let (a, b) = (p.id[i], p.id[j]);
-                (a.min(b), a.max(b))
-            };
-            let old = &self.pair_history;
+        for &(i, j) in &self.neighbours.pairs {
+            let key = (id[i as usize], id[j as usize]);
             while cursor < old.keys.len() && old.keys[cursor] < key {
                 cursor += 1;
             }
-            let mut h = if cursor < old.keys.len() && old.keys[cursor] == key { old.state[cursor] } else { ContactHistory::default() };
-            let (bi, bj) = (self.particle_body(i), self.particle_body(j));
-            let g = ContactGeometry::new(d_vec / d, delta, &bi, &bj);
-            let Some(pair) = self.pairs.get(p.material[i] as usize, p.material[j] as usize) else { continue };
-            let f = pair.law.evaluate(&g, pair, &mut h, dt);
-            let ratio = delta / p.radius[i].min(p.radius[j]);
-            let pm = &mut self.particles;
-            pm.force[i] += f.force;
-            pm.force[j] -= f.force;
-            pm.torque[i] += f.torque_i;
-            pm.torque[j] += f.torque_j;
-            if ratio > self.stats.max_overlap_ratio {
-                self.stats.max_overlap_ratio = ratio;
-                self.stats.worst_particle = i;
-            }
-            self.stats.particle_contacts += 1;
-            next.keys.push(key);
-            next.state.push(h);
+            let h = if cursor < old.keys.len() && old.keys[cursor] == key { old.state[cursor] } else { ContactHistory::default() };
+            new.keys.push(key);
+            new.state.push(h);
         }
-        // Keys are sorted because indices follow id order (particles keep their relative order).
-        debug_assert!(next.keys.windows(2).all(|w| w[0] < w[1]));
-        self.next_pair_history = std::mem::replace(&mut self.pair_history, next);
+        debug_assert!(new.keys.windows(2).all(|w| w[0] < w[1]), "indices follow id order");
+        self.pair_history = new;
+        // Each particle's list entries, ascending: 2k for the i side of entry k, 2k + 1 for j.
+        let n = self.particles.len();
+        self.adjacency_start.clear();
+        self.adjacency_start.resize(n + 1, 0);
+        for &(i, j) in &self.neighbours.pairs {
+            self.adjacency_start[i as usize + 1] += 1;
+            self.adjacency_start[j as usize + 1] += 1;
+        }
+        for p in 0..n {
+            self.adjacency_start[p + 1] += self.adjacency_start[p];
+        }
+        let mut fill: Vec<u32> = self.adjacency_start[..n].to_vec();
+        self.adjacency.clear();
+        self.adjacency.resize(2 * self.neighbours.pairs.len(), 0);
+        for (k, &(i, j)) in self.neighbours.pairs.iter().enumerate() {
+            for (p, side) in [(i as usize, 0u32), (j as usize, 1u32)] {
+                self.adjacency[fill[p] as usize] = 2 * k as u32 + side;
+                fill[p] += 1;
+            }
+        }
     }
 
+    /// One list entry: the contact's effect, or `None` (history reset) when apart.
+    #[inline]
+    fn pair_contact(&self, i: usize, j: usize, h: &mut ContactHistory, dt: f64) -> Option<PairOut> {
+        let p = &self.particles;
+        let d_vec = p.position[j] - p.position[i];
+        let s = p.radius[i] + p.radius[j];
+        let d2 = d_vec.length_squared();
+        let pair = match self.pairs.get(p.material[i] as usize, p.material[j] as usize) {
+            Some(pair) if d2 < s * s && d2 > 0.0 => pair,
+            _ => {
+                *h = ContactHistory::default();
+                return None;
+            }
+        };
+        let d = d2.sqrt();
+        let delta = s - d;
+        let g = ContactGeometry::new(d_vec / d, delta, &self.particle_body(i), &self.particle_body(j));
+        let f = pair.law.evaluate(&g, pair, h, dt);
+        Some(PairOut { force: f.force, torque_i: f.torque_i, torque_j: f.torque_j, ratio: delta / p.radius[i].min(p.radius[j]), touching: true })
+    }
+
+    /// Particle–particle contacts. Every list entry is evaluated independently (in
+    /// parallel), then every particle sums its entries in list order, so the result does
+    /// not depend on the number of threads.
+    fn particle_contacts(&mut self) {
+        let n = self.particles.len();
+        if n < 2 {
+            self.pair_history = PairHistory::default();
+            self.neighbours.invalidate();
+            return;
+        }
+        self.refresh_neighbours();
+        let dt = self.dt;
+        let m = self.neighbours.pairs.len();
+        self.pair_out.resize(m, PairOut::default());
+        if rayon::current_num_threads() == 1 {
+            // One thread: accumulate directly in list order. Each particle receives its
+            // entries in ascending order, exactly as the parallel path sums them, so the
+            // results are bit-identical.
+            let mut state = std::mem::take(&mut self.pair_history.state);
+            let (mut count, mut worst) = (0usize, (0.0f64, usize::MAX));
+            for (k, h) in state.iter_mut().enumerate() {
+                let (i, j) = (self.neighbours.pairs[k].0 as usize, self.neighbours.pairs[k].1 as usize);
+                let Some(o) = self.pair_contact(i, j, h, dt) else { continue };
+                let p = &mut self.particles;
+                p.force[i] += o.force;
+                p.torque[i] += o.torque_i;
+                p.force[j] -= o.force;
+                p.torque[j] += o.torque_j;
+                count += 1;
+                if o.ratio > worst.0 {
+                    worst = (o.ratio, i);
+                }
+            }
+            self.pair_history.state = state;
+            self.stats.particle_contacts = count;
+            if worst.0 > self.stats.max_overlap_ratio {
+                self.stats.max_overlap_ratio = worst.0;
+                self.stats.worst_particle = worst.1;
+            }
+            return;
+        }
+        let mut state = std::mem::take(&mut self.pair_history.state);
+        let mut out = std::mem::take(&mut self.pair_out);
+        let this = &*self;
+        let pairs = &this.neighbours.pairs;
+        state.par_iter_mut().zip(out.par_iter_mut()).enumerate().with_min_len(1024).for_each(|(k, (h, o))| {
+            let (i, j) = (pairs[k].0 as usize, pairs[k].1 as usize);
+            *o = this.pair_contact(i, j, h, dt).unwrap_or_default();
+        });
+        let (start, adj) = (&self.adjacency_start, &self.adjacency);
+        let outs = &out;
+        let p = &mut self.particles;
+        let (count, worst) = p
+            .force
+            .par_iter_mut()
+            .zip(p.torque.par_iter_mut())
+            .enumerate()
+            .with_min_len(512)
+            .map(|(q, (f, t))| {
+                let mut count = 0usize;
+                let mut worst = (0.0f64, usize::MAX);
+                for &e in &adj[start[q] as usize..start[q + 1] as usize] {
+                    let o = &outs[(e >> 1) as usize];
+                    if !o.touching {
+                        continue;
+                    }
+                    if e & 1 == 0 {
+                        *f += o.force;
+                        *t += o.torque_i;
+                        count += 1;
+                        if o.ratio > worst.0 {
+                            worst = (o.ratio, q);
+                        }
+                    } else {
+                        *f -= o.force;
+                        *t += o.torque_j;
+                    }
+                }
+                (count, worst)
+            })
+            .reduce(
+                || (0, (0.0, usize::MAX)),
+                |a, b| (a.0 + b.0, if b.1 .0 > a.1 .0 || (b.1 .0 == a.1 .0 && b.1 .1 < a.1 .1) { b.1 } else { a.1 }),
+            );
+        self.stats.particle_contacts = count;
+        if worst.0 > self.stats.max_overlap_ratio {
+            self.stats.max_overlap_ratio = worst.0;
+            self.stats.worst_particle = worst.1;
+        }
+        self.pair_history.state = state;
+        self.pair_out = out;
+    }
+
+    /// Particle–surface contacts, in parallel over fixed chunks of particles; loads are
+    /// summed per chunk and the chunks in order, so results do not depend on threads.
     fn surface_contacts(&mut self) {
         let n = self.particles.len();
         self.surface_history.resize_with(n, Vec::new);
         if self.surfaces.is_empty() {
             return;
         }
-        let dt = self.dt;
-        self.surface_loads.resize(self.surfaces.len(), SurfaceLoad::default());
+        let ns = self.surfaces.len();
+        self.surface_loads.resize(ns, SurfaceLoad::default());
+        let mut history = std::mem::take(&mut self.surface_history);
+        let this = &*self;
+        let chunks: Vec<SurfaceChunk> = history
+            .par_chunks_mut(SURFACE_CHUNK)
+            .enumerate()
+            .map(|(c, hist)| {
+                let mut out = SurfaceChunk { loads: vec![SurfaceLoad::default(); ns], ..Default::default() };
+                let mut scratch = (Vec::new(), MeshScratch::default(), Vec::new());
+                for (k, h) in hist.iter_mut().enumerate() {
+                    let i = c * SURFACE_CHUNK + k;
+                    let (f, t) = this.surface_contacts_of(i, h, &mut scratch, &mut out);
+                    out.forces.push((f, t));
+                }
+                out
+            })
+            .collect();
+        self.surface_history = history;
         for l in &mut self.surface_loads {
             l.normal_force = 0.0;
             l.tangential_force = 0.0;
         }
-        let mut contacts = std::mem::take(&mut self.contacts_scratch);
-        let mut fresh = std::mem::take(&mut self.hist_scratch);
-        for i in 0..n {
-            let (c, r) = (self.particles.position[i], self.particles.radius[i]);
-            fresh.clear();
-            for s in 0..self.surfaces.len() {
-                contacts.clear();
-                self.surfaces.contacts(s, c, r, &mut self.mesh_scratch, &mut contacts);
-                if contacts.is_empty() {
-                    continue;
-                }
-                let surf_mat = self.surfaces.surfaces[s].material as usize;
-                let motion = self.surfaces.surfaces[s].motion;
-                let Some(pair) = self.pairs.get(self.particles.material[i] as usize, surf_mat) else { continue };
-                let bi = self.particle_body(i);
-                let old = &mut self.surface_history[i];
-                for k in &contacts {
-                    // Match the unused old contact of this surface with the closest normal.
-                    let mut best: Option<(usize, f64)> = None;
-                    for (m, h) in old.iter().enumerate() {
-                        if h.surface as usize == s {
-                            let c = k.normal.dot(DVec3::from_array(h.normal));
-                            if c > COS_MATCH && best.is_none_or(|(_, bc)| c > bc) {
-                                best = Some((m, c));
-                            }
-                        }
-                    }
-                    let is_new = best.is_none();
-                    let mut h = match best {
-                        Some((m, _)) => {
-                            let h = old[m].state;
-                            old[m].surface = u16::MAX; // used
-                            h
-                        }
-                        None => ContactHistory::default(),
-                    };
-                    let bj = Body {
-                        velocity: motion.velocity_at(k.point, k.normal),
-                        angular_velocity: motion.angular_velocity(),
-                        radius: 0.0,
-                        curvature: k.curvature,
-                        mass: f64::INFINITY,
-                        inertia: f64::INFINITY,
-                        patch_shift: self.materials[surf_mat].patch_shift_factor(),
-                    };
-                    let g = ContactGeometry::new(k.normal, k.delta, &bi, &bj);
-                    let f = pair.law.evaluate(&g, pair, &mut h, dt);
-                    self.particles.force[i] += f.force;
-                    self.particles.torque[i] += f.torque_i;
-                    let load = &mut self.surface_loads[s];
-                    load.normal_force += f.normal;
-                    load.tangential_force += f.tangential;
-                    load.shear_work += (f.force - g.n * g.n.dot(f.force)).dot(g.v_t).abs() * dt;
-                    if is_new && g.v_n < 0.0 {
-                        load.impact_energy += 0.5 * self.particles.mass[i] * g.v_n * g.v_n;
-                    }
-                    let ratio = k.delta / r;
-                    if ratio > self.stats.max_overlap_ratio {
-                        self.stats.max_overlap_ratio = ratio;
-                        self.stats.worst_particle = i;
-                    }
-                    self.stats.surface_contacts += 1;
-                    fresh.push(SurfaceHistory { surface: s as u16, normal: k.normal.to_array(), state: h });
-                }
+        for (c, ch) in chunks.into_iter().enumerate() {
+            for (k, (f, t)) in ch.forces.into_iter().enumerate() {
+                self.particles.force[c * SURFACE_CHUNK + k] += f;
+                self.particles.torque[c * SURFACE_CHUNK + k] += t;
             }
-            std::mem::swap(&mut self.surface_history[i], &mut fresh);
+            for (l, x) in self.surface_loads.iter_mut().zip(&ch.loads) {
+                l.normal_force += x.normal_force;
+                l.tangential_force += x.tangential_force;
+                l.impact_energy += x.impact_energy;
+                l.shear_work += x.shear_work;
+            }
+            self.stats.surface_contacts += ch.count;
+            if ch.worst.0 > self.stats.max_overlap_ratio {
+                self.stats.max_overlap_ratio = ch.worst.0;
+                self.stats.worst_particle = ch.worst.1;
+            }
         }
-        self.contacts_scratch = contacts;
-        self.hist_scratch = fresh;
     }
+
+    /// The surface contacts of particle `i`: its total force and torque; updates its
+    /// history list and the chunk's loads and statistics.
+    fn surface_contacts_of(
+        &self,
+        i: usize,
+        old: &mut Vec<SurfaceHistory>,
+        scratch: &mut (Vec<SurfaceContact>, MeshScratch, Vec<SurfaceHistory>),
+        out: &mut SurfaceChunk,
+    ) -> (DVec3, DVec3) {
+        let (contacts, mesh, fresh) = scratch;
+        let (c, r) = (self.particles.position[i], self.particles.radius[i]);
+        let (mut force, mut torque) = (DVec3::ZERO, DVec3::ZERO);
+        fresh.clear();
+        let dt = self.dt;
+        for s in 0..self.surfaces.len() {
+            contacts.clear();
+            self.surfaces.contacts(s, c, r, mesh, contacts);
+            if contacts.is_empty() {
+                continue;
+            }
+            let surf = &self.surfaces.surfaces[s];
+            let surf_mat = surf.material as usize;
+            let Some(pair) = self.pairs.get(self.particles.material[i] as usize, surf_mat) else { continue };
+            let bi = self.particle_body(i);
+            for k in contacts.iter() {
+                // Match the unused old contact of this surface with the closest normal.
+                let mut best: Option<(usize, f64)> = None;
+                for (m, h) in old.iter().enumerate() {
+                    if h.surface as usize == s {
+                        let cs = k.normal.dot(DVec3::from_array(h.normal));
+                        if cs > COS_MATCH && best.is_none_or(|(_, bc)| cs > bc) {
+                            best = Some((m, cs));
+                        }
+                    }
+                }
+                let is_new = best.is_none();
+                let mut h = match best {
+                    Some((m, _)) => {
+                        old[m].surface = u16::MAX; // used
+                        old[m].state
+                    }
+                    None => ContactHistory::default(),
+                };
+                let bj = Body {
+                    velocity: surf.motion.velocity_at(k.point, k.normal),
+                    angular_velocity: surf.motion.angular_velocity(),
+                    radius: 0.0,
+                    curvature: k.curvature,
+                    mass: f64::INFINITY,
+                    inertia: f64::INFINITY,
+                    patch_shift: self.patch_factor[surf_mat],
+                };
+                let g = ContactGeometry::new(k.normal, k.delta, &bi, &bj);
+                let f = pair.law.evaluate(&g, pair, &mut h, dt);
+                force += f.force;
+                torque += f.torque_i;
+                let load = &mut out.loads[s];
+                load.normal_force += f.normal;
+                load.tangential_force += f.tangential;
+                load.shear_work += (f.force - g.n * g.n.dot(f.force)).dot(g.v_t).abs() * dt;
+                if is_new && g.v_n < 0.0 {
+                    load.impact_energy += 0.5 * self.particles.mass[i] * g.v_n * g.v_n;
+                }
+                let ratio = k.delta / r;
+                if ratio > out.worst.0 {
+                    out.worst = (ratio, i);
+                }
+                out.count += 1;
+                fresh.push(SurfaceHistory { surface: s as u16, normal: k.normal.to_array(), state: h });
+            }
+        }
+        std::mem::swap(old, fresh);
+        (force, torque)
+    }
+}
+
+/// Particles per chunk of the surface-contact stage (fixed, so that sums do not depend on
+/// the number of threads).
+const SURFACE_CHUNK: usize = 256;
+
+#[derive(Default)]
+struct SurfaceChunk {
+    loads: Vec<SurfaceLoad>,
+    forces: Vec<(DVec3, DVec3)>,
+    count: usize,
+    worst: (f64, usize),
 }

@@ -13,7 +13,13 @@ Needs the PyPI packages mcap and mcap-protobuf-support (bash tools/setup_python.
 """
 import argparse, json, math, struct
 from mcap.reader import make_reader
+from mcap.decoder import DecoderFactory as _DF
 from mcap_protobuf.decoder import DecoderFactory
+
+
+class Json(_DF):
+    def decoder_for(self, enc, schema):
+        return (lambda b: json.loads(b)) if enc == "json" else None
 
 ap = argparse.ArgumentParser()
 ap.add_argument("mcap"); ap.add_argument("D", type=float)
@@ -22,7 +28,7 @@ a = ap.parse_args()
 
 series, frame, frame_t = [], None, -1.0
 with open(a.mcap, "rb") as f:
-    for schema, ch, msg, dec in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages(
+    for schema, ch, msg, dec in make_reader(f, decoder_factories=[DecoderFactory(), Json()]).iter_decoded_messages(
             topics=["/sensors/orifice", "/particles/state"]):
         t = msg.log_time / 1e9
         if ch.topic == "/sensors/orifice":

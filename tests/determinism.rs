@@ -1,0 +1,43 @@
+//! Determinism: the same world gives bit-identical particle state for 1 and 2 worker
+//! threads, and however often the Verlet list is rebuilt (a bigger skin rebuilds less).
+
+use sypka::bench::{bed_world, fill_lattice};
+use sypka::world::World;
+
+fn settle(threads: usize, skin: f64, steps: usize) -> World {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    pool.install(|| {
+        let mut w = bed_world(3000);
+        fill_lattice(&mut w, 3000);
+        w.neighbours.skin = skin;
+        for _ in 0..steps {
+            w.step().unwrap();
+        }
+        w
+    })
+}
+
+fn bits(w: &World) -> Vec<u64> {
+    let p = &w.particles;
+    (0..p.len())
+        .flat_map(|i| [p.position[i], p.velocity[i], p.angular_velocity[i]])
+        .flat_map(|v| v.to_array())
+        .map(f64::to_bits)
+        .collect()
+}
+
+#[test]
+fn identical_for_one_and_two_threads() {
+    let a = settle(1, 0.001, 2500);
+    let b = settle(2, 0.001, 2500);
+    assert!(a.contact_count() > 500, "the bed must be in contact: {}", a.contact_count());
+    assert_eq!(bits(&a), bits(&b));
+}
+
+#[test]
+fn identical_whatever_the_rebuild_schedule() {
+    let a = settle(2, 0.001, 2500);
+    let b = settle(2, 0.0025, 2500);
+    assert_ne!(a.neighbours.builds, b.neighbours.builds);
+    assert_eq!(bits(&a), bits(&b));
+}
