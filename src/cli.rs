@@ -32,6 +32,10 @@ pub enum Command {
         /// Worker threads (default: all cores; results are identical for any count).
         #[arg(long)]
         threads: Option<usize>,
+        /// Continue from a checkpoint of this scenario (written with `output.checkpoint_every`
+        /// or on interrupt); writes a new MCAP (default `<name>_from_<t>s.mcap`).
+        #[arg(long, value_name = "CHECKPOINT")]
+        resume: Option<PathBuf>,
     },
     /// Validate a scenario and print the derived numbers (time step, contact durations).
     Check {

@@ -31,6 +31,7 @@
 
 pub mod analysis;
 pub mod bench;
+pub mod checkpoint;
 pub mod contact;
 pub mod error;
 pub mod insertion;

@@ -19,8 +19,8 @@ use cli::{Cli, Command};
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let code = match cli.command {
-        Command::Run { scenario, output, quiet, sets, threads } => {
-            with_threads(threads.unwrap_or_else(default_threads), || cmd_run(&scenario, output, quiet, &sets))
+        Command::Run { scenario, output, quiet, sets, threads, resume } => {
+            with_threads(threads.unwrap_or_else(default_threads), || cmd_run(&scenario, output, quiet, &sets, resume.as_deref()))
         }
         Command::Check { scenario, sets } => cmd_check(&scenario, &sets),
         Command::Inspect { file, csv, repair } => cmd_inspect(&file, csv.as_deref(), repair.as_deref()),
@@ -127,7 +127,34 @@ fn cmd_check(path: &std::path::Path, sets: &[String]) -> i32 {
     0
 }
 
-fn cmd_run(path: &std::path::Path, output: Option<std::path::PathBuf>, quiet: bool, sets: &[String]) -> i32 {
+/// Progress bar, warnings and checkpoints of `sypka run`.
+struct Hooks {
+    tty: bool,
+    scenario: String,
+    checkpoint: std::path::PathBuf,
+}
+
+impl sypka::simulation::RunHooks for Hooks {
+    fn progress(&mut self, p: sypka::simulation::Progress) {
+        if self.tty {
+            let frac = (p.time / p.end.max(1e-300)).clamp(0.0, 1.0);
+            let eta = if frac > 0.0 { p.wall * (1.0 - frac) / frac } else { 0.0 };
+            let bar = "#".repeat((frac * 30.0) as usize);
+            eprint!("\r[{bar:<30}] t = {:.3}/{:.3} s  {} particles  ETA {:.0} s ", p.time, p.end, p.particles, eta);
+        }
+    }
+    fn log(&mut self, l: &str) {
+        if self.tty {
+            eprintln!();
+        }
+        eprintln!("warning: {l}");
+    }
+    fn checkpoint(&mut self, world: &sypka::world::World) -> Result<(), String> {
+        world.checkpoint(&self.scenario).save(&self.checkpoint)
+    }
+}
+
+fn cmd_run(path: &std::path::Path, output: Option<std::path::PathBuf>, quiet: bool, sets: &[String], resume: Option<&std::path::Path>) -> i32 {
     let mut built = match scenario::load_with(path, sets).and_then(|(s, src)| scenario::build(&s, &src, path)) {
         Ok(b) => b,
         Err(e) => return fail(&e),
@@ -135,7 +162,26 @@ fn cmd_run(path: &std::path::Path, output: Option<std::path::PathBuf>, quiet: bo
     for w in &built.warnings {
         eprintln!("warning: {w}");
     }
-    let out = output.unwrap_or_else(|| built.output.clone());
+    if let Some(ck) = resume {
+        let restored = sypka::checkpoint::Checkpoint::load(ck).and_then(|c| {
+            if c.scenario != built.name {
+                return Err(format!("{} is a checkpoint of scenario '{}', not '{}'", ck.display(), c.scenario, built.name));
+            }
+            built.world.restore(c)
+        });
+        if let Err(e) = restored {
+            eprintln!("error: {e}");
+            return 2;
+        }
+    }
+    let out = output.unwrap_or_else(|| {
+        if resume.is_some() {
+            let stem = built.output.file_stem().map_or("run".into(), |s| s.to_string_lossy().to_string());
+            built.output.with_file_name(format!("{stem}_from_{:.4}s.mcap", built.world.time))
+        } else {
+            built.output.clone()
+        }
+    });
     let mut rec = match McapRecorder::create(&out) {
         Ok(r) => r,
         Err(e) => {
@@ -164,23 +210,16 @@ fn cmd_run(path: &std::path::Path, output: Option<std::path::PathBuf>, quiet: bo
             built.report.steps
         );
     }
-    let plan = RunPlan { duration: built.duration, frame_rate: built.frame_rate, stats_rate: built.stats_rate, loads: built.loads.clone() };
+    let plan = RunPlan {
+        duration: built.duration,
+        frame_rate: built.frame_rate,
+        stats_rate: built.stats_rate,
+        loads: built.loads.clone(),
+        checkpoint_every: built.checkpoint_every,
+    };
     let tty = !quiet && std::io::stderr().is_terminal();
-    let mut progress = |p: sypka::simulation::Progress| {
-        if tty {
-            let frac = (p.time / p.end.max(1e-300)).clamp(0.0, 1.0);
-            let eta = if frac > 0.0 { p.wall * (1.0 - frac) / frac } else { 0.0 };
-            let bar = "#".repeat((frac * 30.0) as usize);
-            eprint!("\r[{bar:<30}] t = {:.3}/{:.3} s  {} particles  ETA {:.0} s ", p.time, p.end, p.particles, eta);
-        }
-    };
-    let mut log = |l: &str| {
-        if tty {
-            eprintln!();
-        }
-        eprintln!("warning: {l}");
-    };
-    let result = run(&mut built.world, &plan, &mut rec, &interrupt, &mut progress, &mut log);
+    let mut hooks = Hooks { tty, scenario: built.name.clone(), checkpoint: out.with_extension("ckpt") };
+    let result = run(&mut built.world, &plan, &mut rec, &interrupt, &mut hooks);
     if tty {
         eprintln!();
     }
@@ -212,6 +251,9 @@ fn cmd_run(path: &std::path::Path, output: Option<std::path::PathBuf>, quiet: bo
                 built.world.step,
                 out.display()
             );
+            if plan.checkpoint_every.is_some() {
+                eprintln!("checkpoint: {} (continue with --resume)", out.with_extension("ckpt").display());
+            }
             128 + sig
         }
         Err(e) => {

@@ -89,7 +89,8 @@ pub struct FlowSensor {
     pub cumulative_mass: f64,
     /// Net particles crossed since t = 0.
     pub particles: i64,
-    events: VecDeque<(f64, f64)>,
+    /// Crossings (time s, mass kg) still inside the window.
+    pub events: VecDeque<(f64, f64)>,
 }
 
 /// One `/sensors/<name>` sample. Units: `time` s, `mass_flow_rate` kg/s over `window` s,

@@ -43,7 +43,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 /// with that step's time) and at the end; statistics likewise at `stats_rate`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RunPlan {
-    /// Simulated time, s.
+    /// Simulated end time, s (the run goes on from the world's current time).
     pub duration: f64,
     /// Frames per simulated second.
     pub frame_rate: f64,
@@ -51,7 +51,23 @@ pub struct RunPlan {
     pub stats_rate: f64,
     /// Load sensors: topic and surface index.
     pub loads: Vec<(String, usize)>,
+    /// Simulated seconds between checkpoints (`None`: no checkpoints).
+    pub checkpoint_every: Option<f64>,
 }
+
+/// What the caller hears during a run; every method has a no-op default.
+pub trait RunHooks {
+    /// About twice a second of wall time.
+    fn progress(&mut self, _p: Progress) {}
+    /// A message for the user (a crowded inlet).
+    fn log(&mut self, _line: &str) {}
+    /// Time for a checkpoint (on schedule, and when interrupted).
+    fn checkpoint(&mut self, _world: &World) -> Result<(), String> {
+        Ok(())
+    }
+}
+
+impl RunHooks for () {}
 
 /// What a finished run did.
 #[derive(Clone, Debug, PartialEq)]
@@ -96,26 +112,32 @@ pub fn run(
     plan: &RunPlan,
     rec: &mut dyn Recorder,
     interrupt: &AtomicUsize,
-    progress: &mut dyn FnMut(Progress),
-    log: &mut dyn FnMut(&str),
+    hooks: &mut dyn RunHooks,
 ) -> Result<RunSummary, Error> {
     let out = |r: Result<(), crate::record::RecordError>| r.map_err(Error::Output);
-    let t_end = world.time + plan.duration;
-    let steps = ((plan.duration / world.dt) - 1e-9).ceil().max(0.0) as u64;
+    let t_end = plan.duration;
+    let total = ((plan.duration / world.dt) - 1e-9).ceil().max(0.0) as u64;
+    let resumed = world.step > 0;
+    let steps = total.saturating_sub(world.step);
     let mut frames = Schedule { rate: plan.frame_rate, next: 0 };
     let mut stats = Schedule { rate: plan.stats_rate, next: 0 };
+    let mut checkpoints = Schedule { rate: plan.checkpoint_every.map_or(0.0, |e| 1.0 / e), next: 0 };
     let start = std::time::Instant::now();
     let mut n_frames = 0u64;
     let mut particle_steps = 0u64;
     let result = (|| -> Result<(), Error> {
         out(rec.setup(&SurfaceGeometry::of(world)))?;
-        world.compute_forces();
+        world.prepare();
         frames.due(world.time);
         stats.due(world.time);
-        out(rec.frame(Frame::of(world)))?;
-        n_frames += 1;
-        out(rec.stats(&Stats::of(world)))?;
-        samples(world, plan, rec)?;
+        checkpoints.due(world.time);
+        if !resumed {
+            // A resumed run's first frame was the last frame of the run it continues.
+            out(rec.frame(Frame::of(world)))?;
+            n_frames += 1;
+            out(rec.stats(&Stats::of(world)))?;
+            samples(world, plan, rec)?;
+        }
         let mut last_report = std::time::Instant::now();
         for k in 0..steps {
             let sig = interrupt.load(Ordering::Relaxed) as i32;
@@ -134,11 +156,14 @@ pub fn run(
                 samples(world, plan, rec)?;
             }
             for line in world.log.drain(..) {
-                log(&line);
+                hooks.log(&line);
+            }
+            if plan.checkpoint_every.is_some() && checkpoints.due(world.time) && !last {
+                hooks.checkpoint(world).map_err(|e| Error::Output(crate::record::RecordError(e)))?;
             }
             if k % 64 == 0 && last_report.elapsed().as_secs_f64() > 0.5 {
                 last_report = std::time::Instant::now();
-                progress(Progress { time: world.time, end: t_end, particles: world.particles.len(), wall: start.elapsed().as_secs_f64() });
+                hooks.progress(Progress { time: world.time, end: t_end, particles: world.particles.len(), wall: start.elapsed().as_secs_f64() });
             }
         }
         let _ = t_end;
@@ -168,6 +193,9 @@ pub fn run(
         }
         Err(e) => {
             // Unstable or interrupted: save the state we stopped at, then close.
+            if matches!(e, Error::Interrupted(_)) && plan.checkpoint_every.is_some() {
+                let _ = hooks.checkpoint(world);
+            }
             let _ = rec.frame(Frame::of(world));
             let _ = rec.stats(&Stats::of(world));
             let _ = samples(world, plan, rec);

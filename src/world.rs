@@ -1,5 +1,6 @@
 //! The world and its time step, written as an ordered list of stages.
 
+use crate::checkpoint::{Checkpoint, FactoryState, ParticleState, SensorState, CHECKPOINT_VERSION};
 use crate::contact::{Body, ContactGeometry, ContactHistory, PairHistory, PairTable, SurfaceHistory};
 use crate::materials::Material;
 use crate::math::DVec3;
@@ -235,12 +236,129 @@ impl World {
         self.stats.particle_contacts + self.stats.surface_contacts
     }
 
-    /// Advances one velocity-Verlet step of `dt` (kick–drift–kick; see [`Stage`]).
-    pub fn step(&mut self) -> Result<(), Instability> {
+    /// Evaluates the forces of the current state once, before the first step (a no-op when
+    /// they are known, e.g. after a restore: re-evaluating would advance the histories).
+    pub fn prepare(&mut self) {
         if !self.forces_ready {
+            self.surfaces.update(self.time);
             self.compute_forces();
             self.forces_ready = true;
         }
+    }
+
+    /// The complete dynamic state, for a checkpoint.
+    pub fn checkpoint(&self, scenario: &str) -> Checkpoint {
+        let p = &self.particles;
+        let a = |v: &Vec<DVec3>| v.iter().map(|x| x.to_array()).collect::<Vec<_>>();
+        Checkpoint {
+            version: CHECKPOINT_VERSION,
+            scenario: scenario.into(),
+            time: self.time,
+            step: self.step,
+            dt: self.dt,
+            particles: ParticleState {
+                position: a(&p.position),
+                velocity: a(&p.velocity),
+                angular_velocity: a(&p.angular_velocity),
+                radius: p.radius.clone(),
+                mass: p.mass.clone(),
+                inertia: p.inertia.clone(),
+                material: p.material.clone(),
+                id: p.id.clone(),
+                force: a(&p.force),
+                torque: a(&p.torque),
+                next_id: p.next_id,
+            },
+            pair_keys: self.pair_history.keys.clone(),
+            pair_state: self.pair_history.state.clone(),
+            surface_history: self.surface_history.clone(),
+            surface_loads: self.surface_loads.iter().map(|l| [l.normal_force, l.tangential_force, l.impact_energy, l.shear_work]).collect(),
+            factories: self
+                .factories
+                .iter()
+                .map(|f| FactoryState {
+                    rng: f.rng.clone(),
+                    inserted: f.inserted,
+                    inserted_mass: f.inserted_mass,
+                    pending: f.pending,
+                    crowded_steps: f.crowded_steps,
+                    max_backlog: f.max_backlog,
+                })
+                .collect(),
+            sinks: self.sinks.iter().map(|s| (s.removed, s.removed_mass)).collect(),
+            domain_removed: self.domain_removed,
+            initial: self.initial,
+            sensors: self
+                .sensors
+                .iter()
+                .map(|s| SensorState { cumulative_mass: s.cumulative_mass, particles: s.particles, events: s.events.iter().copied().collect() })
+                .collect(),
+        }
+    }
+
+    /// Continues from a checkpoint of a world built from the same scenario.
+    pub fn restore(&mut self, c: Checkpoint) -> Result<(), String> {
+        if c.factories.len() != self.factories.len() || c.sinks.len() != self.sinks.len() || c.sensors.len() != self.sensors.len() {
+            return Err("the checkpoint was written by a different scenario (factories, sinks or sensors differ)".into());
+        }
+        if c.dt.to_bits() != self.dt.to_bits() {
+            return Err(format!("the checkpoint's time step {} s differs from the scenario's {} s", c.dt, self.dt));
+        }
+        let q = c.particles;
+        if q.material.iter().any(|&m| m as usize >= self.materials.len()) {
+            return Err("the checkpoint names materials the scenario does not have".into());
+        }
+        let v = |x: Vec<[f64; 3]>| x.into_iter().map(DVec3::from_array).collect::<Vec<_>>();
+        self.particles = Particles {
+            position: v(q.position),
+            velocity: v(q.velocity),
+            angular_velocity: v(q.angular_velocity),
+            radius: q.radius,
+            mass: q.mass,
+            inertia: q.inertia,
+            material: q.material,
+            id: q.id,
+            force: v(q.force),
+            torque: v(q.torque),
+            next_id: q.next_id,
+        };
+        self.time = c.time;
+        self.step = c.step;
+        self.pair_history = PairHistory { keys: c.pair_keys, state: c.pair_state };
+        self.surface_history = c.surface_history;
+        self.surface_loads = c
+            .surface_loads
+            .iter()
+            .map(|l| SurfaceLoad { normal_force: l[0], tangential_force: l[1], impact_energy: l[2], shear_work: l[3] })
+            .collect();
+        for (f, s) in self.factories.iter_mut().zip(c.factories) {
+            f.rng = s.rng;
+            f.inserted = s.inserted;
+            f.inserted_mass = s.inserted_mass;
+            f.pending = s.pending;
+            f.crowded_steps = s.crowded_steps;
+            f.max_backlog = s.max_backlog;
+        }
+        for (k, (n, m)) in self.sinks.iter_mut().zip(c.sinks) {
+            k.removed = n;
+            k.removed_mass = m;
+        }
+        self.domain_removed = c.domain_removed;
+        self.initial = c.initial;
+        for (s, st) in self.sensors.iter_mut().zip(c.sensors) {
+            s.cumulative_mass = st.cumulative_mass;
+            s.particles = st.particles;
+            s.events = st.events.into_iter().collect();
+        }
+        self.neighbours.invalidate();
+        self.surfaces.update(self.time);
+        self.forces_ready = true;
+        Ok(())
+    }
+
+    /// Advances one velocity-Verlet step of `dt` (kick–drift–kick; see [`Stage`]).
+    pub fn step(&mut self) -> Result<(), Instability> {
+        self.prepare();
         let dt = self.dt;
         self.kick(0.5 * dt);
         if !self.sensors.is_empty() {

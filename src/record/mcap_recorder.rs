@@ -31,6 +31,9 @@ const STATS_SCHEMA: &str = r#"{"type":"object","title":"sypka.Stats","properties
 "particles":{"type":"integer"},"contacts":{"type":"integer"},
 "max_overlap_ratio":{"type":"number","description":"largest overlap / smaller radius"}}}"#;
 
+/// Wall-clock seconds between forced chunk flushes.
+pub const FLUSH_SECONDS: f64 = 3.0;
+
 enum Msg {
     Geometry(Vec<SurfaceGeometry>),
     Frame(Frame),
@@ -136,6 +139,7 @@ fn write_loop(mut w: mcap::Writer<BufWriter<File>>, rx: Receiver<Msg>) -> Result
         };
         let mut seq = [0u32; 4];
         let mut json_channels: BTreeMap<String, (u16, u32)> = BTreeMap::new();
+        let mut last_flush = std::time::Instant::now();
         let mut buf = Vec::new();
         let mut put = |w: &mut mcap::Writer<BufWriter<File>>, chan: u16, k: usize, t: u64, data: &[u8]| {
             seq[k] += 1;
@@ -143,6 +147,12 @@ fn write_loop(mut w: mcap::Writer<BufWriter<File>>, rx: Receiver<Msg>) -> Result
             w.write_to_known_channel(&h, data).map_err(|e| e.to_string())
         };
         for m in rx {
+            // Crash safety: close the current chunk every few seconds of wall time, so that a
+            // kill -9 or a power cut loses at most that much (the chunks before stay readable).
+            if last_flush.elapsed().as_secs_f64() > FLUSH_SECONDS {
+                w.flush().map_err(|e| e.to_string())?;
+                last_flush = std::time::Instant::now();
+            }
             buf.clear();
             match m {
                 Msg::Geometry(g) => {

@@ -37,6 +37,8 @@ pub struct Built {
     pub warnings: Vec<String>,
     /// Load sensors: topic and surface index.
     pub loads: Vec<(String, usize)>,
+    /// Simulated seconds between checkpoints.
+    pub checkpoint_every: Option<f64>,
 }
 
 /// Reads and parses a scenario file; returns the scenario and its source text.
@@ -167,6 +169,9 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
     }
     pr.positive("output.frame_rate", s.output.frame_rate);
     pr.positive("output.stats_rate", s.output.stats_rate);
+    if let Some(c) = s.output.checkpoint_every {
+        pr.positive("output.checkpoint_every", c);
+    }
     pr.positive("max_overlap_ratio", s.max_overlap_ratio);
     if let Some(v) = s.expected_speed {
         pr.positive("expected_speed", v);
@@ -655,5 +660,6 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
         report,
         warnings,
         loads,
+        checkpoint_every: s.output.checkpoint_every,
     })
 }

@@ -483,6 +483,10 @@ pub struct OutputSpec {
     /// `/stats` samples per simulated second (default 200).
     #[serde(default = "default_stats_rate")]
     pub stats_rate: f64,
+    /// Simulated seconds between checkpoints (default: none); written next to the MCAP as
+    /// `<name>.ckpt`, and also when the run is interrupted.
+    #[serde(default)]
+    pub checkpoint_every: Option<f64>,
 }
 
 fn default_frame_rate() -> f64 {
@@ -494,6 +498,6 @@ fn default_stats_rate() -> f64 {
 
 impl Default for OutputSpec {
     fn default() -> Self {
-        OutputSpec { file: None, frame_rate: default_frame_rate(), stats_rate: default_stats_rate() }
+        OutputSpec { file: None, frame_rate: default_frame_rate(), stats_rate: default_stats_rate(), checkpoint_every: None }
     }
 }

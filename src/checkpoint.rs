@@ -1,0 +1,122 @@
+//! Checkpoints: the complete dynamic state of a world — particles, forces, contact
+//! histories, factory and random state, sensor accumulators, surface loads and the
+//! clock — so that a resumed run continues bit for bit. Surface poses follow from the
+//! clock and are not stored. Encoded with bincode (f64 bit patterns preserved).
+
+use crate::contact::{ContactHistory, SurfaceHistory};
+use crate::rng::Rng;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// The format version written into every checkpoint.
+pub const CHECKPOINT_VERSION: u32 = 1;
+
+/// Particle arrays (vectors as `[x, y, z]`; units as in [`crate::particles::Particles`]).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ParticleState {
+    /// m.
+    pub position: Vec<[f64; 3]>,
+    /// m/s.
+    pub velocity: Vec<[f64; 3]>,
+    /// rad/s.
+    pub angular_velocity: Vec<[f64; 3]>,
+    /// m.
+    pub radius: Vec<f64>,
+    /// kg.
+    pub mass: Vec<f64>,
+    /// kg·m².
+    pub inertia: Vec<f64>,
+    /// Material indices.
+    pub material: Vec<u16>,
+    /// Ids.
+    pub id: Vec<u32>,
+    /// N.
+    pub force: Vec<[f64; 3]>,
+    /// N·m.
+    pub torque: Vec<[f64; 3]>,
+    /// Next id.
+    pub next_id: u32,
+}
+
+/// A factory's changing state.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FactoryState {
+    /// Random state.
+    pub rng: Rng,
+    /// Particles inserted.
+    pub inserted: u64,
+    /// kg inserted.
+    pub inserted_mass: f64,
+    /// Drawn, unplaced radius.
+    pub pending: Option<f64>,
+    /// Crowded steps.
+    pub crowded_steps: u64,
+    /// Largest backlog, kg.
+    pub max_backlog: f64,
+}
+
+/// A flow sensor's accumulators.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SensorState {
+    /// kg.
+    pub cumulative_mass: f64,
+    /// Net particle count.
+    pub particles: i64,
+    /// (time s, mass kg) crossings inside the window.
+    pub events: Vec<(f64, f64)>,
+}
+
+/// Everything that changes during a run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Checkpoint {
+    /// Format version.
+    pub version: u32,
+    /// Scenario name (a resume must use the same scenario).
+    pub scenario: String,
+    /// Simulated time, s.
+    pub time: f64,
+    /// Steps taken.
+    pub step: u64,
+    /// Time step, s.
+    pub dt: f64,
+    /// Particles.
+    pub particles: ParticleState,
+    /// Particle–particle histories: id pairs and states.
+    pub pair_keys: Vec<(u32, u32)>,
+    /// States aligned with `pair_keys`.
+    pub pair_state: Vec<ContactHistory>,
+    /// Surface-contact histories per particle.
+    pub surface_history: Vec<Vec<SurfaceHistory>>,
+    /// Accumulated surface loads: (normal N, tangential N, impact J, shear J).
+    pub surface_loads: Vec<[f64; 4]>,
+    /// Factories in scenario order.
+    pub factories: Vec<FactoryState>,
+    /// Sinks: (removed count, removed kg).
+    pub sinks: Vec<(u64, f64)>,
+    /// Domain removals: (count, kg).
+    pub domain_removed: (u64, f64),
+    /// Placed at t = 0: (kg, count).
+    pub initial: (f64, u64),
+    /// Flow sensors in scenario order.
+    pub sensors: Vec<SensorState>,
+}
+
+impl Checkpoint {
+    /// Writes the checkpoint atomically (a temporary file renamed over `path`).
+    pub fn save(&self, path: &Path) -> Result<(), String> {
+        let bytes = bincode::serialize(self).map_err(|e| e.to_string())?;
+        let tmp = path.with_extension("ckpt.tmp");
+        std::fs::write(&tmp, bytes).map_err(|e| format!("cannot write {}: {e}", tmp.display()))?;
+        std::fs::rename(&tmp, path).map_err(|e| format!("cannot write {}: {e}", path.display()))
+    }
+
+    /// Reads a checkpoint.
+    pub fn load(path: &Path) -> Result<Self, String> {
+        let bytes = std::fs::read(path).map_err(|e| format!("cannot read checkpoint {}: {e}", path.display()))?;
+        let c: Checkpoint = bincode::deserialize(&bytes).map_err(|e| format!("{} is not a Sypka checkpoint: {e}", path.display()))?;
+        if c.version != CHECKPOINT_VERSION {
+            return Err(format!("{}: checkpoint version {} (this Sypka reads {CHECKPOINT_VERSION})", path.display(), c.version));
+        }
+        Ok(c)
+    }
+}

@@ -1,0 +1,118 @@
+//! Checkpoint and resume, and crash-safe output.
+//!
+//! - A run resumed from a checkpoint ends in exactly the state (bit for bit) of the
+//!   uninterrupted run — particles from a factory, belt and mesh contacts, a sink, sensors —
+//!   and its MCAP continues the series without repeating a frame.
+//! - `kill -9` during a run leaves a file whose complete chunks are recoverable:
+//!   `sypka inspect` says it is truncated and `--repair` writes a complete copy.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn sypka() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_sypka"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join("checkpoint");
+    std::fs::create_dir_all(&d).unwrap();
+    d.join(name)
+}
+
+const SCENARIO: &str = r#"Scenario(version: 1, name: "ck", duration: 0.3, time_step: Fixed(2e-5),
+    materials: { "glass": (density: 2500.0, youngs_modulus: 1.0e7, poisson_ratio: 0.3),
+                 "steel": (density: 7800.0, youngs_modulus: 2.0e11, poisson_ratio: 0.3) },
+    interactions: [ (materials: ("glass", "glass"), restitution: 0.5, friction: 0.5, rolling_friction: 0.05),
+                    (materials: ("glass", "steel"), restitution: 0.5, friction: 0.5) ],
+    surfaces: [ (name: "belt", material: "steel", shape: Plane(point: (0.0, 0.0, 0.0), normal: (0.0, 0.0, 1.0)),
+                 motion: Belt(velocity: (0.5, 0.0, 0.0))),
+                (name: "plate", material: "steel", shape: Mesh(file: "PLATE"), pose: (translation: (0.0, 0.0, 0.02), rotation: (20.0, 0.0, 0.0))) ],
+    factories: [ (material: "glass", region: Box(center: (0.0, 0.0, 0.06), half_extents: (0.02, 0.02, 0.01)),
+                  rate: Count(2000.0), radius: Uniform(min: 0.002, max: 0.003), velocity_spread: 0.2, seed: 9) ],
+    sinks: [ (name: "edge", min: (0.05, -1.0, -1.0), max: (1.0, 1.0, 1.0)) ],
+    sensors: [ (name: "line", shape: Plane(point: (0.03, 0.0, 0.0), normal: (1.0, 0.0, 0.0))),
+               (name: "plate", shape: Load(surface: "plate")) ],
+    output: (frame_rate: 50.0, stats_rate: 100.0, checkpoint_every: CKPT))"#;
+
+fn scenario(name: &str, ckpt: &str) -> PathBuf {
+    let plate = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/plate.stl");
+    let p = tmp(name);
+    std::fs::write(&p, SCENARIO.replace("PLATE", plate.to_str().unwrap()).replace("CKPT", ckpt)).unwrap();
+    p
+}
+
+fn run(args: &[&str]) -> std::process::Output {
+    let o = sypka().args(args).output().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    o
+}
+
+/// (time, data) of every /particles/state message, and the last JSON of each topic.
+fn states(path: &Path) -> (Vec<(u64, Vec<u8>)>, std::collections::BTreeMap<String, String>) {
+    let bytes = std::fs::read(path).unwrap();
+    let mut v = Vec::new();
+    let mut last = std::collections::BTreeMap::new();
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        if m.channel.topic == "/particles/state" {
+            v.push((m.log_time, m.data.to_vec()));
+        } else if m.channel.message_encoding == "json" {
+            last.insert(m.channel.topic.clone(), String::from_utf8(m.data.to_vec()).unwrap());
+        }
+    }
+    (v, last)
+}
+
+#[test]
+fn resume_is_bit_identical_and_continues_the_series() {
+    let full = scenario("full.ron", "None");
+    let a = tmp("full.mcap");
+    run(&["run", full.to_str().unwrap(), "-o", a.to_str().unwrap(), "-q", "--threads", "2"]);
+    let cut = scenario("cut.ron", "Some(0.13)");
+    let b = tmp("cut.mcap");
+    run(&["run", cut.to_str().unwrap(), "-o", b.to_str().unwrap(), "-q", "--set", "duration=0.2", "--threads", "1"]);
+    let ck = b.with_extension("ckpt");
+    assert!(ck.is_file());
+    let c = tmp("resumed.mcap");
+    run(&["run", cut.to_str().unwrap(), "-o", c.to_str().unwrap(), "-q", "--resume", ck.to_str().unwrap(), "--threads", "2"]);
+    let (sa, la) = states(&a);
+    let (sc, lc) = states(&c);
+    assert!(!sc.is_empty());
+    assert_eq!(sa.last().unwrap().0, sc.last().unwrap().0, "same end time");
+    assert!(sa.last().unwrap().1.len() > 84 * 50, "particles must have been inserted");
+    assert_eq!(sa.last().unwrap().1, sc.last().unwrap().1, "final particle state must be bit-identical");
+    for topic in ["/sensors/line", "/surfaces/plate/load", "/stats"] {
+        assert_eq!(la[topic], lc[topic], "{topic}");
+    }
+    // The resumed file starts after the checkpoint time (0.13 s): no repeated frame, and
+    // every later frame of the full run is there with the same stamp.
+    let t_ck = 130_000_000u64;
+    assert!(sc.first().unwrap().0 > t_ck);
+    let later: Vec<u64> = sa.iter().map(|x| x.0).filter(|&t| t > t_ck).collect();
+    assert_eq!(later, sc.iter().map(|x| x.0).collect::<Vec<_>>());
+}
+
+#[cfg(unix)]
+#[test]
+fn kill_9_leaves_recoverable_chunks() {
+    let s = scenario("long.ron", "None");
+    let out = tmp("killed.mcap");
+    let mut child = sypka()
+        .args(["run", s.to_str().unwrap(), "-o", out.to_str().unwrap(), "-q", "--set", "duration=1000.0", "--set", "output.frame_rate=500.0"])
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(4500));
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    let o = sypka().args(["inspect", out.to_str().unwrap()]).output().unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{text}{}", String::from_utf8_lossy(&o.stderr));
+    assert!(text.contains("truncated"), "{text}");
+    let fixed = tmp("repaired.mcap");
+    let o = sypka().args(["inspect", out.to_str().unwrap(), "--repair", fixed.to_str().unwrap()]).output().unwrap();
+    assert_eq!(o.status.code(), Some(0));
+    let bytes = std::fs::read(&fixed).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().expect("the repaired copy has a summary");
+    let n = summary.stats.unwrap().message_count;
+    assert!(n > 10, "recovered only {n} messages");
+}
