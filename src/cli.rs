@@ -32,6 +32,9 @@ pub enum Command {
         /// Worker threads (default: all cores; results are identical for any count).
         #[arg(long)]
         threads: Option<usize>,
+        /// Run even when the estimated memory exceeds what is available.
+        #[arg(long)]
+        force: bool,
         /// Continue from a checkpoint of this scenario (written with `output.checkpoint_every`
         /// or on interrupt); writes a new MCAP (default `<name>_from_<t>s.mcap`).
         #[arg(long, value_name = "CHECKPOINT")]
@@ -44,6 +47,9 @@ pub enum Command {
         /// Override a scenario field (as for `run`).
         #[arg(long = "set", value_name = "PATH=VALUE")]
         sets: Vec<String>,
+        /// Do not refuse a scenario whose estimated memory exceeds what is available.
+        #[arg(long)]
+        force: bool,
     },
     /// Print what a run's MCAP holds: topics, frames, time span, final stats, sensor totals.
     Inspect {

@@ -19,10 +19,10 @@ use cli::{Cli, Command};
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let code = match cli.command {
-        Command::Run { scenario, output, quiet, sets, threads, resume } => {
-            with_threads(threads.unwrap_or_else(default_threads), || cmd_run(&scenario, output, quiet, &sets, resume.as_deref()))
+        Command::Run { scenario, output, quiet, sets, threads, resume, force } => {
+            with_threads(threads.unwrap_or_else(default_threads), || cmd_run(&scenario, output, quiet, &sets, resume.as_deref(), force))
         }
-        Command::Check { scenario, sets } => cmd_check(&scenario, &sets),
+        Command::Check { scenario, sets, force } => cmd_check(&scenario, &sets, force),
         Command::Inspect { file, csv, repair } => cmd_inspect(&file, csv.as_deref(), repair.as_deref()),
         Command::Bench { particles, steps, threads } => with_threads(threads, || {
             let mut w = sypka::bench::settled_bed(particles, &mut |l| eprintln!("{l}"));
@@ -103,7 +103,7 @@ fn cmd_inspect(file: &std::path::Path, csv: Option<&std::path::Path>, repair: Op
     0
 }
 
-fn cmd_check(path: &std::path::Path, sets: &[String]) -> i32 {
+fn cmd_check(path: &std::path::Path, sets: &[String], force: bool) -> i32 {
     let built = match scenario::load_with(path, sets).and_then(|(s, src)| scenario::build(&s, &src, path)) {
         Ok(b) => b,
         Err(e) => return fail(&e),
@@ -120,8 +120,16 @@ fn cmd_check(path: &std::path::Path, sets: &[String]) -> i32 {
             c.materials.0, c.materials.1, c.contact_time, c.steps_per_contact
         );
     }
+    println!("estimated peak: {:.0} particles, {:.1} MB", built.peak_particles, built.memory_bytes / 1e6);
     for w in &built.warnings {
         println!("warning: {w}");
+    }
+    if let Err(e) = built.check_resources() {
+        if !force {
+            eprintln!("error: {e}");
+            return 2;
+        }
+        println!("warning: {e}");
     }
     println!("ok");
     0
@@ -154,13 +162,27 @@ impl sypka::simulation::RunHooks for Hooks {
     }
 }
 
-fn cmd_run(path: &std::path::Path, output: Option<std::path::PathBuf>, quiet: bool, sets: &[String], resume: Option<&std::path::Path>) -> i32 {
+fn cmd_run(
+    path: &std::path::Path,
+    output: Option<std::path::PathBuf>,
+    quiet: bool,
+    sets: &[String],
+    resume: Option<&std::path::Path>,
+    force: bool,
+) -> i32 {
     let mut built = match scenario::load_with(path, sets).and_then(|(s, src)| scenario::build(&s, &src, path)) {
         Ok(b) => b,
         Err(e) => return fail(&e),
     };
     for w in &built.warnings {
         eprintln!("warning: {w}");
+    }
+    if let Err(e) = built.check_resources() {
+        if !force {
+            eprintln!("error: {e}");
+            return 2;
+        }
+        eprintln!("warning: {e}");
     }
     if let Some(ck) = resume {
         let restored = sypka::checkpoint::Checkpoint::load(ck).and_then(|c| {

@@ -96,6 +96,8 @@ pub struct World {
     pub surfaces: SurfaceSet,
     /// Overlap over the smaller radius above which the run stops, −.
     pub max_overlap_ratio: f64,
+    /// Rayleigh step of the smallest radius, s (for instability advice; ∞ if unknown).
+    pub rayleigh_step: f64,
     /// Statistics of the last force evaluation.
     pub stats: ContactStats,
     /// Loads on each working surface.
@@ -201,6 +203,7 @@ impl World {
             particles: Particles::default(),
             surfaces: SurfaceSet::default(),
             max_overlap_ratio: 0.25,
+            rayleigh_step: f64::INFINITY,
             stats: ContactStats::default(),
             surface_loads: Vec::new(),
             factories: Vec::new(),
@@ -468,6 +471,20 @@ impl World {
             .for_each(|(w, t, i)| *w += *t * (h / i));
     }
 
+    /// The time-step advice of an instability message.
+    fn remedy(&self) -> String {
+        if self.rayleigh_step.is_finite() && self.rayleigh_step > 0.0 {
+            let suggested = 0.2 * self.rayleigh_step;
+            if self.dt > suggested {
+                return format!(
+                    "; the Rayleigh step is {:.3e} s: use time_step: Auto(fraction: 0.2) (= {:.3e} s) or Fixed({:.1e})",
+                    self.rayleigh_step, suggested, suggested
+                );
+            }
+        }
+        "; or use a smaller time step".into()
+    }
+
     fn guards(&self) -> Result<(), Instability> {
         let p = &self.particles;
         let bad = (0..p.len())
@@ -479,9 +496,12 @@ impl World {
                 return Err(Instability {
                     particle: p.id[i],
                     time: self.time,
-                    message: "position or velocity is no longer finite (NaN or infinite); the time step is likely too \
-                              large for the stiffest contact: use time_step: Auto(fraction: 0.2) or a smaller Fixed step"
-                        .into(),
+                    message: format!(
+                        "position or velocity is no longer finite (NaN or infinite); the time step {:.3e} s is likely too \
+                         large for the stiffest contact{}",
+                        self.dt,
+                        self.remedy()
+                    ),
                 });
             }
         }
@@ -492,8 +512,11 @@ impl World {
                 time: self.time,
                 message: format!(
                     "overlap reached {:.3} of its radius (limit max_overlap_ratio = {}); the contact is too soft for the \
-                     impact speed or the time step too large: raise youngs_modulus, lower the speed, or use a smaller time step",
-                    self.stats.max_overlap_ratio, self.max_overlap_ratio
+                     impact speed or the time step {:.3e} s too large: raise youngs_modulus or lower the speed{}",
+                    self.stats.max_overlap_ratio,
+                    self.max_overlap_ratio,
+                    self.dt,
+                    self.remedy()
                 ),
             });
         }

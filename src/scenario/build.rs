@@ -39,6 +39,40 @@ pub struct Built {
     pub loads: Vec<(String, usize)>,
     /// Simulated seconds between checkpoints.
     pub checkpoint_every: Option<f64>,
+    /// Estimated peak particle count (placed + what the factories insert over the run).
+    pub peak_particles: f64,
+    /// Estimated peak memory, bytes.
+    pub memory_bytes: f64,
+}
+
+/// Memory per particle assumed by the estimate, bytes: the store (~200 B), neighbour list
+/// and histories (~600 B at a coordination of 6), output frames in flight (~300 B), with a
+/// margin; the measured figure is ~1–2 KB (see the README's Performance section).
+pub const BYTES_PER_PARTICLE: f64 = 2048.0;
+
+/// Memory the system can still give, bytes (`MemAvailable` of `/proc/meminfo`), if known.
+pub fn available_memory() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let l = s.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    Some(l.split_whitespace().nth(1)?.parse::<f64>().ok()? * 1024.0)
+}
+
+impl Built {
+    /// Refuses a run whose estimated memory will not fit (more than 80 % of what is
+    /// available), with a sentence naming the numbers.
+    pub fn check_resources(&self) -> Result<(), String> {
+        let Some(avail) = available_memory() else { return Ok(()) };
+        if self.memory_bytes > 0.8 * avail || !self.peak_particles.is_finite() {
+            return Err(format!(
+                "this run needs about {:.1} GB ({:.3e} particles at peak); the machine has {:.1} GB available: \
+                 lower the factory rates or the duration, or pass --force to run anyway",
+                self.memory_bytes / 1e9,
+                self.peak_particles,
+                avail / 1e9
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// Reads and parses a scenario file; returns the scenario and its source text.
@@ -637,8 +671,29 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
     let dt = if report.dt.is_finite() { report.dt } else { s.duration };
     warnings.extend(report.warnings());
 
+    let mut peak = s.particles.len() as f64;
+    for f in &factories {
+        let span = (f.stop.min(s.duration) - f.start).max(0.0);
+        let r = 0.5 * (f.radius.min() + f.radius.max());
+        let m = f.density * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
+        let by_rate = match f.rate {
+            Rate::Mass(q) => q * span / m,
+            Rate::Count(c) => c * span,
+        };
+        peak += by_rate.min(f.total_mass / m);
+    }
+    let triangles: usize = surfaces
+        .iter()
+        .map(|x| match &x.2 {
+            SurfaceShape::Mesh(m) => m.as_trimesh().map_or(0, |t| t.num_triangles()),
+            _ => 0,
+        })
+        .sum();
+    let memory = peak * BYTES_PER_PARTICLE + triangles as f64 * 250.0 + 64e6;
+
     let mut world = World::new(materials, pairs, dt, g);
     world.max_overlap_ratio = s.max_overlap_ratio;
+    world.rayleigh_step = report.rayleigh;
     for (name, m, shape, pose, motion, active) in surfaces {
         world.surfaces.add_moving(&name, m as u16, shape, pose, motion, active);
     }
@@ -661,5 +716,7 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
         warnings,
         loads,
         checkpoint_every: s.output.checkpoint_every,
+        peak_particles: peak,
+        memory_bytes: memory,
     })
 }
