@@ -89,6 +89,8 @@ pub struct Checkpoint {
     pub surface_history: Vec<Vec<SurfaceHistory>>,
     /// Accumulated surface loads: (normal N, tangential N, impact J, shear J).
     pub surface_loads: Vec<[f64; 4]>,
+    /// Per-triangle (shear work, impact energy), J, of mesh surfaces.
+    pub surface_wear: Vec<Vec<[f64; 2]>>,
     /// Factories in scenario order.
     pub factories: Vec<FactoryState>,
     /// Sinks: (removed count, removed kg).

@@ -204,7 +204,7 @@ fn cmd_run(
             built.output.clone()
         }
     });
-    let mut rec = match McapRecorder::create(&out) {
+    let mut rec = match McapRecorder::create_with(&out, built.style.clone()) {
         Ok(r) => r,
         Err(e) => {
             eprintln!("error: {e}");
@@ -213,7 +213,8 @@ fn cmd_run(
     };
     let layout_path = out.with_extension("layout.json");
     let (center, extent) = sypka::record::scene_bounds(&built.world);
-    if let Err(e) = std::fs::write(&layout_path, sypka::record::layout_json(center, extent)) {
+    let sensors: Vec<String> = built.world.sensors.iter().map(|s| s.name.clone()).collect();
+    if let Err(e) = std::fs::write(&layout_path, sypka::record::layout_json(center, extent, &sensors)) {
         eprintln!("warning: cannot write the Foxglove layout {}: {e}", layout_path.display());
     }
     let interrupt = Arc::new(AtomicUsize::new(0));

@@ -3,7 +3,7 @@
 
 use crate::analysis::Stats;
 use crate::error::Error;
-use crate::record::{Frame, Recorder, SurfaceGeometry};
+use crate::record::{Frame, Recorder, SurfaceGeometry, SurfacePose};
 use crate::world::{MassBalance, World};
 
 /// JSON schema of `/sensors/<name>`.
@@ -126,7 +126,7 @@ pub fn run(
     let mut n_frames = 0u64;
     let mut particle_steps = 0u64;
     let result = (|| -> Result<(), Error> {
-        out(rec.setup(&SurfaceGeometry::of(world)))?;
+        out(rec.setup(&SurfaceGeometry::of(world), &SurfacePose::all(world)))?;
         world.prepare();
         frames.due(world.time);
         stats.due(world.time);

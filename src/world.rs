@@ -102,6 +102,9 @@ pub struct World {
     pub stats: ContactStats,
     /// Loads on each working surface.
     pub surface_loads: Vec<SurfaceLoad>,
+    /// Per mesh triangle of each surface: accumulated shear work and impact energy, J
+    /// (empty for analytic surfaces) — the wear picture.
+    pub surface_wear: Vec<Vec<[f64; 2]>>,
     /// Particle factories.
     pub factories: Vec<Factory>,
     /// Removal regions.
@@ -206,6 +209,7 @@ impl World {
             rayleigh_step: f64::INFINITY,
             stats: ContactStats::default(),
             surface_loads: Vec::new(),
+            surface_wear: Vec::new(),
             factories: Vec::new(),
             sinks: Vec::new(),
             domain: None,
@@ -276,6 +280,7 @@ impl World {
             pair_state: self.pair_history.state.clone(),
             surface_history: self.surface_history.clone(),
             surface_loads: self.surface_loads.iter().map(|l| [l.normal_force, l.tangential_force, l.impact_energy, l.shear_work]).collect(),
+            surface_wear: self.surface_wear.clone(),
             factories: self
                 .factories
                 .iter()
@@ -334,6 +339,7 @@ impl World {
             .iter()
             .map(|l| SurfaceLoad { normal_force: l[0], tangential_force: l[1], impact_energy: l[2], shear_work: l[3] })
             .collect();
+        self.surface_wear = c.surface_wear;
         for (f, s) in self.factories.iter_mut().zip(c.factories) {
             f.rng = s.rng;
             f.inserted = s.inserted;
@@ -721,6 +727,17 @@ impl World {
         }
         let ns = self.surfaces.len();
         self.surface_loads.resize(ns, SurfaceLoad::default());
+        if self.surface_wear.len() != ns {
+            self.surface_wear = self
+                .surfaces
+                .surfaces
+                .iter()
+                .map(|s| match &s.shape {
+                    crate::surfaces::SurfaceShape::Mesh(m) => vec![[0.0; 2]; m.as_trimesh().map_or(0, |t| t.num_triangles())],
+                    _ => Vec::new(),
+                })
+                .collect();
+        }
         let mut history = std::mem::take(&mut self.surface_history);
         let this = &*self;
         let chunks: Vec<SurfaceChunk> = history
@@ -752,6 +769,12 @@ impl World {
                 l.tangential_force += x.tangential_force;
                 l.impact_energy += x.impact_energy;
                 l.shear_work += x.shear_work;
+            }
+            for (sf, tri, shear, impact) in ch.wear {
+                if let Some(w) = self.surface_wear[sf as usize].get_mut(tri as usize) {
+                    w[0] += shear;
+                    w[1] += impact;
+                }
             }
             self.stats.surface_contacts += ch.count;
             if ch.worst.0 > self.stats.max_overlap_ratio {
@@ -820,9 +843,12 @@ impl World {
                 let load = &mut out.loads[s];
                 load.normal_force += f.normal;
                 load.tangential_force += f.tangential;
-                load.shear_work += (f.force - g.n * g.n.dot(f.force)).dot(g.v_t).abs() * dt;
-                if is_new && g.v_n < 0.0 {
-                    load.impact_energy += 0.5 * self.particles.mass[i] * g.v_n * g.v_n;
+                let shear = (f.force - g.n * g.n.dot(f.force)).dot(g.v_t).abs() * dt;
+                let impact = if is_new && g.v_n < 0.0 { 0.5 * self.particles.mass[i] * g.v_n * g.v_n } else { 0.0 };
+                load.shear_work += shear;
+                load.impact_energy += impact;
+                if matches!(surf.shape, crate::surfaces::SurfaceShape::Mesh(_)) {
+                    out.wear.push((s as u16, k.feature, shear, impact));
                 }
                 let ratio = k.delta / r;
                 if ratio > out.worst.0 {
@@ -844,6 +870,7 @@ const SURFACE_CHUNK: usize = 256;
 #[derive(Default)]
 struct SurfaceChunk {
     loads: Vec<SurfaceLoad>,
+    wear: Vec<(u16, u32, f64, f64)>,
     forces: Vec<(DVec3, DVec3)>,
     count: usize,
     worst: (f64, usize),

@@ -209,3 +209,25 @@ fn a_gate_that_opens_lets_particles_fall() {
     let expected = 0.5 * 9.81 * (0.25f64 - 0.05).powi(2);
     assert!(rel(fallen, expected) < 0.01, "{fallen} vs {expected}");
 }
+
+/// The load map: a sphere sliding across a mesh leaves shear work only on the triangles it
+/// crossed, and the per-triangle sums add up to the surface's total (1e-12).
+#[test]
+fn load_map_accumulates_per_triangle() {
+    let mut w = world(vec![glass(), glass()], 0.5, 0.3, ContactLaw::default(), 2e-6, DVec3::new(0.0, 0.0, -9.81));
+    let (shape, _) = incline_mesh(0.0);
+    w.surfaces.add("liner", 1, shape, Pose::IDENTITY);
+    let r = 0.005;
+    w.add_particle(0, r, DVec3::new(-0.4, -0.3, r), DVec3::new(2.0, 0.0, 0.0), DVec3::ZERO);
+    for _ in 0..100_000 {
+        w.step().unwrap();
+    }
+    let wear = &w.surface_wear[0];
+    let total: f64 = wear.iter().map(|x| x[0]).sum();
+    let load = w.surface_loads[0].shear_work;
+    let touched = wear.iter().filter(|x| x[0] > 0.0).count();
+    println!("shear work {load:.4e} J over {touched} of {} triangles", wear.len());
+    assert!(load > 0.0 && rel(total, load) < 1e-12);
+    // The path runs along y = −0.3 across x: only the bottom row of quads (y < −0.25) is touched.
+    assert!(touched >= 4 && touched <= 8, "{touched}");
+}

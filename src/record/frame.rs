@@ -19,12 +19,41 @@ pub struct Frame {
     pub radius: Vec<f64>,
     /// Stable ids.
     pub id: Vec<u32>,
+    /// Material indices.
+    pub material: Vec<u16>,
+    /// Poses of the surfaces that move or appear and disappear.
+    pub surfaces: Vec<SurfacePose>,
+    /// Per mesh surface: its index and per-triangle (shear work, impact energy), J.
+    pub wear: Vec<(usize, Vec<[f64; 2]>)>,
+}
+
+/// Where a moving (or time-windowed) surface is: its index, world pose and presence.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SurfacePose {
+    /// Surface index.
+    pub index: usize,
+    /// Translation, m.
+    pub translation: DVec3,
+    /// Orientation (x, y, z, w).
+    pub rotation: [f64; 4],
+    /// Whether it exists now.
+    pub present: bool,
 }
 
 impl Frame {
-    /// Copies the world's particles.
+    /// Copies the world's particles, moving-surface poses and wear accumulators.
     pub fn of(world: &World) -> Self {
+        use crate::surfaces::Motion;
         let p = &world.particles;
+        let surfaces = world
+            .surfaces
+            .surfaces
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| !matches!(s.motion, Motion::Fixed) || s.active != crate::surfaces::Active::default())
+            .map(|(index, s)| SurfacePose { index, translation: s.pose.translation, rotation: s.pose.rotation.to_array(), present: s.present })
+            .collect();
+        let wear = world.surface_wear.iter().enumerate().filter(|(_, w)| !w.is_empty()).map(|(i, w)| (i, w.clone())).collect();
         Frame {
             time: world.time,
             position: p.position.clone(),
@@ -32,11 +61,36 @@ impl Frame {
             angular_velocity: p.angular_velocity.clone(),
             radius: p.radius.clone(),
             id: p.id.clone(),
+            material: p.material.clone(),
+            surfaces,
+            wear,
         }
     }
 }
 
-/// A working surface as drawn: name and world-frame geometry (m).
+/// How a run is drawn: the particle colouring and its scale, the material names for the
+/// legend, and per surface the wear law (coefficient k, hardness H in Pa) if given.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Style {
+    /// What colours the particles.
+    pub color_by: super::ColorBy,
+    /// Speed at the red end of the ramp, m/s.
+    pub speed_scale: f64,
+    /// Smallest and largest radius, m.
+    pub size_range: (f64, f64),
+    /// Material names by index.
+    pub materials: Vec<String>,
+    /// Per surface: Archard wear (k, H in Pa), if its material has one.
+    pub wear_law: Vec<Option<(f64, f64)>>,
+}
+
+impl Default for Style {
+    fn default() -> Self {
+        Style { color_by: super::ColorBy::Speed, speed_scale: 1.0, size_range: (0.0, 1.0), materials: Vec::new(), wear_law: Vec::new() }
+    }
+}
+
+/// A working surface as drawn: name and world-frame geometry at t = 0 (m).
 #[derive(Clone, Debug, PartialEq)]
 pub enum SurfaceGeometry {
     /// An infinite plane through `point` with unit `normal` (drawn as a large thin box).
@@ -54,6 +108,8 @@ pub enum SurfaceGeometry {
     Box {
         /// Name.
         name: String,
+        /// Belt velocity, m/s, when the box is a conveyor belt (drawn with moving stripes).
+        belt: Option<DVec3>,
         /// Centre, m.
         center: DVec3,
         /// Orientation (x, y, z, w).
@@ -87,6 +143,19 @@ pub enum SurfaceGeometry {
     },
 }
 
+impl SurfacePose {
+    /// The current pose of every surface of `world`.
+    pub fn all(world: &World) -> Vec<SurfacePose> {
+        world
+            .surfaces
+            .surfaces
+            .iter()
+            .enumerate()
+            .map(|(index, s)| SurfacePose { index, translation: s.pose.translation, rotation: s.pose.rotation.to_array(), present: s.present })
+            .collect()
+    }
+}
+
 impl SurfaceGeometry {
     /// Builds the drawable geometry of every surface in `world`.
     pub fn of(world: &World) -> Vec<SurfaceGeometry> {
@@ -108,6 +177,10 @@ impl SurfaceGeometry {
                     },
                     SurfaceShape::Box { half_extents } => SurfaceGeometry::Box {
                         name,
+                        belt: match s.motion {
+                            crate::surfaces::Motion::Belt { velocity } => Some(velocity),
+                            _ => None,
+                        },
                         center: pose.translation,
                         rotation: pose.rotation.to_array(),
                         size: *half_extents * 2.0,

@@ -27,14 +27,26 @@ pub fn scene_bounds(world: &World) -> (DVec3, f64) {
 }
 
 /// Layout JSON (Studio's `LayoutData`) for a scene centred at `center` with half-size
-/// `extent` (m), plotting kinetic energy and contact count.
+/// `extent` (m): the 3D panel with surfaces, particles and the wear map, a plot of the
+/// energies, and one of contacts — or, when the run has flow sensors (`/sensors/<name>`),
+/// of their mass-flow rates.
 ///
 /// # Example
 /// ```
-/// let l = sypka::record::layout_json(sypka::math::DVec3::ZERO, 0.1);
-/// assert!(l.contains("\"/particles\""));
+/// let l = sypka::record::layout_json(sypka::math::DVec3::ZERO, 0.1, &["exit".to_string()]);
+/// assert!(l.contains("\"/particles\"") && l.contains("/sensors/exit.mass_flow_rate"));
 /// ```
-pub fn layout_json(center: DVec3, extent: f64) -> String {
+pub fn layout_json(center: DVec3, extent: f64, sensors: &[String]) -> String {
+    let flow: Vec<serde_json::Value> = sensors
+        .iter()
+        .map(|s| json!({ "value": format!("/sensors/{s}.mass_flow_rate"), "enabled": true, "timestampMethod": "receiveTime" }))
+        .collect();
+    let second_plot = if flow.is_empty() {
+        json!({ "paths": [ { "value": "/stats.contacts", "enabled": true, "timestampMethod": "receiveTime" } ],
+                "showLegend": true, "isSynced": true, "xAxisVal": "timestamp", "showXAxisLabels": true, "showYAxisLabels": true })
+    } else {
+        json!({ "paths": flow, "showLegend": true, "isSynced": true, "xAxisVal": "timestamp", "showXAxisLabels": true, "showYAxisLabels": true })
+    };
     let grid = (extent * 4.0 * 10.0).round().max(1.0) / 10.0;
     let v = json!({
         "configById": {
@@ -50,7 +62,8 @@ pub fn layout_json(center: DVec3, extent: f64) -> String {
                 "topics": {
                     "/geometry": { "visible": true },
                     "/particles": { "visible": true },
-                    "/particles/state": { "visible": false }
+                    "/particles/state": { "visible": false },
+                    "/surfaces/wear": { "visible": true }
                 },
                 "layers": {
                     "grid": {
@@ -67,10 +80,7 @@ pub fn layout_json(center: DVec3, extent: f64) -> String {
                 ],
                 "showLegend": true, "isSynced": true, "xAxisVal": "timestamp", "showXAxisLabels": true, "showYAxisLabels": true
             },
-            "Plot!contacts": {
-                "paths": [ { "value": "/stats.contacts", "enabled": true, "timestampMethod": "receiveTime" } ],
-                "showLegend": true, "isSynced": true, "xAxisVal": "timestamp", "showXAxisLabels": true, "showYAxisLabels": true
-            }
+            "Plot!contacts": second_plot
         },
         "globalVariables": {},
         "userNodes": {},

@@ -4,17 +4,19 @@
 //!
 //! | topic | schema | content |
 //! |---|---|---|
-//! | `/geometry` | foxglove.SceneUpdate | the surfaces, once at t = 0 |
-//! | `/particles` | foxglove.SceneUpdate | one entity, one sphere per particle (diameter), coloured by speed |
+//! | `/geometry` | foxglove.SceneUpdate | the surfaces at t = 0, then moving surfaces (and belt stripes) at every frame |
+//! | `/surfaces/wear` | foxglove.SceneUpdate | meshes coloured per triangle by wear depth or shear work |
+//! | `/particles` | foxglove.SceneUpdate | one entity, one sphere per particle (diameter), coloured by `output.color_by`, plus a legend |
 //! | `/particles/state` | foxglove.PointCloud | float64 x y z vx vy vz wx wy wz radius, uint32 id |
 //! | `/stats` | JSON (jsonschema) | time, kinetic_energy, rotational_energy, particles, contacts, max_overlap_ratio |
 
-use super::{Frame, RecordError, Recorder, SurfaceGeometry};
+use super::{category, id_color, ramp, ColorBy, Frame, RecordError, Recorder, Style, SurfaceGeometry, SurfacePose};
 use crate::analysis::Stats;
 use crate::math::{DQuat, DVec3};
 use foxglove::messages::{
     packed_element_field::NumericType, Color, CubePrimitive, CylinderPrimitive, PackedElementField, Point3, PointCloud,
-    Pose, Quaternion, SceneEntity, SceneUpdate, SpherePrimitive, Timestamp, TriangleListPrimitive, Vector3,
+    Pose, Quaternion, SceneEntity, SceneEntityDeletion, SceneUpdate, SpherePrimitive, TextPrimitive, Timestamp,
+    TriangleListPrimitive, Vector3,
 };
 use foxglove::Encode;
 use std::collections::BTreeMap;
@@ -35,7 +37,7 @@ const STATS_SCHEMA: &str = r#"{"type":"object","title":"sypka.Stats","properties
 pub const FLUSH_SECONDS: f64 = 3.0;
 
 enum Msg {
-    Geometry(Vec<SurfaceGeometry>),
+    Geometry(Vec<SurfaceGeometry>, Vec<SurfacePose>),
     Frame(Frame),
     Stats(Stats),
     Json { topic: String, schema: &'static str, json_schema: &'static str, time: f64, data: Vec<u8> },
@@ -52,6 +54,11 @@ impl McapRecorder {
     /// Creates (or replaces) the file at `path` and starts the writer thread. Fails when
     /// the file cannot be created (a missing or unwritable folder).
     pub fn create(path: &Path) -> Result<Self, RecordError> {
+        Self::create_with(path, Style::default())
+    }
+
+    /// As [`McapRecorder::create`], drawing with `style`.
+    pub fn create_with(path: &Path, style: Style) -> Result<Self, RecordError> {
         let file = File::create(path).map_err(|e| RecordError(format!("cannot create {}: {e}", path.display())))?;
         let opts = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
@@ -61,7 +68,7 @@ impl McapRecorder {
         let (tx, rx) = sync_channel::<Msg>(4);
         let worker = std::thread::Builder::new()
             .name("mcap-writer".into())
-            .spawn(move || write_loop(writer, rx))
+            .spawn(move || write_loop(writer, rx, style))
             .map_err(|e| RecordError(format!("cannot start the writer thread: {e}")))?;
         Ok(McapRecorder { path: path.to_path_buf(), tx: Some(tx), worker: Some(worker) })
     }
@@ -90,8 +97,8 @@ impl McapRecorder {
 }
 
 impl Recorder for McapRecorder {
-    fn setup(&mut self, surfaces: &[SurfaceGeometry]) -> Result<(), RecordError> {
-        self.send(Msg::Geometry(surfaces.to_vec()))
+    fn setup(&mut self, surfaces: &[SurfaceGeometry], poses: &[SurfacePose]) -> Result<(), RecordError> {
+        self.send(Msg::Geometry(surfaces.to_vec(), poses.to_vec()))
     }
     fn frame(&mut self, frame: Frame) -> Result<(), RecordError> {
         self.send(Msg::Frame(frame))
@@ -118,6 +125,7 @@ struct Channels {
     particles: u16,
     state: u16,
     stats: u16,
+    wear: u16,
 }
 
 fn channel<T: Encode>(w: &mut mcap::Writer<BufWriter<File>>, topic: &str) -> Result<u16, String> {
@@ -126,18 +134,20 @@ fn channel<T: Encode>(w: &mut mcap::Writer<BufWriter<File>>, topic: &str) -> Res
     w.add_channel(sid, topic, &T::get_message_encoding(), &BTreeMap::new()).map_err(|e| e.to_string())
 }
 
-fn write_loop(mut w: mcap::Writer<BufWriter<File>>, rx: Receiver<Msg>) -> Result<(), String> {
+fn write_loop(mut w: mcap::Writer<BufWriter<File>>, rx: Receiver<Msg>, style: Style) -> Result<(), String> {
+    let mut drawer: Option<Drawer> = None;
     let result = (|| -> Result<(), String> {
         let ch = Channels {
             geometry: channel::<SceneUpdate>(&mut w, "/geometry")?,
             particles: channel::<SceneUpdate>(&mut w, "/particles")?,
             state: channel::<PointCloud>(&mut w, "/particles/state")?,
+            wear: channel::<SceneUpdate>(&mut w, "/surfaces/wear")?,
             stats: {
                 let sid = w.add_schema("sypka.Stats", "jsonschema", STATS_SCHEMA.as_bytes()).map_err(|e| e.to_string())?;
                 w.add_channel(sid, "/stats", "json", &BTreeMap::new()).map_err(|e| e.to_string())?
             },
         };
-        let mut seq = [0u32; 4];
+        let mut seq = [0u32; 5];
         let mut json_channels: BTreeMap<String, (u16, u32)> = BTreeMap::new();
         let mut last_flush = std::time::Instant::now();
         let mut buf = Vec::new();
@@ -155,17 +165,30 @@ fn write_loop(mut w: mcap::Writer<BufWriter<File>>, rx: Receiver<Msg>) -> Result
             }
             buf.clear();
             match m {
-                Msg::Geometry(g) => {
-                    geometry_update(&g).encode(&mut buf).map_err(|e| e.to_string())?;
+                Msg::Geometry(g, poses) => {
+                    let d = Drawer::new(g, poses, style.clone());
+                    d.geometry(0.0).encode(&mut buf).map_err(|e| e.to_string())?;
                     put(&mut w, ch.geometry, 0, 0, &buf)?;
+                    drawer = Some(d);
                 }
                 Msg::Frame(f) => {
                     let t = nanos(f.time);
-                    particle_update(&f).encode(&mut buf).map_err(|e| e.to_string())?;
+                    let d = drawer.as_mut().ok_or("a frame before the geometry")?;
+                    d.particles(&f).encode(&mut buf).map_err(|e| e.to_string())?;
                     put(&mut w, ch.particles, 1, t, &buf)?;
                     buf.clear();
                     point_cloud(&f).encode(&mut buf).map_err(|e| e.to_string())?;
                     put(&mut w, ch.state, 2, t, &buf)?;
+                    if let Some(u) = d.moving(&f) {
+                        buf.clear();
+                        u.encode(&mut buf).map_err(|e| e.to_string())?;
+                        put(&mut w, ch.geometry, 0, t, &buf)?;
+                    }
+                    if let Some(u) = d.wear(&f) {
+                        buf.clear();
+                        u.encode(&mut buf).map_err(|e| e.to_string())?;
+                        put(&mut w, ch.wear, 4, t, &buf)?;
+                    }
                 }
                 Msg::Stats(s) => {
                     let json = serde_json::to_vec(&s).map_err(|e| e.to_string())?;
@@ -217,94 +240,279 @@ fn entity(id: &str, t: f64) -> SceneEntity {
     SceneEntity { timestamp: Some(stamp(t)), frame_id: "world".into(), id: id.into(), frame_locked: true, ..Default::default() }
 }
 
-fn geometry_update(surfaces: &[SurfaceGeometry]) -> SceneUpdate {
-    let entities = surfaces
-        .iter()
-        .map(|s| match s {
-            SurfaceGeometry::Plane { name, point, normal, extent } => {
-                let thick = 1e-3 * extent;
-                let q = DQuat::from_rotation_arc(DVec3::Z, *normal);
-                let mut e = entity(name, 0.0);
-                e.cubes.push(CubePrimitive {
-                    pose: Some(pose(*point - *normal * (0.5 * thick), q)),
-                    size: Some(Vector3 { x: 2.0 * extent, y: 2.0 * extent, z: thick }),
-                    color: color(0.45, 0.47, 0.5, 0.6),
-                });
-                e
-            }
-            SurfaceGeometry::Box { name, center, rotation, size } => {
-                let mut e = entity(name, 0.0);
-                e.cubes.push(CubePrimitive {
-                    pose: Some(pose(*center, DQuat::from_array(*rotation))),
-                    size: Some(Vector3 { x: size.x, y: size.y, z: size.z }),
-                    color: color(0.5, 0.52, 0.55, 0.55),
-                });
-                e
-            }
-            SurfaceGeometry::Cylinder { name, base, axis, radius, height, inside } => {
-                let mut e = entity(name, 0.0);
-                e.cylinders.push(CylinderPrimitive {
-                    pose: Some(pose(*base + *axis * (0.5 * height), DQuat::from_rotation_arc(DVec3::Z, *axis))),
-                    size: Some(Vector3 { x: 2.0 * radius, y: 2.0 * radius, z: *height }),
-                    bottom_scale: 1.0,
-                    top_scale: 1.0,
-                    color: color(0.55, 0.57, 0.6, if *inside { 0.25 } else { 1.0 }),
-                });
-                e
-            }
-            SurfaceGeometry::Mesh { name, vertices, triangles } => {
-                let mut e = entity(name, 0.0);
-                e.triangles.push(TriangleListPrimitive {
-                    pose: Some(pose(DVec3::ZERO, DQuat::IDENTITY)),
-                    points: vertices.iter().map(|v| Point3 { x: v.x, y: v.y, z: v.z }).collect(),
-                    color: color(0.35, 0.45, 0.6, 1.0),
-                    colors: vec![],
-                    indices: triangles.iter().flatten().copied().collect(),
-                });
-                e
-            }
-        })
-        .collect();
-    SceneUpdate { deletions: vec![], entities }
+/// Draws surfaces, particles and the wear map from the scene and the run's style.
+struct Drawer {
+    surfaces: Vec<SurfaceGeometry>,
+    reference: Vec<SurfacePose>,
+    style: Style,
+    present: Vec<bool>,
+    triangle_area: Vec<Vec<f64>>,
 }
 
-/// Blue → cyan → yellow → red over [0, 1].
-fn speed_color(s: f64) -> Option<Color> {
-    let s = s.clamp(0.0, 1.0);
-    let (r, g, b) = if s < 0.33 {
-        let u = s / 0.33;
-        (0.1, 0.3 + 0.6 * u, 0.9)
-    } else if s < 0.66 {
-        let u = (s - 0.33) / 0.33;
-        (0.1 + 0.85 * u, 0.9, 0.9 - 0.8 * u)
-    } else {
-        let u = (s - 0.66) / 0.34;
-        (0.95, 0.9 - 0.75 * u, 0.1)
-    };
-    color(r, g, b, 1.0)
+fn rgba(c: [f64; 3], a: f64) -> Option<Color> {
+    color(c[0], c[1], c[2], a)
 }
 
 fn f32r(x: f64) -> f64 {
     x as f32 as f64
 }
 
-fn particle_update(f: &Frame) -> SceneUpdate {
-    let vmax = f.velocity.iter().map(|v| v.length()).fold(1e-9, f64::max);
-    let mut e = entity("particles", f.time);
-    e.spheres = (0..f.position.len())
-        .map(|i| {
-            let (p, d) = (f.position[i], 2.0 * f.radius[i]);
-            SpherePrimitive {
-                pose: Some(Pose {
-                    position: Some(Vector3 { x: f32r(p.x), y: f32r(p.y), z: f32r(p.z) }),
-                    orientation: Some(Quaternion { x: 0.0, y: 0.0, z: 0.0, w: 1.0 }),
-                }),
-                size: Some(Vector3 { x: f32r(d), y: f32r(d), z: f32r(d) }),
-                color: speed_color(f.velocity[i].length() / vmax),
+impl Drawer {
+    fn new(surfaces: Vec<SurfaceGeometry>, reference: Vec<SurfacePose>, style: Style) -> Self {
+        let triangle_area = surfaces
+            .iter()
+            .map(|g| match g {
+                SurfaceGeometry::Mesh { vertices, triangles, .. } => triangles
+                    .iter()
+                    .map(|t| {
+                        let (a, b, c) = (vertices[t[0] as usize], vertices[t[1] as usize], vertices[t[2] as usize]);
+                        0.5 * (b - a).cross(c - a).length()
+                    })
+                    .collect(),
+                _ => Vec::new(),
+            })
+            .collect();
+        let present = vec![true; surfaces.len()];
+        Drawer { surfaces, reference, style, present, triangle_area }
+    }
+
+    /// The rigid motion from a surface's reference pose to `now`.
+    fn delta(&self, index: usize, now: &SurfacePose) -> (DVec3, DQuat) {
+        let Some(r0) = self.reference.get(index) else { return (DVec3::ZERO, DQuat::IDENTITY) };
+        let dq = DQuat::from_array(now.rotation) * DQuat::from_array(r0.rotation).inverse();
+        (now.translation - dq * r0.translation, dq)
+    }
+
+    /// One surface's entities at `t`, moved by `delta`; belts get stripes that travel with
+    /// the belt, cylinders a marker line that shows their rotation.
+    fn surface_entities(&self, k: usize, t: f64, delta: (DVec3, DQuat)) -> Vec<SceneEntity> {
+        let (dt, dq) = delta;
+        let mv = |p: DVec3, q: DQuat| (dq * p + dt, dq * q);
+        let mut out = Vec::new();
+        match &self.surfaces[k] {
+            SurfaceGeometry::Plane { name, point, normal, extent } => {
+                let thick = 1e-3 * extent;
+                let (p, q) = mv(*point - *normal * (0.5 * thick), DQuat::from_rotation_arc(DVec3::Z, *normal));
+                let mut e = entity(name, t);
+                e.cubes.push(CubePrimitive {
+                    pose: Some(pose(p, q)),
+                    size: Some(Vector3 { x: 2.0 * extent, y: 2.0 * extent, z: thick }),
+                    color: color(0.45, 0.47, 0.5, 0.6),
+                });
+                out.push(e);
             }
+            SurfaceGeometry::Box { name, belt, center, rotation, size } => {
+                let (p, q) = mv(*center, DQuat::from_array(*rotation));
+                let mut e = entity(name, t);
+                let c = if belt.is_some() { color(0.18, 0.18, 0.2, 0.9) } else { color(0.5, 0.52, 0.55, 0.55) };
+                e.cubes.push(CubePrimitive { pose: Some(pose(p, q)), size: Some(Vector3 { x: size.x, y: size.y, z: size.z }), color: c });
+                out.push(e);
+                if let Some(v) = belt {
+                    let v_local = q.inverse() * *v;
+                    let spacing = 0.25f64.min(0.5 * size.x.max(1e-9));
+                    let n = (size.x / spacing).floor() as i64;
+                    let shift = (v_local.x * t).rem_euclid(spacing);
+                    let mut st = entity(&format!("{name}:stripes"), t);
+                    for i in 0..n {
+                        let x = -0.5 * size.x + shift + i as f64 * spacing;
+                        if x > 0.5 * size.x {
+                            continue;
+                        }
+                        let local = DVec3::new(x, 0.0, 0.5 * size.z + 1e-3);
+                        st.cubes.push(CubePrimitive {
+                            pose: Some(pose(p + q * local, q)),
+                            size: Some(Vector3 { x: 0.02, y: 0.95 * size.y, z: 0.002 }),
+                            color: color(0.95, 0.75, 0.2, 1.0),
+                        });
+                    }
+                    out.push(st);
+                }
+            }
+            SurfaceGeometry::Cylinder { name, base, axis, radius, height, inside } => {
+                let (p, q) = mv(*base + *axis * (0.5 * height), DQuat::from_rotation_arc(DVec3::Z, *axis));
+                let mut e = entity(name, t);
+                e.cylinders.push(CylinderPrimitive {
+                    pose: Some(pose(p, q)),
+                    size: Some(Vector3 { x: 2.0 * radius, y: 2.0 * radius, z: *height }),
+                    bottom_scale: 1.0,
+                    top_scale: 1.0,
+                    color: color(0.55, 0.57, 0.6, if *inside { 0.25 } else { 1.0 }),
+                });
+                e.cubes.push(CubePrimitive {
+                    pose: Some(pose(p + q * DVec3::new(*radius, 0.0, 0.0), q)),
+                    size: Some(Vector3 { x: 0.02 * radius, y: 0.08 * radius, z: 1.01 * height }),
+                    color: color(0.95, 0.75, 0.2, 1.0),
+                });
+                out.push(e);
+            }
+            SurfaceGeometry::Mesh { name, vertices, triangles } => {
+                let mut e = entity(name, t);
+                e.triangles.push(TriangleListPrimitive {
+                    pose: Some(pose(dt, dq)),
+                    points: vertices.iter().map(|v| Point3 { x: v.x, y: v.y, z: v.z }).collect(),
+                    color: color(0.35, 0.45, 0.6, 1.0),
+                    colors: vec![],
+                    indices: triangles.iter().flatten().copied().collect(),
+                });
+                out.push(e);
+            }
+        }
+        out
+    }
+
+    /// Every surface at its reference pose.
+    fn geometry(&self, t: f64) -> SceneUpdate {
+        let ident = (DVec3::ZERO, DQuat::IDENTITY);
+        SceneUpdate { deletions: vec![], entities: (0..self.surfaces.len()).flat_map(|k| self.surface_entities(k, t, ident)).collect() }
+    }
+
+    /// The moving and time-windowed surfaces at this frame (`None`: nothing moves).
+    fn moving(&mut self, f: &Frame) -> Option<SceneUpdate> {
+        if f.surfaces.is_empty() {
+            return None;
+        }
+        let mut u = SceneUpdate { deletions: vec![], entities: vec![] };
+        for sp in &f.surfaces {
+            let k = sp.index;
+            if k >= self.surfaces.len() {
+                continue;
+            }
+            if !sp.present {
+                if self.present[k] {
+                    for e in self.surface_entities(k, f.time, (DVec3::ZERO, DQuat::IDENTITY)) {
+                        u.deletions.push(SceneEntityDeletion { timestamp: Some(stamp(f.time)), r#type: 0, id: e.id });
+                    }
+                    self.present[k] = false;
+                }
+                continue;
+            }
+            self.present[k] = true;
+            let d = self.delta(k, sp);
+            u.entities.extend(self.surface_entities(k, f.time, d));
+        }
+        Some(u)
+    }
+
+    fn particle_color(&self, f: &Frame, i: usize) -> [f64; 3] {
+        let st = &self.style;
+        match st.color_by {
+            ColorBy::Speed => ramp(f.velocity[i].length() / st.speed_scale.max(1e-12)),
+            ColorBy::Material => category(f.material[i] as usize),
+            ColorBy::Size => {
+                let (a, b) = st.size_range;
+                ramp(if b > a { (f.radius[i] - a) / (b - a) } else { 0.5 })
+            }
+            ColorBy::Id => id_color(f.id[i]),
+        }
+    }
+
+    fn legend(&self) -> String {
+        let st = &self.style;
+        match st.color_by {
+            ColorBy::Speed => format!("colour: speed, blue 0 → red {:.2} m/s", st.speed_scale),
+            ColorBy::Size => format!("colour: radius, blue {:.1} mm → red {:.1} mm", st.size_range.0 * 1e3, st.size_range.1 * 1e3),
+            ColorBy::Id => "colour: particle id".into(),
+            ColorBy::Material => {
+                let names = ["blue", "orange", "red", "teal", "green", "yellow", "purple", "pink", "brown", "grey"];
+                let parts: Vec<String> = st.materials.iter().enumerate().map(|(k, m)| format!("{m} = {}", names[k % 10])).collect();
+                format!("colour: material, {}", parts.join(", "))
+            }
+        }
+    }
+
+    fn particles(&self, f: &Frame) -> SceneUpdate {
+        let mut e = entity("particles", f.time);
+        e.spheres = (0..f.position.len())
+            .map(|i| {
+                let (p, d) = (f.position[i], 2.0 * f.radius[i]);
+                SpherePrimitive {
+                    pose: Some(Pose {
+                        position: Some(Vector3 { x: f32r(p.x), y: f32r(p.y), z: f32r(p.z) }),
+                        orientation: Some(Quaternion { x: 0.0, y: 0.0, z: 0.0, w: 1.0 }),
+                    }),
+                    size: Some(Vector3 { x: f32r(d), y: f32r(d), z: f32r(d) }),
+                    color: rgba(self.particle_color(f, i), 1.0),
+                }
+            })
+            .collect();
+        let mut legend = entity("legend", f.time);
+        let top = f.position.iter().zip(&f.radius).map(|(p, r)| p.z + r).fold(f64::NEG_INFINITY, f64::max);
+        let x0 = f.position.iter().map(|p| p.x).fold(f64::INFINITY, f64::min);
+        let y0 = f.position.iter().map(|p| p.y).fold(f64::INFINITY, f64::min);
+        let at = if top.is_finite() { DVec3::new(x0, y0, top + 0.02) } else { DVec3::ZERO };
+        legend.texts.push(TextPrimitive {
+            pose: Some(pose(at, DQuat::IDENTITY)),
+            billboard: true,
+            font_size: 14.0,
+            scale_invariant: true,
+            color: color(0.1, 0.1, 0.1, 1.0),
+            text: self.legend(),
+        });
+        SceneUpdate { deletions: vec![], entities: vec![e, legend] }
+    }
+
+    /// `/surfaces/wear`: every mesh coloured per triangle by Archard wear depth
+    /// k·W_shear/(H·A) where its material has a wear law, else by shear work per area.
+    fn wear(&self, f: &Frame) -> Option<SceneUpdate> {
+        if f.wear.is_empty() {
+            return None;
+        }
+        let mut u = SceneUpdate { deletions: vec![], entities: vec![] };
+        for (k, w) in &f.wear {
+            let Some(SurfaceGeometry::Mesh { name, vertices, triangles }) = self.surfaces.get(*k) else { continue };
+            let law = self.style.wear_law.get(*k).copied().flatten();
+            let value = wear_values(w, &self.triangle_area[*k], law);
+            let vmax = value.iter().cloned().fold(0.0, f64::max);
+            let mut e = entity(&format!("{name}:wear"), f.time);
+            let mut points = Vec::with_capacity(3 * triangles.len());
+            let mut colors = Vec::with_capacity(3 * triangles.len());
+            for (t, v) in triangles.iter().zip(&value) {
+                let c = ramp(if vmax > 0.0 { (v / vmax).sqrt() } else { 0.0 });
+                let (a, b, cc) = (vertices[t[0] as usize], vertices[t[1] as usize], vertices[t[2] as usize]);
+                // Drawn 1 mm off both faces of the (two-sided) liner, so it shows over /geometry.
+                let n = (b - a).cross(cc - a).normalize_or_zero() * 1e-3;
+                for side in [n, -n] {
+                    for p in [a, b, cc] {
+                        let p = p + side;
+                        points.push(Point3 { x: p.x, y: p.y, z: p.z });
+                        colors.push(Color { r: c[0], g: c[1], b: c[2], a: 1.0 });
+                    }
+                }
+            }
+            e.triangles.push(TriangleListPrimitive { pose: Some(pose(DVec3::ZERO, DQuat::IDENTITY)), points, color: None, colors, indices: vec![] });
+            let what = if law.is_some() { format!("wear depth, max {vmax:.3e} m") } else { format!("shear work, max {vmax:.3e} J/m²") };
+            let c = vertices.iter().fold(DVec3::ZERO, |a, v| a + *v) / vertices.len().max(1) as f64;
+            e.texts.push(TextPrimitive {
+                pose: Some(pose(c, DQuat::IDENTITY)),
+                billboard: true,
+                font_size: 12.0,
+                scale_invariant: true,
+                color: color(0.1, 0.1, 0.1, 1.0),
+                text: format!("{name}: {what}"),
+            });
+            u.entities.push(e);
+        }
+        Some(u)
+    }
+}
+
+/// Per-triangle load-map values: Archard wear depth k·W/(H·A) (m) with a wear law
+/// (k −, H Pa), else shear work per area W/A (J/m²). `w` holds (shear work, impact
+/// energy) per triangle, `area` the triangle areas (m²).
+///
+/// # Example
+/// ```
+/// let v = sypka::record::wear_values(&[[2.0, 0.0]], &[0.5], Some((1e-4, 1e9)));
+/// assert!((v[0] - 1e-4 * 2.0 / (1e9 * 0.5)).abs() < 1e-24);
+/// ```
+pub fn wear_values(w: &[[f64; 2]], area: &[f64], law: Option<(f64, f64)>) -> Vec<f64> {
+    w.iter()
+        .zip(area)
+        .map(|(x, a)| match law {
+            Some((k, h)) => k * x[0] / (h * a.max(1e-30)),
+            None => x[0] / a.max(1e-30),
         })
-        .collect();
-    SceneUpdate { deletions: vec![], entities: vec![e] }
+        .collect()
 }
 
 /// Field names of `/particles/state`, all float64, followed by uint32 `id`.

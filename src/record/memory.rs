@@ -1,6 +1,6 @@
 //! A recorder that keeps everything in memory (for tests).
 
-use super::{Frame, RecordError, Recorder, SurfaceGeometry};
+use super::{Frame, RecordError, Recorder, SurfaceGeometry, SurfacePose};
 use crate::analysis::Stats;
 
 /// Keeps every surface, frame and statistics sample.
@@ -19,7 +19,7 @@ pub struct MemoryRecorder {
 }
 
 impl Recorder for MemoryRecorder {
-    fn setup(&mut self, surfaces: &[SurfaceGeometry]) -> Result<(), RecordError> {
+    fn setup(&mut self, surfaces: &[SurfaceGeometry], _poses: &[SurfacePose]) -> Result<(), RecordError> {
         self.surfaces = surfaces.to_vec();
         Ok(())
     }

@@ -1,6 +1,7 @@
 //! Recorders: where a run's frames and statistics go (setup / frame / stats / finish).
 //! `mcap` is the one place MCAP lives; `memory` keeps everything for tests.
 
+mod colors;
 mod frame;
 pub mod inspect;
 mod layout;
@@ -8,8 +9,9 @@ mod mcap_recorder;
 mod memory;
 mod recorder;
 
-pub use frame::{Frame, SurfaceGeometry};
+pub use colors::{category, id_color, ramp, ColorBy};
+pub use frame::{Frame, Style, SurfaceGeometry, SurfacePose};
 pub use layout::{layout_json, scene_bounds};
-pub use mcap_recorder::McapRecorder;
+pub use mcap_recorder::{wear_values, McapRecorder};
 pub use memory::MemoryRecorder;
 pub use recorder::{RecordError, Recorder};

@@ -1,6 +1,6 @@
 //! The recorder lifecycle.
 
-use super::{Frame, SurfaceGeometry};
+use super::{Frame, SurfaceGeometry, SurfacePose};
 use crate::analysis::Stats;
 
 /// An output failure while running (the CLI maps it to exit code 3).
@@ -15,8 +15,9 @@ impl std::fmt::Display for RecordError {
 
 /// Receives a run's output. Every method has a no-op default; `()` records nothing.
 pub trait Recorder {
-    /// Called once before the first frame with the working surfaces.
-    fn setup(&mut self, _surfaces: &[SurfaceGeometry]) -> Result<(), RecordError> {
+    /// Called once before the first frame with the working surfaces as drawn now and their
+    /// poses (the reference for later pose updates).
+    fn setup(&mut self, _surfaces: &[SurfaceGeometry], _poses: &[SurfacePose]) -> Result<(), RecordError> {
         Ok(())
     }
     /// A particle frame.

@@ -43,6 +43,8 @@ pub struct Built {
     pub peak_particles: f64,
     /// Estimated peak memory, bytes.
     pub memory_bytes: f64,
+    /// How the run is drawn.
+    pub style: crate::record::Style,
 }
 
 /// Memory per particle assumed by the estimate, bytes: the store (~200 B), neighbour list
@@ -219,6 +221,10 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
         let p = |f: &str| format!("materials.{name}.{f}");
         pr.positive(p("density"), m.density);
         pr.positive(p("youngs_modulus"), m.youngs_modulus);
+        if let Some(w) = m.wear {
+            pr.positive(p("wear.coefficient"), w.coefficient);
+            pr.positive(p("wear.hardness"), w.hardness);
+        }
         if !(m.poisson_ratio.is_finite() && m.poisson_ratio > -1.0 && m.poisson_ratio < 0.5) {
             pr.add(p("poisson_ratio"), format!("must be in (-1, 0.5), got {}", m.poisson_ratio));
         }
@@ -691,6 +697,15 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
         .sum();
     let memory = peak * BYTES_PER_PARTICLE + triangles as f64 * 250.0 + 64e6;
 
+    let r_lo = smallest.iter().flatten().cloned().fold(f64::INFINITY, f64::min);
+    let r_hi = s.particles.iter().map(|p| p.radius).chain(factories.iter().map(|f| f.radius.max())).fold(0.0, f64::max);
+    let style = crate::record::Style {
+        color_by: s.output.color_by,
+        speed_scale: if speed > 0.0 { speed } else { 1.0 },
+        size_range: (if r_lo.is_finite() { r_lo } else { 0.0 }, r_hi),
+        materials: materials.iter().map(|m| m.name.clone()).collect(),
+        wear_law: surfaces.iter().map(|x| s.materials[&materials[x.1].name].wear.map(|w| (w.coefficient, w.hardness))).collect(),
+    };
     let mut world = World::new(materials, pairs, dt, g);
     world.max_overlap_ratio = s.max_overlap_ratio;
     world.rayleigh_step = report.rayleigh;
@@ -718,5 +733,6 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
         checkpoint_every: s.output.checkpoint_every,
         peak_particles: peak,
         memory_bytes: memory,
+        style,
     })
 }

@@ -96,6 +96,19 @@ pub struct MaterialSpec {
     /// Drops the material's compliance (a rigid plane).
     #[serde(default)]
     pub rigid: bool,
+    /// Archard wear law of a liner material, for the wear map.
+    #[serde(default)]
+    pub wear: Option<WearSpec>,
+}
+
+/// Archard wear: depth = coefficient × shear work / (hardness × area).
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WearSpec {
+    /// Dimensionless wear coefficient k.
+    pub coefficient: f64,
+    /// Hardness H, Pa.
+    pub hardness: f64,
 }
 
 /// What two materials do when they meet.
@@ -483,6 +496,9 @@ pub struct OutputSpec {
     /// `/stats` samples per simulated second (default 200).
     #[serde(default = "default_stats_rate")]
     pub stats_rate: f64,
+    /// What colours the particles: `Speed` (default), `Material`, `Size` or `Id`.
+    #[serde(default)]
+    pub color_by: crate::record::ColorBy,
     /// Simulated seconds between checkpoints (default: none); written next to the MCAP as
     /// `<name>.ckpt`, and also when the run is interrupted.
     #[serde(default)]
@@ -498,6 +514,12 @@ fn default_stats_rate() -> f64 {
 
 impl Default for OutputSpec {
     fn default() -> Self {
-        OutputSpec { file: None, frame_rate: default_frame_rate(), stats_rate: default_stats_rate(), checkpoint_every: None }
+        OutputSpec {
+            file: None,
+            frame_rate: default_frame_rate(),
+            stats_rate: default_stats_rate(),
+            color_by: crate::record::ColorBy::Speed,
+            checkpoint_every: None,
+        }
     }
 }

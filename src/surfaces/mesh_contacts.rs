@@ -37,9 +37,9 @@ pub fn sphere_mesh_contacts(mesh: &TriMesh, c: DVec3, r: f64, s: &mut MeshScratc
         return;
     }
     if s.cand.len() == 1 {
-        let (_, q, d) = s.cand[0];
+        let (tri, q, d) = s.cand[0];
         if d > 0.0 {
-            out.push(SurfaceContact { normal: (q - c) / d, delta: r - d, point: q, curvature: 0.0 });
+            out.push(SurfaceContact { normal: (q - c) / d, delta: r - d, point: q, curvature: 0.0, feature: tri });
         }
         return;
     }
@@ -67,7 +67,7 @@ pub fn sphere_mesh_contacts(mesh: &TriMesh, c: DVec3, r: f64, s: &mut MeshScratc
                 rep = i;
             }
         }
-        let (_, q, d) = s.cand[rep];
+        let (tri, q, d) = s.cand[rep];
         for j in 0..n {
             if s.cluster[j] != k {
                 let pj = mesh.triangle(s.cand[j].0).project_local_point(q, false).point;
@@ -77,7 +77,7 @@ pub fn sphere_mesh_contacts(mesh: &TriMesh, c: DVec3, r: f64, s: &mut MeshScratc
             }
         }
         if d > 0.0 {
-            out.push(SurfaceContact { normal: (q - c) / d, delta: r - d, point: q, curvature: 0.0 });
+            out.push(SurfaceContact { normal: (q - c) / d, delta: r - d, point: q, curvature: 0.0, feature: tri });
         }
     }
 }

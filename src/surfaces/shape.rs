@@ -54,6 +54,7 @@ impl SurfaceShape {
                         delta: r - c.z,
                         point: DVec3::new(c.x, c.y, 0.0),
                         curvature: 0.0,
+                        feature: 0,
                     });
                 }
             }
@@ -65,9 +66,9 @@ impl SurfaceShape {
                 if proj.is_inside {
                     // Centre inside the solid: push out through the nearest face.
                     let n = if d > 0.0 { -d_vec / d } else { DVec3::Z };
-                    out.push(SurfaceContact { normal: -n, delta: r + d, point: proj.point, curvature: 0.0 });
+                    out.push(SurfaceContact { normal: -n, delta: r + d, point: proj.point, curvature: 0.0, feature: 0 });
                 } else if d < r && d > 0.0 {
-                    out.push(SurfaceContact { normal: d_vec / d, delta: r - d, point: proj.point, curvature: 0.0 });
+                    out.push(SurfaceContact { normal: d_vec / d, delta: r - d, point: proj.point, curvature: 0.0, feature: 0 });
                 }
             }
             SurfaceShape::Cylinder { radius, height, inside } => cylinder_contacts(c, r, *radius, *height, *inside, out),
@@ -109,6 +110,7 @@ fn cylinder_contacts(c: DVec3, r: f64, radius: f64, height: f64, inside: bool, o
                 delta: rho + r - radius,
                 point: DVec3::new(radial.x * radius, radial.y * radius, c.z),
                 curvature: -1.0 / radius,
+                feature: 0,
             });
         }
         return;
@@ -122,13 +124,14 @@ fn cylinder_contacts(c: DVec3, r: f64, radius: f64, height: f64, inside: bool, o
                     delta: r - (rho - radius),
                     point: DVec3::new(radial.x * radius, radial.y * radius, c.z),
                     curvature: 1.0 / radius,
+                    feature: 0,
                 });
             }
         } else {
             // Centre inside the solid drum: push out through the nearest of side and caps.
             let (ds, db, dt) = (radius - rho, c.z, height - c.z);
             let (n, d) = if ds <= db && ds <= dt { (radial, ds) } else if db <= dt { (DVec3::Z, db) } else { (-DVec3::Z, dt) };
-            out.push(SurfaceContact { normal: n, delta: r + d, point: c + n * d, curvature: 0.0 });
+            out.push(SurfaceContact { normal: n, delta: r + d, point: c + n * d, curvature: 0.0, feature: 0 });
         }
         return;
     }
@@ -136,6 +139,6 @@ fn cylinder_contacts(c: DVec3, r: f64, radius: f64, height: f64, inside: bool, o
     let d_vec = q - c;
     let d = d_vec.length();
     if d < r && d > 0.0 {
-        out.push(SurfaceContact { normal: d_vec / d, delta: r - d, point: q, curvature: 0.0 });
+        out.push(SurfaceContact { normal: d_vec / d, delta: r - d, point: q, curvature: 0.0, feature: 0 });
     }
 }

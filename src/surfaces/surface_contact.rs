@@ -15,4 +15,6 @@ pub struct SurfaceContact {
     pub point: DVec3,
     /// Surface curvature at the contact, 1/m.
     pub curvature: f64,
+    /// The mesh triangle the contact lies on (0 for analytic shapes).
+    pub feature: u32,
 }
