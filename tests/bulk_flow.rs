@@ -228,6 +228,6 @@ fn load_map_accumulates_per_triangle() {
     let touched = wear.iter().filter(|x| x[0] > 0.0).count();
     println!("shear work {load:.4e} J over {touched} of {} triangles", wear.len());
     assert!(load > 0.0 && rel(total, load) < 1e-12);
-    // The path runs along y = −0.3 across x: only the bottom row of quads (y < −0.25) is touched.
-    assert!(touched >= 4 && touched <= 8, "{touched}");
+    // It slides ~0.33 m (μ g decelerates it to rolling) along y = −0.3 in the bottom row of quads.
+    assert!((2..=8).contains(&touched), "{touched}");
 }
