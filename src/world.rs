@@ -98,6 +98,9 @@ pub struct World {
     pub max_overlap_ratio: f64,
     /// Rayleigh step of the smallest radius, s (for instability advice; ∞ if unknown).
     pub rayleigh_step: f64,
+    /// A particle faster than this (m/s) gained energy without a source: the run stops
+    /// (default ∞; scenarios set 50 × the expected speed).
+    pub speed_limit: f64,
     /// Statistics of the last force evaluation.
     pub stats: ContactStats,
     /// Loads on each working surface.
@@ -207,6 +210,7 @@ impl World {
             surfaces: SurfaceSet::default(),
             max_overlap_ratio: 0.25,
             rayleigh_step: f64::INFINITY,
+            speed_limit: f64::INFINITY,
             stats: ContactStats::default(),
             surface_loads: Vec::new(),
             surface_wear: Vec::new(),
@@ -506,6 +510,23 @@ impl World {
                         "position or velocity is no longer finite (NaN or infinite); the time step {:.3e} s is likely too \
                          large for the stiffest contact{}",
                         self.dt,
+                        self.remedy()
+                    ),
+                });
+            }
+        }
+        let lim2 = self.speed_limit * self.speed_limit;
+        if lim2.is_finite() {
+            let fast = (0..p.len()).into_par_iter().with_min_len(4096).find_first(|&i| p.velocity[i].length_squared() > lim2);
+            if let Some(i) = fast {
+                return Err(Instability {
+                    particle: p.id[i],
+                    time: self.time,
+                    message: format!(
+                        "speed {:.3e} m/s is more than 50 times the fastest expected ({:.3} m/s): energy grew without a \
+                         source, a sign of an unstable contact{}",
+                        p.velocity[i].length(),
+                        self.speed_limit / 50.0,
                         self.remedy()
                     ),
                 });

@@ -143,3 +143,32 @@ fn output_failure_while_running_exits_3() {
     assert_eq!(o.status.code(), Some(3), "{err}");
     assert!(err.contains("output failed") && !err.contains("panicked"), "{err}");
 }
+
+/// The main job, short: it completes and every particle is accounted for
+/// (inserted = in the domain + removed, to the particle).
+#[test]
+fn short_transfer_chute_run_accounts_for_every_particle() {
+    let out = tmp("chute.mcap");
+    let o = sypka()
+        .args(["run", root("scenarios/transfer_chute.ron").to_str().unwrap(), "-o", out.to_str().unwrap(), "-q"])
+        .args(["--set", "duration=0.4", "--set", "output.frame_rate=10.0"])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let line = stdout.lines().find(|l| l.starts_with("mass: inserted")).expect("mass line");
+    // "mass: inserted M kg (N particles) = in the domain M kg (N) + removed M kg (N)"
+    let nums: Vec<f64> = line
+        .split(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .filter(|s| !s.is_empty())
+        .map(|s| s.parse().unwrap())
+        .collect();
+    let (m_in, n_in, m_here, n_here, m_out, n_out) = (nums[0], nums[1], nums[2], nums[3], nums[4], nums[5]);
+    assert!(n_in > 500.0, "{line}");
+    assert_eq!(n_in, n_here + n_out, "{line}");
+    assert!((m_in - (m_here + m_out)).abs() < 1e-5, "{line}");
+    let t = topics(&out);
+    for k in ["/sensors/feed_belt", "/sensors/chute_exit", "/surfaces/hood/load", "/surfaces/wear"] {
+        assert!(t.get(k).copied().unwrap_or(0) > 0, "{k} missing: {t:?}");
+    }
+}

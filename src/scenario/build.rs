@@ -709,6 +709,9 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
     let mut world = World::new(materials, pairs, dt, g);
     world.max_overlap_ratio = s.max_overlap_ratio;
     world.rayleigh_step = report.rayleigh;
+    if speed > 0.0 {
+        world.speed_limit = 50.0 * speed;
+    }
     for (name, m, shape, pose, motion, active) in surfaces {
         world.surfaces.add_moving(&name, m as u16, shape, pose, motion, active);
     }
