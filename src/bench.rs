@@ -76,11 +76,15 @@ pub fn bed_world(n: usize) -> World {
     w
 }
 
-/// Fills `w` with `n` spheres on a jittered lattice (spacing 10.5 mm) above the floor,
-/// radii cycling 2.5 / 3.75 / 5 mm; deterministic.
+/// Beds above this size are built fast: a tighter lattice (10.1 mm) and a short settle
+/// instead of a full pour.
+pub const FAST_BED: usize = 50_000;
+
+/// Fills `w` with `n` spheres on a jittered lattice above the floor (spacing 10.5 mm, or
+/// 10.1 mm for beds above [`FAST_BED`]), radii cycling 2.5 / 3.75 / 5 mm; deterministic.
 pub fn fill_lattice(w: &mut World, n: usize) {
     let l = base_side(n);
-    let s = 0.0105;
+    let s = if n > FAST_BED { 0.0101 } else { 0.0105 };
     let per_row = ((l - 0.002) / s).floor().max(1.0) as usize;
     let mut rng = 0x2545_F491_4F6C_DD1Du64;
     let mut rnd = || {
@@ -142,7 +146,9 @@ fn load(n: usize, path: &Path) -> Option<World> {
 }
 
 /// Builds (or loads from the cache) the settled bed of `n` particles. `log` receives
-/// progress lines. Settling: 16,000 steps (0.69 s) as the LIGGGHTS anchor, then saved.
+/// progress lines. Settling: 16,000 steps (0.69 s) as the LIGGGHTS anchor, then saved;
+/// above [`FAST_BED`] particles, 600 steps from a tighter lattice (a packed, not fully
+/// settled bed: compare contacts per particle).
 pub fn settled_bed(n: usize, log: &mut dyn FnMut(&str)) -> World {
     let path = cache_path(n);
     if let Some(w) = load(n, &path) {
@@ -151,7 +157,7 @@ pub fn settled_bed(n: usize, log: &mut dyn FnMut(&str)) -> World {
     }
     let mut w = bed_world(n);
     fill_lattice(&mut w, n);
-    let settle = 16_000;
+    let settle = if n > FAST_BED { 600 } else { 16_000 };
     log(&format!("settling {n} particles for {settle} steps ({:.2} s simulated)…", settle as f64 * BED_DT));
     let t0 = std::time::Instant::now();
     for k in 0..settle {

@@ -130,6 +130,11 @@ pub struct World {
     pair_out: Vec<PairOut>,
     adjacency_start: Vec<u32>,
     adjacency: Vec<u32>,
+    /// Per particle, the surfaces within its radius plus the skin (CSR), valid for the
+    /// Verlet build `candidates_build`.
+    candidate_start: Vec<u32>,
+    candidates: Vec<u16>,
+    candidates_build: u64,
     surface_history: Vec<Vec<SurfaceHistory>>,
     forces_ready: bool,
 }
@@ -227,6 +232,9 @@ impl World {
             pair_out: Vec::new(),
             adjacency_start: Vec::new(),
             adjacency: Vec::new(),
+            candidate_start: Vec::new(),
+            candidates: Vec::new(),
+            candidates_build: u64::MAX,
             surface_history: Vec::new(),
             forces_ready: false,
         }
@@ -748,6 +756,7 @@ impl World {
         }
         let ns = self.surfaces.len();
         self.surface_loads.resize(ns, SurfaceLoad::default());
+        self.refresh_surface_candidates();
         if self.surface_wear.len() != ns {
             self.surface_wear = self
                 .surfaces
@@ -805,6 +814,37 @@ impl World {
         }
     }
 
+    /// Rebuilds the per-particle surface candidates with the Verlet list: a fixed surface
+    /// is a candidate when the particle's sphere grown by the skin reaches its bounding box
+    /// (a plane: its half-space); moving surfaces are always candidates.
+    fn refresh_surface_candidates(&mut self) {
+        if self.particles.len() < 2 || self.candidates_build == self.neighbours.builds {
+            return;
+        }
+        use crate::surfaces::{Motion, SurfaceShape};
+        let skin = self.neighbours.skin;
+        let n = self.particles.len();
+        self.candidate_start.clear();
+        self.candidates.clear();
+        self.candidate_start.push(0);
+        for i in 0..n {
+            let (c, r) = (self.particles.position[i], self.particles.radius[i] + skin);
+            for (k, s) in self.surfaces.surfaces.iter().enumerate() {
+                let near = match (&s.motion, &s.shape, s.aabb) {
+                    (Motion::Rotating { .. } | Motion::Translating { .. }, _, _) => true,
+                    (_, SurfaceShape::Plane, _) => s.pose.inverse_transform_point(c).z < r,
+                    (_, _, Some((lo, hi))) => (c + DVec3::splat(r)).cmpge(lo).all() && (c - DVec3::splat(r)).cmple(hi).all(),
+                    _ => true,
+                };
+                if near {
+                    self.candidates.push(k as u16);
+                }
+            }
+            self.candidate_start.push(self.candidates.len() as u32);
+        }
+        self.candidates_build = self.neighbours.builds;
+    }
+
     /// The surface contacts of particle `i`: its total force and torque; updates its
     /// history list and the chunk's loads and statistics.
     fn surface_contacts_of(
@@ -819,7 +859,15 @@ impl World {
         let (mut force, mut torque) = (DVec3::ZERO, DVec3::ZERO);
         fresh.clear();
         let dt = self.dt;
-        for s in 0..self.surfaces.len() {
+        let all: Vec<u16>;
+        let list: &[u16] = if self.candidates_build == self.neighbours.builds && self.candidate_start.len() == self.particles.len() + 1 {
+            &self.candidates[self.candidate_start[i] as usize..self.candidate_start[i + 1] as usize]
+        } else {
+            all = (0..self.surfaces.len() as u16).collect();
+            &all
+        };
+        for &s in list {
+            let s = s as usize;
             contacts.clear();
             self.surfaces.contacts(s, c, r, mesh, contacts);
             if contacts.is_empty() {
