@@ -35,6 +35,10 @@ pub enum Command {
         /// Run even when the estimated memory exceeds what is available.
         #[arg(long)]
         force: bool,
+        /// Stream the run live to Foxglove on a WebSocket server (HOST:PORT, default
+        /// 127.0.0.1:8765; cargo feature `live`).
+        #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1:8765")]
+        live: Option<String>,
         /// Continue from a checkpoint of this scenario (written with `output.checkpoint_every`
         /// or on interrupt); writes a new MCAP (default `<name>_from_<t>s.mcap`).
         #[arg(long, value_name = "CHECKPOINT")]

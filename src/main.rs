@@ -19,9 +19,9 @@ use cli::{Cli, Command};
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let code = match cli.command {
-        Command::Run { scenario, output, quiet, sets, threads, resume, force } => {
-            with_threads(threads.unwrap_or_else(default_threads), || cmd_run(&scenario, output, quiet, &sets, resume.as_deref(), force))
-        }
+        Command::Run { scenario, output, quiet, sets, threads, resume, force, live } => with_threads(threads.unwrap_or_else(default_threads), || {
+            cmd_run(&scenario, output, quiet, &sets, resume.as_deref(), force, live.as_deref())
+        }),
         Command::Check { scenario, sets, force } => cmd_check(&scenario, &sets, force),
         Command::Inspect { file, csv, repair } => cmd_inspect(&file, csv.as_deref(), repair.as_deref()),
         Command::Bench { particles, steps, threads } => with_threads(threads, || {
@@ -169,6 +169,7 @@ fn cmd_run(
     sets: &[String],
     resume: Option<&std::path::Path>,
     force: bool,
+    live: Option<&str>,
 ) -> i32 {
     let mut built = match scenario::load_with(path, sets).and_then(|(s, src)| scenario::build(&s, &src, path)) {
         Ok(b) => b,
@@ -204,7 +205,7 @@ fn cmd_run(
             built.output.clone()
         }
     });
-    let mut rec = match McapRecorder::create_with(&out, built.style.clone()) {
+    let mut rec = match McapRecorder::create_live(&out, built.style.clone(), live) {
         Ok(r) => r,
         Err(e) => {
             eprintln!("error: {e}");
@@ -222,6 +223,9 @@ fn cmd_run(
         if let Err(e) = signal_hook::flag::register_usize(sig, Arc::clone(&interrupt), sig as usize) {
             eprintln!("warning: cannot handle signal {sig}: {e}");
         }
+    }
+    if let Some(addr) = live {
+        eprintln!("live view: Foxglove → Open connection → Foxglove WebSocket → ws://{addr}");
     }
     if !quiet {
         eprintln!(

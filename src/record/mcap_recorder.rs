@@ -59,6 +59,16 @@ impl McapRecorder {
 
     /// As [`McapRecorder::create`], drawing with `style`.
     pub fn create_with(path: &Path, style: Style) -> Result<Self, RecordError> {
+        Self::create_live(path, style, None)
+    }
+
+    /// As [`McapRecorder::create_with`], also streaming every message live to Foxglove on
+    /// `live` (`HOST:PORT`; needs the `live` feature).
+    pub fn create_live(path: &Path, style: Style, live: Option<&str>) -> Result<Self, RecordError> {
+        let live = match live {
+            Some(addr) => Some(super::live::Live::start(addr).map_err(RecordError)?),
+            None => None,
+        };
         let file = File::create(path).map_err(|e| RecordError(format!("cannot create {}: {e}", path.display())))?;
         let opts = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
@@ -68,7 +78,7 @@ impl McapRecorder {
         let (tx, rx) = sync_channel::<Msg>(4);
         let worker = std::thread::Builder::new()
             .name("mcap-writer".into())
-            .spawn(move || write_loop(writer, rx, style))
+            .spawn(move || write_loop(writer, rx, style, live))
             .map_err(|e| RecordError(format!("cannot start the writer thread: {e}")))?;
         Ok(McapRecorder { path: path.to_path_buf(), tx: Some(tx), worker: Some(worker) })
     }
@@ -128,39 +138,59 @@ struct Channels {
     wear: u16,
 }
 
-fn channel<T: Encode>(w: &mut mcap::Writer<BufWriter<File>>, topic: &str) -> Result<u16, String> {
-    let schema = T::get_schema().ok_or("message type without schema")?;
-    let sid = w.add_schema(&schema.name, &schema.encoding, &schema.data).map_err(|e| e.to_string())?;
-    w.add_channel(sid, topic, &T::get_message_encoding(), &BTreeMap::new()).map_err(|e| e.to_string())
+/// The MCAP writer and, optionally, the live server: every channel and message goes to both.
+struct Out {
+    w: mcap::Writer<BufWriter<File>>,
+    live: Option<super::live::Live>,
+    seq: BTreeMap<u16, u32>,
 }
 
-fn write_loop(mut w: mcap::Writer<BufWriter<File>>, rx: Receiver<Msg>, style: Style) -> Result<(), String> {
+impl Out {
+    fn add(&mut self, topic: &str, schema: &str, schema_encoding: &str, schema_data: &[u8], encoding: &str) -> Result<u16, String> {
+        let sid = self.w.add_schema(schema, schema_encoding, schema_data).map_err(|e| e.to_string())?;
+        let id = self.w.add_channel(sid, topic, encoding, &BTreeMap::new()).map_err(|e| e.to_string())?;
+        if let Some(l) = self.live.as_mut() {
+            l.add_channel(id, topic, schema, schema_encoding, schema_data, encoding);
+        }
+        Ok(id)
+    }
+
+    fn channel<T: Encode>(&mut self, topic: &str) -> Result<u16, String> {
+        let schema = T::get_schema().ok_or("message type without schema")?;
+        self.add(topic, &schema.name, &schema.encoding, &schema.data, &T::get_message_encoding())
+    }
+
+    fn put(&mut self, chan: u16, t: u64, data: &[u8]) -> Result<(), String> {
+        let n = self.seq.entry(chan).or_insert(0);
+        *n += 1;
+        let h = mcap::records::MessageHeader { channel_id: chan, sequence: *n, log_time: t, publish_time: t };
+        self.w.write_to_known_channel(&h, data).map_err(|e| e.to_string())?;
+        if let Some(l) = &self.live {
+            l.publish(chan, t, data);
+        }
+        Ok(())
+    }
+}
+
+fn write_loop(w: mcap::Writer<BufWriter<File>>, rx: Receiver<Msg>, style: Style, live: Option<super::live::Live>) -> Result<(), String> {
     let mut drawer: Option<Drawer> = None;
+    let mut o = Out { w, live, seq: BTreeMap::new() };
     let result = (|| -> Result<(), String> {
         let ch = Channels {
-            geometry: channel::<SceneUpdate>(&mut w, "/geometry")?,
-            particles: channel::<SceneUpdate>(&mut w, "/particles")?,
-            state: channel::<PointCloud>(&mut w, "/particles/state")?,
-            wear: channel::<SceneUpdate>(&mut w, "/surfaces/wear")?,
-            stats: {
-                let sid = w.add_schema("sypka.Stats", "jsonschema", STATS_SCHEMA.as_bytes()).map_err(|e| e.to_string())?;
-                w.add_channel(sid, "/stats", "json", &BTreeMap::new()).map_err(|e| e.to_string())?
-            },
+            geometry: o.channel::<SceneUpdate>("/geometry")?,
+            particles: o.channel::<SceneUpdate>("/particles")?,
+            state: o.channel::<PointCloud>("/particles/state")?,
+            wear: o.channel::<SceneUpdate>("/surfaces/wear")?,
+            stats: o.add("/stats", "sypka.Stats", "jsonschema", STATS_SCHEMA.as_bytes(), "json")?,
         };
-        let mut seq = [0u32; 5];
-        let mut json_channels: BTreeMap<String, (u16, u32)> = BTreeMap::new();
+        let mut json_channels: BTreeMap<String, u16> = BTreeMap::new();
         let mut last_flush = std::time::Instant::now();
         let mut buf = Vec::new();
-        let mut put = |w: &mut mcap::Writer<BufWriter<File>>, chan: u16, k: usize, t: u64, data: &[u8]| {
-            seq[k] += 1;
-            let h = mcap::records::MessageHeader { channel_id: chan, sequence: seq[k], log_time: t, publish_time: t };
-            w.write_to_known_channel(&h, data).map_err(|e| e.to_string())
-        };
         for m in rx {
             // Crash safety: close the current chunk every few seconds of wall time, so that a
             // kill -9 or a power cut loses at most that much (the chunks before stay readable).
             if last_flush.elapsed().as_secs_f64() > FLUSH_SECONDS {
-                w.flush().map_err(|e| e.to_string())?;
+                o.w.flush().map_err(|e| e.to_string())?;
                 last_flush = std::time::Instant::now();
             }
             buf.clear();
@@ -168,50 +198,49 @@ fn write_loop(mut w: mcap::Writer<BufWriter<File>>, rx: Receiver<Msg>, style: St
                 Msg::Geometry(g, poses) => {
                     let d = Drawer::new(g, poses, style.clone());
                     d.geometry(0.0).encode(&mut buf).map_err(|e| e.to_string())?;
-                    put(&mut w, ch.geometry, 0, 0, &buf)?;
+                    o.put(ch.geometry, 0, &buf)?;
                     drawer = Some(d);
                 }
                 Msg::Frame(f) => {
                     let t = nanos(f.time);
                     let d = drawer.as_mut().ok_or("a frame before the geometry")?;
                     d.particles(&f).encode(&mut buf).map_err(|e| e.to_string())?;
-                    put(&mut w, ch.particles, 1, t, &buf)?;
+                    o.put(ch.particles, t, &buf)?;
                     buf.clear();
                     point_cloud(&f).encode(&mut buf).map_err(|e| e.to_string())?;
-                    put(&mut w, ch.state, 2, t, &buf)?;
+                    o.put(ch.state, t, &buf)?;
                     if let Some(u) = d.moving(&f) {
                         buf.clear();
                         u.encode(&mut buf).map_err(|e| e.to_string())?;
-                        put(&mut w, ch.geometry, 0, t, &buf)?;
+                        o.put(ch.geometry, t, &buf)?;
                     }
                     if let Some(u) = d.wear(&f) {
                         buf.clear();
                         u.encode(&mut buf).map_err(|e| e.to_string())?;
-                        put(&mut w, ch.wear, 4, t, &buf)?;
+                        o.put(ch.wear, t, &buf)?;
                     }
                 }
                 Msg::Stats(s) => {
                     let json = serde_json::to_vec(&s).map_err(|e| e.to_string())?;
-                    put(&mut w, ch.stats, 3, nanos(s.time), &json)?;
+                    o.put(ch.stats, nanos(s.time), &json)?;
                 }
                 Msg::Json { topic, schema, json_schema, time, data } => {
-                    if !json_channels.contains_key(&topic) {
-                        let sid = w.add_schema(schema, "jsonschema", json_schema.as_bytes()).map_err(|e| e.to_string())?;
-                        let id = w.add_channel(sid, &topic, "json", &BTreeMap::new()).map_err(|e| e.to_string())?;
-                        json_channels.insert(topic.clone(), (id, 0));
-                    }
-                    let (id, n) = json_channels.get_mut(&topic).expect("channel just added");
-                    *n += 1;
-                    let t = nanos(time);
-                    let h = mcap::records::MessageHeader { channel_id: *id, sequence: *n, log_time: t, publish_time: t };
-                    w.write_to_known_channel(&h, &data).map_err(|e| e.to_string())?;
+                    let id = match json_channels.get(&topic) {
+                        Some(id) => *id,
+                        None => {
+                            let id = o.add(&topic, schema, "jsonschema", json_schema.as_bytes(), "json")?;
+                            json_channels.insert(topic.clone(), id);
+                            id
+                        }
+                    };
+                    o.put(id, nanos(time), &data)?;
                 }
             }
         }
         Ok(())
     })();
     // Close the file whatever happened, so that what was written stays readable.
-    let finished = w.finish().map_err(|e| e.to_string());
+    let finished = o.w.finish().map_err(|e| e.to_string());
     result.and(finished.map(|_| ()))
 }
 

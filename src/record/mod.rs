@@ -5,6 +5,7 @@ mod colors;
 mod frame;
 pub mod inspect;
 mod layout;
+mod live;
 mod mcap_recorder;
 mod memory;
 mod recorder;
