@@ -243,6 +243,7 @@ fn cmd_run(
         stats_rate: built.stats_rate,
         loads: built.loads.clone(),
         checkpoint_every: built.checkpoint_every,
+        contacts: built.style.contacts,
     };
     let tty = !quiet && std::io::stderr().is_terminal();
     let mut hooks = Hooks { tty, scenario: built.name.clone(), checkpoint: out.with_extension("ckpt") };

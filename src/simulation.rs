@@ -6,6 +6,15 @@ use crate::error::Error;
 use crate::record::{Frame, Recorder, SurfaceGeometry, SurfacePose};
 use crate::world::{MassBalance, World};
 
+/// A frame of `world`, with its force network when `contacts` > 0.
+fn frame(world: &World, contacts: usize) -> Frame {
+    let mut f = Frame::of(world);
+    if contacts > 0 {
+        f.contacts = world.contact_network(contacts);
+    }
+    f
+}
+
 /// JSON schema of `/sensors/<name>`.
 pub const FLOW_SCHEMA: &str = r#"{"type":"object","title":"sypka.FlowSensor","properties":{
 "time":{"type":"number","description":"simulated time, s"},
@@ -53,6 +62,8 @@ pub struct RunPlan {
     pub loads: Vec<(String, usize)>,
     /// Simulated seconds between checkpoints (`None`: no checkpoints).
     pub checkpoint_every: Option<f64>,
+    /// Strongest contacts per frame on `/contacts` (0: none).
+    pub contacts: usize,
 }
 
 /// What the caller hears during a run; every method has a no-op default.
@@ -133,7 +144,7 @@ pub fn run(
         checkpoints.due(world.time);
         if !resumed {
             // A resumed run's first frame was the last frame of the run it continues.
-            out(rec.frame(Frame::of(world)))?;
+            out(rec.frame(frame(world, plan.contacts)))?;
             n_frames += 1;
             out(rec.stats(&Stats::of(world)))?;
             samples(world, plan, rec)?;
@@ -148,7 +159,7 @@ pub fn run(
             particle_steps += world.particles.len() as u64;
             let last = k + 1 == steps;
             if frames.due(world.time) || last {
-                out(rec.frame(Frame::of(world)))?;
+                out(rec.frame(frame(world, plan.contacts)))?;
                 n_frames += 1;
             }
             if stats.due(world.time) || last {
@@ -196,7 +207,7 @@ pub fn run(
             if matches!(e, Error::Interrupted(_)) && plan.checkpoint_every.is_some() {
                 let _ = hooks.checkpoint(world);
             }
-            let _ = rec.frame(Frame::of(world));
+            let _ = rec.frame(frame(world, plan.contacts));
             let _ = rec.stats(&Stats::of(world));
             let _ = samples(world, plan, rec);
             rec.finish().map_err(Error::Output)?;

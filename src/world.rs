@@ -265,6 +265,33 @@ impl World {
         }
     }
 
+    /// The `n` strongest particle–particle contacts now: centres (m) and the elastic normal
+    /// force (4/3) E* √R* δ^1.5 (N) — the force network, for drawing; histories untouched.
+    pub fn contact_network(&self, n: usize) -> Vec<(DVec3, DVec3, f64)> {
+        let p = &self.particles;
+        let mut v: Vec<(DVec3, DVec3, f64)> = self
+            .neighbours
+            .pairs
+            .iter()
+            .filter_map(|&(i, j)| {
+                let (i, j) = (i as usize, j as usize);
+                if i >= p.len() || j >= p.len() {
+                    return None;
+                }
+                let d = p.position[i].distance(p.position[j]);
+                let delta = p.radius[i] + p.radius[j] - d;
+                let pair = self.pairs.get(p.material[i] as usize, p.material[j] as usize)?;
+                (delta > 0.0).then(|| {
+                    let r_star = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
+                    (p.position[i], p.position[j], crate::contact::hertz_force(pair.e_star, r_star, delta))
+                })
+            })
+            .collect();
+        v.sort_by(|a, b| b.2.total_cmp(&a.2));
+        v.truncate(n);
+        v
+    }
+
     /// The complete dynamic state, for a checkpoint.
     pub fn checkpoint(&self, scenario: &str) -> Checkpoint {
         let p = &self.particles;

@@ -25,6 +25,8 @@ pub struct Frame {
     pub surfaces: Vec<SurfacePose>,
     /// Per mesh surface: its index and per-triangle (shear work, impact energy), J.
     pub wear: Vec<(usize, Vec<[f64; 2]>)>,
+    /// The strongest contacts (centres m, normal force N), when `/contacts` is on.
+    pub contacts: Vec<(DVec3, DVec3, f64)>,
 }
 
 /// Where a moving (or time-windowed) surface is: its index, world pose and presence.
@@ -64,6 +66,7 @@ impl Frame {
             material: p.material.clone(),
             surfaces,
             wear,
+            contacts: Vec::new(),
         }
     }
 }
@@ -82,11 +85,20 @@ pub struct Style {
     pub materials: Vec<String>,
     /// Per surface: Archard wear (k, H in Pa), if its material has one.
     pub wear_law: Vec<Option<(f64, f64)>>,
+    /// Draw the strongest this many contacts on `/contacts` (0: off).
+    pub contacts: usize,
 }
 
 impl Default for Style {
     fn default() -> Self {
-        Style { color_by: super::ColorBy::Speed, speed_scale: 1.0, size_range: (0.0, 1.0), materials: Vec::new(), wear_law: Vec::new() }
+        Style {
+            color_by: super::ColorBy::Speed,
+            speed_scale: 1.0,
+            size_range: (0.0, 1.0),
+            materials: Vec::new(),
+            wear_law: Vec::new(),
+            contacts: 0,
+        }
     }
 }
 

@@ -63,7 +63,8 @@ pub fn layout_json(center: DVec3, extent: f64, sensors: &[String]) -> String {
                     "/geometry": { "visible": true },
                     "/particles": { "visible": true },
                     "/particles/state": { "visible": false },
-                    "/surfaces/wear": { "visible": true }
+                    "/surfaces/wear": { "visible": true },
+                    "/contacts": { "visible": true }
                 },
                 "layers": {
                     "grid": {

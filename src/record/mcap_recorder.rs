@@ -15,7 +15,7 @@ use crate::analysis::Stats;
 use crate::math::{DQuat, DVec3};
 use foxglove::messages::{
     packed_element_field::NumericType, Color, CubePrimitive, CylinderPrimitive, PackedElementField, Point3, PointCloud,
-    Pose, Quaternion, SceneEntity, SceneEntityDeletion, SceneUpdate, SpherePrimitive, TextPrimitive, Timestamp,
+    LinePrimitive, Pose, Quaternion, SceneEntity, SceneEntityDeletion, SceneUpdate, SpherePrimitive, TextPrimitive, Timestamp,
     TriangleListPrimitive, Vector3,
 };
 use foxglove::Encode;
@@ -136,6 +136,7 @@ struct Channels {
     state: u16,
     stats: u16,
     wear: u16,
+    contacts: Option<u16>,
 }
 
 /// The MCAP writer and, optionally, the live server: every channel and message goes to both.
@@ -181,6 +182,7 @@ fn write_loop(w: mcap::Writer<BufWriter<File>>, rx: Receiver<Msg>, style: Style,
             particles: o.channel::<SceneUpdate>("/particles")?,
             state: o.channel::<PointCloud>("/particles/state")?,
             wear: o.channel::<SceneUpdate>("/surfaces/wear")?,
+            contacts: if style.contacts > 0 { Some(o.channel::<SceneUpdate>("/contacts")?) } else { None },
             stats: o.add("/stats", "sypka.Stats", "jsonschema", STATS_SCHEMA.as_bytes(), "json")?,
         };
         let mut json_channels: BTreeMap<String, u16> = BTreeMap::new();
@@ -213,6 +215,11 @@ fn write_loop(w: mcap::Writer<BufWriter<File>>, rx: Receiver<Msg>, style: Style,
                         buf.clear();
                         u.encode(&mut buf).map_err(|e| e.to_string())?;
                         o.put(ch.geometry, t, &buf)?;
+                    }
+                    if let Some(c) = ch.contacts {
+                        buf.clear();
+                        d.contacts(&f).encode(&mut buf).map_err(|e| e.to_string())?;
+                        o.put(c, t, &buf)?;
                     }
                     if let Some(u) = d.wear(&f) {
                         buf.clear();
@@ -276,6 +283,7 @@ struct Drawer {
     style: Style,
     present: Vec<bool>,
     triangle_area: Vec<Vec<f64>>,
+    line_width: f64,
 }
 
 fn rgba(c: [f64; 3], a: f64) -> Option<Color> {
@@ -302,7 +310,8 @@ impl Drawer {
             })
             .collect();
         let present = vec![true; surfaces.len()];
-        Drawer { surfaces, reference, style, present, triangle_area }
+        let line_width = 0.15 * style.size_range.0.max(1e-4);
+        Drawer { surfaces, reference, style, present, triangle_area, line_width }
     }
 
     /// The rigid motion from a surface's reference pose to `now`.
@@ -478,6 +487,39 @@ impl Drawer {
             text: self.legend(),
         });
         SceneUpdate { deletions: vec![], entities: vec![e, legend] }
+    }
+
+    /// `/contacts`: the force network as line segments between contacting centres, in four
+    /// force classes (quartiles of the frame's strongest force) drawn thicker and redder
+    /// (widths in metres, 0.15–0.6 of the smallest radius).
+    fn contacts(&self, f: &Frame) -> SceneUpdate {
+        let mut e = entity("contacts", f.time);
+        let fmax = f.contacts.iter().map(|c| c.2).fold(0.0, f64::max);
+        for class in 0..4 {
+            let (lo, hi) = (class as f64 / 4.0, (class + 1) as f64 / 4.0);
+            let mut points = Vec::new();
+            for (a, b, p) in &f.contacts {
+                let s = if fmax > 0.0 { p / fmax } else { 0.0 };
+                if (s > lo || class == 0) && (s <= hi || class == 3) {
+                    points.push(Point3 { x: a.x, y: a.y, z: a.z });
+                    points.push(Point3 { x: b.x, y: b.y, z: b.z });
+                }
+            }
+            if points.is_empty() {
+                continue;
+            }
+            e.lines.push(LinePrimitive {
+                r#type: 2,
+                pose: Some(pose(DVec3::ZERO, DQuat::IDENTITY)),
+                thickness: self.line_width * (1.0 + class as f64),
+                scale_invariant: false,
+                points,
+                color: rgba(ramp(hi), 1.0),
+                colors: vec![],
+                indices: vec![],
+            });
+        }
+        SceneUpdate { deletions: vec![], entities: vec![e] }
     }
 
     /// `/surfaces/wear`: every mesh coloured per triangle by Archard wear depth

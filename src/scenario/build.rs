@@ -705,6 +705,7 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
         size_range: (if r_lo.is_finite() { r_lo } else { 0.0 }, r_hi),
         materials: materials.iter().map(|m| m.name.clone()).collect(),
         wear_law: surfaces.iter().map(|x| s.materials[&materials[x.1].name].wear.map(|w| (w.coefficient, w.hardness))).collect(),
+        contacts: s.output.contacts,
     };
     let mut world = World::new(materials, pairs, dt, g);
     world.max_overlap_ratio = s.max_overlap_ratio;

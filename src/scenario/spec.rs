@@ -496,6 +496,9 @@ pub struct OutputSpec {
     /// `/stats` samples per simulated second (default 200).
     #[serde(default = "default_stats_rate")]
     pub stats_rate: f64,
+    /// Draw the force network of the strongest N particle contacts on `/contacts` (default 0: off).
+    #[serde(default)]
+    pub contacts: usize,
     /// What colours the particles: `Speed` (default), `Material`, `Size` or `Id`.
     #[serde(default)]
     pub color_by: crate::record::ColorBy,
@@ -519,6 +522,7 @@ impl Default for OutputSpec {
             frame_rate: default_frame_rate(),
             stats_rate: default_stats_rate(),
             color_by: crate::record::ColorBy::Speed,
+            contacts: 0,
             checkpoint_every: None,
         }
     }
