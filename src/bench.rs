@@ -58,26 +58,31 @@ pub fn base_side(n: usize) -> f64 {
 
 /// An empty world with the bed's material, LIGGGHTS-matching pair law and box walls.
 pub fn bed_world(n: usize) -> World {
+    let l = base_side(n);
+    bed_world_rect(l, l)
+}
+
+/// As [`bed_world`], with a rectangular base `lx` × `ly` (m).
+pub fn bed_world_rect(lx: f64, ly: f64) -> World {
     let m = Material::new("bed", 2500.0, 1e7, 0.3);
     let law = ContactLaw { damping: DampingModel::Unclamped, twisting: TwistingModel::None, patch_shift: false, ..ContactLaw::default() };
     let mut pairs = PairTable::new(1);
     pairs.set(0, 0, PairProperties::new(&m, &m, 0.5, 0.5, 0.0, law));
     let mut w = World::new(vec![m], pairs, BED_DT, DVec3::new(0.0, 0.0, -9.81));
-    let l = base_side(n);
     for (p, nrm) in [
         (DVec3::ZERO, DVec3::Z),
         (DVec3::ZERO, DVec3::X),
-        (DVec3::new(l, 0.0, 0.0), -DVec3::X),
+        (DVec3::new(lx, 0.0, 0.0), -DVec3::X),
         (DVec3::ZERO, DVec3::Y),
-        (DVec3::new(0.0, l, 0.0), -DVec3::Y),
+        (DVec3::new(0.0, ly, 0.0), -DVec3::Y),
     ] {
         w.surfaces.add("wall", 0, SurfaceShape::Plane, Pose::from_parts(p, DQuat::from_rotation_arc(DVec3::Z, nrm)));
     }
     w
 }
 
-/// Beds above this size are built fast: a tighter lattice (10.1 mm) and a short settle
-/// instead of a full pour.
+/// Beds above this size are built fast: multiples of 10k tile the settled 10k bed;
+/// others use a tighter lattice (10.1 mm) and a short settle instead of a full pour.
 pub const FAST_BED: usize = 50_000;
 
 /// Fills `w` with `n` spheres on a jittered lattice above the floor (spacing 10.5 mm, or
@@ -150,6 +155,9 @@ fn load(n: usize, path: &Path) -> Option<World> {
 /// above [`FAST_BED`] particles, 600 steps from a tighter lattice (a packed, not fully
 /// settled bed: compare contacts per particle).
 pub fn settled_bed(n: usize, log: &mut dyn FnMut(&str)) -> World {
+    if n > FAST_BED && n % 10_000 == 0 {
+        return tiled_bed(n, log);
+    }
     let path = cache_path(n);
     if let Some(w) = load(n, &path) {
         log(&format!("loaded the settled bed from {}", path.display()));
@@ -184,6 +192,31 @@ pub fn settled_bed(n: usize, log: &mut dyn FnMut(&str)) -> World {
         fresh.add_particle(0, p.radius[i], p.position[i], p.velocity[i], p.angular_velocity[i]);
     }
     fresh
+}
+
+/// A large bed built fast: tx × ty copies of the settled 10k bed side by side (0.2 m
+/// tiles, walls only around the whole), relaxed by the 200 untimed steps of
+/// [`time_steps`]. Ids follow tile order.
+fn tiled_bed(n: usize, log: &mut dyn FnMut(&str)) -> World {
+    let m = n / 10_000;
+    let mut tx = (m as f64).sqrt().floor() as usize;
+    while m % tx != 0 {
+        tx -= 1;
+    }
+    let ty = m / tx;
+    let tile = settled_bed(10_000, log);
+    log(&format!("tiling the settled 10k bed {tx} × {ty} into {n} particles"));
+    let mut w = bed_world_rect(0.2 * tx as f64, 0.2 * ty as f64);
+    let p = &tile.particles;
+    for a in 0..tx {
+        for b in 0..ty {
+            let off = DVec3::new(0.2 * a as f64, 0.2 * b as f64, 0.0);
+            for i in 0..p.len() {
+                w.add_particle(0, p.radius[i], p.position[i] + off, p.velocity[i], p.angular_velocity[i]);
+            }
+        }
+    }
+    w
 }
 
 /// Process CPU time (user + system), s, from `/proc/self/stat` (0 where unavailable).
