@@ -17,20 +17,29 @@ use crate::surfaces::{MeshScratch, SurfaceContact, SurfaceSet};
 /// |---|---|
 /// | `Kick` | v += F/m Δt/2, ω += T/I Δt/2 |
 /// | `Drift` | x += v Δt, t += Δt |
-/// | `Neighbours` | cell grid over particle centres; candidate pairs |
-/// | `ParticleContacts` | contact law on touching pairs, history carried by a merge walk |
-/// | `SurfaceContacts` | particle–surface contacts, history matched by normal |
-/// | `Body forces` | gravity |
-/// | `Kick` (again) | v += F/m Δt/2, ω += T/I Δt/2 |
-/// | `Guards` | non-finite state or overlap beyond `max_overlap_ratio` stops the run |
+/// | `Surfaces` | moving surfaces to their pose at t (kinematic rapier bodies), time windows |
+/// | `Sensors` | mass crossing each flow sensor during the drift |
+/// | `Removal` | particles out of the domain or in a sink, counted |
+/// | `Insertion` | factories place what their rate asks for, without overlap |
+/// | `ParticleContacts` | Verlet list (rebuilt past half the skin), contact law on each entry, per-particle sums in list order |
+/// | `SurfaceContacts` | particle–surface contacts, history matched by normal, loads and wear per triangle |
+/// | `BodyForces` | gravity (written first, before the contacts are added) |
+/// | `FinalKick` | v += F/m Δt/2, ω += T/I Δt/2 |
+/// | `Guards` | non-finite state, overlap beyond `max_overlap_ratio` or a runaway speed stops the run |
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Stage {
     /// First half kick.
     Kick,
     /// Position update.
     Drift,
-    /// Neighbour search.
-    Neighbours,
+    /// Surface poses.
+    Surfaces,
+    /// Flow sensors.
+    Sensors,
+    /// Sinks and domain.
+    Removal,
+    /// Factories.
+    Insertion,
     /// Particle–particle forces.
     ParticleContacts,
     /// Particle–surface forces.

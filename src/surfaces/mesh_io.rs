@@ -93,6 +93,19 @@ fn parse_binary_stl(bytes: &[u8], n: u64) -> Result<MeshData, String> {
     Ok(m)
 }
 
+/// Three finite coordinates from a whitespace-split line (0-based line number `ln`).
+fn parse_xyz<'a>(it: &mut impl Iterator<Item = &'a str>, ln: usize) -> Result<DVec3, String> {
+    let mut c = [0.0; 3];
+    for k in &mut c {
+        *k = it
+            .next()
+            .and_then(|s| s.parse::<f64>().ok())
+            .filter(|x| x.is_finite())
+            .ok_or_else(|| format!("line {}: bad vertex", ln + 1))?;
+    }
+    Ok(DVec3::from_array(c))
+}
+
 fn parse_ascii_stl(text: &str) -> Result<MeshData, String> {
     let mut m = MeshData::default();
     let mut pending = Vec::with_capacity(3);
@@ -100,15 +113,7 @@ fn parse_ascii_stl(text: &str) -> Result<MeshData, String> {
         let mut it = line.split_whitespace();
         match it.next() {
             Some("vertex") => {
-                let mut c = [0.0; 3];
-                for k in &mut c {
-                    *k = it
-                        .next()
-                        .and_then(|s| s.parse::<f64>().ok())
-                        .filter(|x| x.is_finite())
-                        .ok_or_else(|| format!("line {}: bad vertex", ln + 1))?;
-                }
-                pending.push(DVec3::from_array(c));
+                pending.push(parse_xyz(&mut it, ln)?);
             }
             Some("endloop") => {
                 if pending.len() != 3 {
@@ -139,15 +144,7 @@ pub fn parse_obj(bytes: &[u8]) -> Result<MeshData, String> {
         let mut it = line.split_whitespace();
         match it.next() {
             Some("v") => {
-                let mut c = [0.0; 3];
-                for k in &mut c {
-                    *k = it
-                        .next()
-                        .and_then(|s| s.parse::<f64>().ok())
-                        .filter(|x| x.is_finite())
-                        .ok_or_else(|| format!("line {}: bad vertex", ln + 1))?;
-                }
-                m.vertices.push(DVec3::from_array(c));
+                m.vertices.push(parse_xyz(&mut it, ln)?);
             }
             Some("f") => {
                 let nv = m.vertices.len() as i64;
