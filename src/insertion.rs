@@ -113,12 +113,19 @@ impl RadiusDistribution {
             let r = match self {
                 RadiusDistribution::Mono(r) => return *r,
                 RadiusDistribution::Uniform(a, b) => a + (b - a) * rng.uniform(),
-                RadiusDistribution::Normal(mean, std, a, b) => loop {
-                    let r = mean + std * rng.normal();
-                    if r >= *a && r <= *b {
-                        break r;
+                RadiusDistribution::Normal(mean, std, a, b) => {
+                    // Truncated by rejection; after 10,000 misses (a window far narrower
+                    // than std) the mean, which lies inside [min, max], is used.
+                    let mut r = *mean;
+                    for _ in 0..10_000 {
+                        let x = mean + std * rng.normal();
+                        if x >= *a && x <= *b {
+                            r = x;
+                            break;
+                        }
                     }
-                },
+                    r
+                }
                 RadiusDistribution::Table(t) => {
                     let total: f64 = t.iter().map(|x| x.1).sum();
                     let mut u = rng.uniform() * total;
@@ -227,7 +234,8 @@ impl Factory {
             return false;
         }
         let (lo, hi) = self.region.aabb();
-        let reach = DVec3::splat(2.0 * self.radius.max());
+        let largest = p.radius.iter().cloned().fold(0.0, f64::max);
+        let reach = DVec3::splat(self.radius.max() + largest);
         let mut near: Vec<usize> = (0..p.len())
             .filter(|&i| {
                 let x = p.position[i];

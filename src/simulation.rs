@@ -106,7 +106,7 @@ impl Schedule {
     fn due(&mut self, t: f64) -> bool {
         // Due at the first step with t ≥ k / rate (a tiny tolerance absorbs round-off of t).
         if t * self.rate + 1e-9 >= self.next as f64 {
-            self.next = (t * self.rate + 1e-9).floor() as u64 + 1;
+            self.next = ((t * self.rate + 1e-9).floor() as u64).saturating_add(1);
             true
         } else {
             false
@@ -135,6 +135,7 @@ pub fn run(
     let mut checkpoints = Schedule { rate: plan.checkpoint_every.map_or(0.0, |e| 1.0 / e), next: 0 };
     let start = std::time::Instant::now();
     let mut n_frames = 0u64;
+    let mut last_frame_step: Option<u64> = None;
     let mut particle_steps = 0u64;
     let result = (|| -> Result<(), Error> {
         out(rec.setup(&SurfaceGeometry::of(world), &SurfacePose::all(world)))?;
@@ -161,6 +162,7 @@ pub fn run(
             if frames.due(world.time) || last {
                 out(rec.frame(frame(world, plan.contacts)))?;
                 n_frames += 1;
+                last_frame_step = Some(world.step);
             }
             if stats.due(world.time) || last {
                 out(rec.stats(&Stats::of(world)))?;
@@ -207,9 +209,11 @@ pub fn run(
             if matches!(e, Error::Interrupted(_)) && plan.checkpoint_every.is_some() {
                 let _ = hooks.checkpoint(world);
             }
-            let _ = rec.frame(frame(world, plan.contacts));
-            let _ = rec.stats(&Stats::of(world));
-            let _ = samples(world, plan, rec);
+            if last_frame_step != Some(world.step) {
+                let _ = rec.frame(frame(world, plan.contacts));
+                let _ = rec.stats(&Stats::of(world));
+                let _ = samples(world, plan, rec);
+            }
             rec.finish().map_err(Error::Output)?;
             Err(e)
         }

@@ -361,6 +361,27 @@ impl World {
             return Err(format!("the checkpoint's time step {} s differs from the scenario's {} s", c.dt, self.dt));
         }
         let q = c.particles;
+        let n = q.position.len();
+        let lens = [q.velocity.len(), q.angular_velocity.len(), q.radius.len(), q.mass.len(), q.inertia.len(), q.material.len(), q.id.len(), q.force.len(), q.torque.len()];
+        if lens.iter().any(|&l| l != n) {
+            return Err("the checkpoint is inconsistent: particle arrays of different lengths".into());
+        }
+        if !q.id.windows(2).all(|w| w[0] < w[1]) || q.id.last().is_some_and(|&l| l >= q.next_id) {
+            return Err("the checkpoint is inconsistent: particle ids out of order".into());
+        }
+        if c.pair_keys.len() != c.pair_state.len() || !c.pair_keys.windows(2).all(|w| w[0] < w[1]) {
+            return Err("the checkpoint is inconsistent: contact histories".into());
+        }
+        if !(c.surface_history.is_empty() || c.surface_history.len() == n)
+            || c.surface_history.iter().flatten().any(|h| h.surface as usize >= self.surfaces.len() && h.surface != u16::MAX)
+            || !(c.surface_loads.is_empty() || c.surface_loads.len() == self.surfaces.len())
+            || !(c.surface_wear.is_empty() || c.surface_wear.len() == self.surfaces.len())
+        {
+            return Err("the checkpoint was written for other surfaces".into());
+        }
+        if q.radius.iter().chain(&q.mass).chain(&q.inertia).any(|x| !(x.is_finite() && *x > 0.0)) {
+            return Err("the checkpoint is inconsistent: a non-positive radius, mass or inertia".into());
+        }
         if q.material.iter().any(|&m| m as usize >= self.materials.len()) {
             return Err("the checkpoint names materials the scenario does not have".into());
         }

@@ -182,3 +182,27 @@ fn rolling_resistance_decelerates_at_five_sevenths_mu_r_g() {
         assert!(rel(a, expected) < 0.01, "{model:?}: {a} vs {expected}");
     }
 }
+
+/// Between two particles of different materials the patch-shift moments are one couple:
+/// they cancel (angular momentum kept) and their power on the pair is never positive.
+#[test]
+fn patch_shift_between_unlike_particles_conserves_and_dissipates() {
+    let soft = Material::new("soft", 2500.0, 1e7, 0.45);
+    let hard = Material::new("hard", 2500.0, 1e9, 0.1);
+    for (wi, wj) in [(1.0, 2.0), (2.0, 1.0), (-1.0, 3.0)] {
+        let run = |patch_shift: bool| {
+            let law = ContactLaw { patch_shift, twisting: TwistingModel::None, ..ContactLaw::default() };
+            let pair = PairProperties::new(&soft, &hard, 0.5, 0.5, 0.0, law);
+            let i = particle(&soft, 0.005, DVec3::ZERO, DVec3::new(0.0, wi, 0.0));
+            let j = particle(&hard, 0.005, DVec3::new(0.01, 0.0, 0.0), DVec3::new(0.0, wj, 0.0));
+            let g = ContactGeometry::new(-DVec3::Z, 1e-5, &i, &j);
+            law.evaluate(&g, &pair, &mut ContactHistory::default(), 1e-6)
+        };
+        let (on, off) = (run(true), run(false));
+        let (di, dj) = (on.torque_i - off.torque_i, on.torque_j - off.torque_j);
+        assert!(di.length() > 0.0);
+        assert!((di + dj).length() <= 1e-15 * di.length(), "{di:?} {dj:?}");
+        let power = di.y * wi + dj.y * wj;
+        assert!(power <= 0.0, "ω {wi}, {wj}: power {power}");
+    }
+}

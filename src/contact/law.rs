@@ -60,6 +60,12 @@ pub struct ContactForces {
     pub tangential: f64,
 }
 
+/// Whether body j of a contact is a particle (it has a branch vector) or a surface.
+#[inline]
+fn j_is_particle(g: &ContactGeometry) -> bool {
+    g.r_j != DVec3::ZERO
+}
+
 impl ContactLaw {
     /// Evaluates one contact for one time step `dt` (s); only `history` is mutated.
     ///
@@ -133,8 +139,13 @@ impl ContactLaw {
         torque_j -= m_roll;
 
         if self.patch_shift && f_t_len > 0.0 {
-            torque_i += patch_shift_moment(g.patch_i, f_t_len, p, g.a, w_r);
-            torque_j += patch_shift_moment(g.patch_j, f_t_len, p, g.a, -w_r);
+            // One shift per contact patch, so that the pair's moments cancel and the power
+            // −c ‖ω_r‖ is never positive: i's own ν/G against a surface, the mean of both
+            // bodies' for two particles.
+            let factor = if g.patch_j > 0.0 && j_is_particle(g) { 0.5 * (g.patch_i + g.patch_j) } else { g.patch_i };
+            let m = patch_shift_moment(factor, f_t_len, p, g.a, w_r);
+            torque_i += m;
+            torque_j -= m;
         }
 
         ContactForces { force: -g.n * p + f_t, torque_i, torque_j, normal: p, tangential: f_t_len }

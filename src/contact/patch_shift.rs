@@ -7,7 +7,11 @@ use crate::math::DVec3;
 ///
 /// The shift `‖s‖ = ν ‖F_t‖/(4 a G)` is applied as the pressure centre moving forward in
 /// the direction of rolling, so it always opposes the relative rolling rate `w_r` (the
-/// tangential part of this body's ω minus the partner's) and dissipates. `nu_over_g` 1/Pa,
+/// tangential part of this body's ω minus the partner's) and dissipates. The law applies
+/// it as one couple per contact (the partner gets the opposite moment, so angular
+/// momentum is kept): with i's own ν/G against a surface, and the mean of both bodies'
+/// ν/G between two particles (`PHYSICS.md` §4 takes each body's own; for unlike materials
+/// two different shifts would not cancel and could feed energy in). `nu_over_g` 1/Pa,
 /// `f_t` N, `p` N, `a` m.
 ///
 /// # Example

@@ -205,6 +205,19 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
     }
     pr.positive("output.frame_rate", s.output.frame_rate);
     pr.positive("output.stats_rate", s.output.stats_rate);
+    for (name, rate) in [("output.frame_rate", s.output.frame_rate), ("output.stats_rate", s.output.stats_rate)] {
+        if rate * s.duration > 1e9 {
+            pr.add(name, format!("{rate} per second over {} s is more than 10⁹ samples", s.duration));
+        }
+    }
+    if let Some(c) = s.output.checkpoint_every {
+        if c > 0.0 && s.duration / c > 1e9 {
+            pr.add("output.checkpoint_every", format!("{c} s over {} s is more than 10⁹ checkpoints", s.duration));
+        }
+    }
+    if s.surfaces.len() > 60_000 {
+        pr.add("surfaces", format!("{} surfaces; at most 60,000 (merge them into meshes)", s.surfaces.len()));
+    }
     if let Some(c) = s.output.checkpoint_every {
         pr.positive("output.checkpoint_every", c);
     }
@@ -303,6 +316,7 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
             }
             DistributionSpec::Uniform { min, max } => {
                 pr.positive(path("radius.min"), *min);
+                pr.positive(path("radius.max"), *max);
                 if !(max >= min) {
                     pr.add(path("radius.max"), format!("must be ≥ min ({min}), got {max}"));
                 }
@@ -312,6 +326,7 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
                 pr.positive(path("radius.mean"), *mean);
                 pr.positive(path("radius.std"), *std);
                 pr.positive(path("radius.min"), *min);
+                pr.positive(path("radius.max"), *max);
                 if !(max >= min && *mean <= *max && *mean >= *min) {
                     pr.add(path("radius"), format!("needs min ≤ mean ≤ max, got {min}, {mean}, {max}"));
                 }
@@ -424,6 +439,7 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
     }
 
     // Surfaces.
+    let largest = s.particles.iter().map(|p| p.radius).chain(factories.iter().map(|f| f.radius.max())).filter(|r| r.is_finite()).fold(0.0, f64::max);
     let base = file.parent().unwrap_or(Path::new("."));
     let mut surfaces: Vec<(String, usize, SurfaceShape, Pose, Motion, Active)> = Vec::new();
     let mut surface_speed: f64 = 0.0;
@@ -458,6 +474,9 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
                 pr.direction(path("shape.axis"), *axis);
                 pr.positive(path("shape.radius"), *radius);
                 pr.positive(path("shape.height"), *height);
+                if *inside && *radius <= largest {
+                    pr.add(path("shape.radius"), format!("a container of radius {radius} m cannot hold particles of radius {largest} m"));
+                }
                 if sf.pose.is_some() {
                     pr.add(path("pose"), "a Cylinder is placed by its base and axis; pose applies to Mesh and Box");
                 }

@@ -64,9 +64,10 @@ impl SurfaceShape {
                 let d_vec = proj.point - c;
                 let d = d_vec.length();
                 if proj.is_inside {
-                    // Centre inside the solid: push out through the nearest face.
-                    let n = if d > 0.0 { -d_vec / d } else { DVec3::Z };
-                    out.push(SurfaceContact { normal: -n, delta: r + d, point: proj.point, curvature: 0.0, feature: 0 });
+                    // Centre inside the solid: the particle leaves through the nearest face
+                    // (towards proj.point), so the normal into the surface is the opposite way.
+                    let n = if d > 0.0 { -d_vec / d } else { -DVec3::Z };
+                    out.push(SurfaceContact { normal: n, delta: r + d, point: proj.point, curvature: 0.0, feature: 0 });
                 } else if d < r && d > 0.0 {
                     out.push(SurfaceContact { normal: d_vec / d, delta: r - d, point: proj.point, curvature: 0.0, feature: 0 });
                 }
@@ -129,9 +130,10 @@ fn cylinder_contacts(c: DVec3, r: f64, radius: f64, height: f64, inside: bool, o
             }
         } else {
             // Centre inside the solid drum: push out through the nearest of side and caps.
+            // n points into the solid (opposite to the nearest exit); the exit point is c − n d.
             let (ds, db, dt) = (radius - rho, c.z, height - c.z);
-            let (n, d) = if ds <= db && ds <= dt { (radial, ds) } else if db <= dt { (DVec3::Z, db) } else { (-DVec3::Z, dt) };
-            out.push(SurfaceContact { normal: n, delta: r + d, point: c + n * d, curvature: 0.0, feature: 0 });
+            let (n, d) = if ds <= db && ds <= dt { (-radial, ds) } else if db <= dt { (DVec3::Z, db) } else { (-DVec3::Z, dt) };
+            out.push(SurfaceContact { normal: n, delta: r + d, point: c - n * d, curvature: 0.0, feature: 0 });
         }
         return;
     }
@@ -140,5 +142,46 @@ fn cylinder_contacts(c: DVec3, r: f64, radius: f64, height: f64, inside: bool, o
     let d = d_vec.length();
     if d < r && d > 0.0 {
         out.push(SurfaceContact { normal: d_vec / d, delta: r - d, point: q, curvature: 0.0, feature: 0 });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn one(shape: &SurfaceShape, c: DVec3, r: f64) -> SurfaceContact {
+        let mut out = Vec::new();
+        shape.contacts(c, r, &mut MeshScratch::default(), &mut out);
+        assert_eq!(out.len(), 1, "{out:?}");
+        out[0]
+    }
+
+    /// A centre inside a solid is pushed out through the nearest face: the force on the
+    /// particle, −P n, points out of the solid, and the contact point lies on that face.
+    #[test]
+    fn centres_inside_solids_are_pushed_out() {
+        let b = SurfaceShape::Box { half_extents: DVec3::new(1.0, 1.0, 0.1) };
+        let k = one(&b, DVec3::new(0.0, 0.0, 0.08), 0.05);
+        assert!((-k.normal - DVec3::Z).length() < 1e-12 && (k.delta - 0.07).abs() < 1e-12);
+        assert!((k.point.z - 0.1).abs() < 1e-12);
+        let c = SurfaceShape::Cylinder { radius: 0.5, height: 2.0, inside: false };
+        let k = one(&c, DVec3::new(0.45, 0.0, 1.0), 0.1);
+        assert!((-k.normal - DVec3::X).length() < 1e-12 && (k.delta - 0.15).abs() < 1e-12);
+        assert!((k.point - DVec3::new(0.5, 0.0, 1.0)).length() < 1e-12);
+        let k = one(&c, DVec3::new(0.0, 0.0, 0.02), 0.05);
+        assert!((-k.normal + DVec3::Z).length() < 1e-12 && k.point.z.abs() < 1e-12);
+        let k = one(&c, DVec3::new(0.0, 0.0, 1.97), 0.05);
+        assert!((-k.normal - DVec3::Z).length() < 1e-12 && (k.point.z - 2.0).abs() < 1e-12);
+    }
+
+    /// Outside contacts: the normal points from the centre into the solid.
+    #[test]
+    fn outside_contacts_point_into_the_solid() {
+        let b = SurfaceShape::Box { half_extents: DVec3::splat(0.1) };
+        let k = one(&b, DVec3::new(0.0, 0.0, 0.14), 0.05);
+        assert!((k.normal + DVec3::Z).length() < 1e-12 && (k.delta - 0.01).abs() < 1e-12);
+        let c = SurfaceShape::Cylinder { radius: 0.5, height: 2.0, inside: true };
+        let k = one(&c, DVec3::new(0.46, 0.0, 1.0), 0.05);
+        assert!((k.normal - DVec3::X).length() < 1e-12 && (k.delta - 0.01).abs() < 1e-12 && k.curvature < 0.0);
     }
 }
