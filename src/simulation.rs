@@ -179,7 +179,6 @@ pub fn run(
                 hooks.progress(Progress { time: world.time, end: t_end, particles: world.particles.len(), wall: start.elapsed().as_secs_f64() });
             }
         }
-        let _ = t_end;
         Ok(())
     })();
     let wall = start.elapsed().as_secs_f64();

@@ -617,12 +617,10 @@ impl World {
 
     /// Evaluates all forces and torques at the current state (contacts and gravity).
     pub fn compute_forces(&mut self) {
-        let n = self.particles.len();
         let p = &mut self.particles;
         let g = self.gravity;
         p.force.par_iter_mut().zip(p.mass.par_iter()).with_min_len(4096).for_each(|(f, m)| *f = g * *m);
         p.torque.par_iter_mut().with_min_len(4096).for_each(|t| *t = DVec3::ZERO);
-        let _ = n;
         self.stats = ContactStats::default();
         self.particle_contacts();
         self.surface_contacts();
