@@ -4,67 +4,15 @@
 //! clock and are not stored. Encoded with bincode (f64 bit patterns preserved).
 
 use crate::contact::{ContactHistory, SurfaceHistory};
-use crate::rng::Rng;
+use crate::insertion::FactoryState;
+use crate::particles::Particles;
+use crate::sensors::SensorState;
+use crate::world::SurfaceLoad;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// The format version written into every checkpoint.
 pub const CHECKPOINT_VERSION: u32 = 1;
-
-/// Particle arrays (vectors as `[x, y, z]`; units as in [`crate::particles::Particles`]).
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct ParticleState {
-    /// m.
-    pub position: Vec<[f64; 3]>,
-    /// m/s.
-    pub velocity: Vec<[f64; 3]>,
-    /// rad/s.
-    pub angular_velocity: Vec<[f64; 3]>,
-    /// m.
-    pub radius: Vec<f64>,
-    /// kg.
-    pub mass: Vec<f64>,
-    /// kg·m².
-    pub inertia: Vec<f64>,
-    /// Material indices.
-    pub material: Vec<u16>,
-    /// Ids.
-    pub id: Vec<u32>,
-    /// N.
-    pub force: Vec<[f64; 3]>,
-    /// N·m.
-    pub torque: Vec<[f64; 3]>,
-    /// Next id.
-    pub next_id: u32,
-}
-
-/// A factory's changing state.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct FactoryState {
-    /// Random state.
-    pub rng: Rng,
-    /// Particles inserted.
-    pub inserted: u64,
-    /// kg inserted.
-    pub inserted_mass: f64,
-    /// Drawn, unplaced radius.
-    pub pending: Option<f64>,
-    /// Crowded steps.
-    pub crowded_steps: u64,
-    /// Largest backlog, kg.
-    pub max_backlog: f64,
-}
-
-/// A flow sensor's accumulators.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct SensorState {
-    /// kg.
-    pub cumulative_mass: f64,
-    /// Net particle count.
-    pub particles: i64,
-    /// (time s, mass kg) crossings inside the window.
-    pub events: Vec<(f64, f64)>,
-}
 
 /// Everything that changes during a run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -80,15 +28,15 @@ pub struct Checkpoint {
     /// Time step, s.
     pub dt: f64,
     /// Particles.
-    pub particles: ParticleState,
+    pub particles: Particles,
     /// Particle–particle histories: id pairs and states.
     pub pair_keys: Vec<(u32, u32)>,
     /// States aligned with `pair_keys`.
     pub pair_state: Vec<ContactHistory>,
     /// Surface-contact histories per particle.
     pub surface_history: Vec<Vec<SurfaceHistory>>,
-    /// Accumulated surface loads: (normal N, tangential N, impact J, shear J).
-    pub surface_loads: Vec<[f64; 4]>,
+    /// Surface loads (last step's forces and the accumulated energies).
+    pub surface_loads: Vec<SurfaceLoad>,
     /// Per-triangle (shear work, impact energy), J, of mesh surfaces.
     pub surface_wear: Vec<Vec<[f64; 2]>>,
     /// Factories in scenario order.

@@ -5,6 +5,7 @@
 use crate::math::DVec3;
 use crate::particles::Particles;
 use crate::rng::Rng;
+use serde::{Deserialize, Serialize};
 
 /// Where a factory places particle centres. Lengths m.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -180,6 +181,13 @@ pub struct Factory {
     pub stop: f64,
     /// Mass after which it stops, kg.
     pub total_mass: f64,
+    /// What changes while it runs (saved in checkpoints).
+    pub state: FactoryState,
+}
+
+/// A factory's changing state: its random generator and its accounting.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FactoryState {
     /// Random state.
     pub rng: Rng,
     /// Particles inserted so far.
@@ -194,6 +202,13 @@ pub struct Factory {
     pub max_backlog: f64,
 }
 
+impl FactoryState {
+    /// Nothing inserted yet; random numbers from `seed`.
+    pub fn new(seed: u64) -> Self {
+        FactoryState { rng: Rng::new(seed), inserted: 0, inserted_mass: 0.0, pending: None, crowded_steps: 0, max_backlog: 0.0 }
+    }
+}
+
 /// Placement tries per particle per step.
 pub const PLACEMENT_ATTEMPTS: usize = 40;
 
@@ -204,13 +219,13 @@ impl Factory {
 
     /// The mass (kg) or count the factory should have inserted by `t`.
     fn behind(&self, t: f64) -> bool {
-        if t < self.start || self.inserted_mass >= self.total_mass {
+        if t < self.start || self.state.inserted_mass >= self.total_mass {
             return false;
         }
         let span = t.min(self.stop) - self.start;
         match self.rate {
-            Rate::Mass(q) => self.inserted_mass < (q * span).min(self.total_mass),
-            Rate::Count(c) => (self.inserted as f64) < (c * span).floor() && self.inserted_mass < self.total_mass,
+            Rate::Mass(q) => self.state.inserted_mass < (q * span).min(self.total_mass),
+            Rate::Count(c) => (self.state.inserted as f64) < (c * span).floor() && self.state.inserted_mass < self.total_mass,
         }
     }
 
@@ -224,7 +239,7 @@ impl Factory {
             Rate::Mass(q) => q * span,
             Rate::Count(c) => (c * span).floor() * self.mass_of(0.5 * (self.radius.min() + self.radius.max())),
         };
-        (due.min(self.total_mass) - self.inserted_mass).max(0.0)
+        (due.min(self.total_mass) - self.state.inserted_mass).max(0.0)
     }
 
     /// Inserts what is due at time `t` into `p` (material density `self.density`), never
@@ -244,17 +259,17 @@ impl Factory {
             .collect();
         let mut crowded = false;
         while self.behind(t) {
-            let r = match self.pending {
+            let r = match self.state.pending {
                 Some(r) => r,
                 None => {
-                    let r = self.radius.sample(self.basis, &mut self.rng);
-                    self.pending = Some(r);
+                    let r = self.radius.sample(self.basis, &mut self.state.rng);
+                    self.state.pending = Some(r);
                     r
                 }
             };
             let mut placed = None;
             for _ in 0..PLACEMENT_ATTEMPTS {
-                let x = self.region.sample(&mut self.rng, r);
+                let x = self.region.sample(&mut self.state.rng, r);
                 if near.iter().all(|&j| p.position[j].distance_squared(x) >= (r + p.radius[j]).powi(2)) {
                     placed = Some(x);
                     break;
@@ -267,7 +282,7 @@ impl Factory {
             let mut v = self.velocity;
             if self.velocity_spread > 0.0 {
                 let d = loop {
-                    let d = DVec3::new(self.rng.uniform(), self.rng.uniform(), self.rng.uniform()) * 2.0 - DVec3::ONE;
+                    let d = DVec3::new(self.state.rng.uniform(), self.state.rng.uniform(), self.state.rng.uniform()) * 2.0 - DVec3::ONE;
                     if d.length_squared() <= 1.0 {
                         break d;
                     }
@@ -276,13 +291,13 @@ impl Factory {
             }
             let i = p.push(self.material, r, self.density, x, v, self.angular_velocity);
             near.push(i);
-            self.pending = None;
-            self.inserted += 1;
-            self.inserted_mass += p.mass[i];
+            self.state.pending = None;
+            self.state.inserted += 1;
+            self.state.inserted_mass += p.mass[i];
         }
         if crowded {
-            self.crowded_steps += 1;
-            self.max_backlog = self.max_backlog.max(self.backlog(t));
+            self.state.crowded_steps += 1;
+            self.state.max_backlog = self.state.max_backlog.max(self.backlog(t));
         }
         crowded
     }

@@ -2,6 +2,7 @@
 //! kernels, the integrator and the recorders.
 
 use crate::math::DVec3;
+use serde::{Deserialize, Serialize};
 
 /// All particles of a world, one entry per array per particle (structure of arrays).
 ///
@@ -17,7 +18,7 @@ use crate::math::DVec3;
 /// p.push(0, 0.01, 2500.0, DVec3::ZERO, DVec3::X, DVec3::ZERO);
 /// assert!((p.mass[0] - 2500.0 * 4.0 / 3.0 * std::f64::consts::PI * 1e-6).abs() < 1e-12);
 /// ```
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Particles {
     /// Centre position, m.
     pub position: Vec<DVec3>,

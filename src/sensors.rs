@@ -3,7 +3,7 @@
 //! sliding time window.
 
 use crate::math::DVec3;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 
 /// The shape of a sensor surface. Lengths m; `normal` unit, the counted direction.
@@ -85,6 +85,13 @@ pub struct FlowSensor {
     pub shape: SensorShape,
     /// Averaging window of the flow rate, s.
     pub window: f64,
+    /// The accumulators (saved in checkpoints).
+    pub state: SensorState,
+}
+
+/// A flow sensor's accumulators.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct SensorState {
     /// Net mass crossed since t = 0, kg.
     pub cumulative_mass: f64,
     /// Net particles crossed since t = 0.
@@ -112,7 +119,7 @@ pub struct FlowSample {
 impl FlowSensor {
     /// A sensor with empty accumulators.
     pub fn new(name: &str, shape: SensorShape, window: f64) -> Self {
-        FlowSensor { name: name.into(), shape, window, cumulative_mass: 0.0, particles: 0, events: VecDeque::new() }
+        FlowSensor { name: name.into(), shape, window, state: SensorState::default() }
     }
 
     /// Records the crossings of one step (`x0` before, `x1` after, masses `m`, time `t`).
@@ -122,21 +129,21 @@ impl FlowSensor {
             let c = self.shape.crossing(x0[i], x1[i]);
             if c != 0 {
                 step_mass += c as f64 * m[i];
-                self.particles += c as i64;
+                self.state.particles += c as i64;
             }
         }
         if step_mass != 0.0 {
-            self.cumulative_mass += step_mass;
-            self.events.push_back((t, step_mass));
+            self.state.cumulative_mass += step_mass;
+            self.state.events.push_back((t, step_mass));
         }
-        while self.events.front().is_some_and(|(te, _)| *te <= t - self.window) {
-            self.events.pop_front();
+        while self.state.events.front().is_some_and(|(te, _)| *te <= t - self.window) {
+            self.state.events.pop_front();
         }
     }
 
     /// The sample at time `t`.
     pub fn sample(&self, t: f64) -> FlowSample {
-        let recent: f64 = self.events.iter().filter(|(te, _)| *te > t - self.window).map(|(_, m)| m).sum();
-        FlowSample { time: t, mass_flow_rate: recent / self.window, cumulative_mass: self.cumulative_mass, particles: self.particles, window: self.window }
+        let recent: f64 = self.state.events.iter().filter(|(te, _)| *te > t - self.window).map(|(_, m)| m).sum();
+        FlowSample { time: t, mass_flow_rate: recent / self.window, cumulative_mass: self.state.cumulative_mass, particles: self.state.particles, window: self.window }
     }
 }

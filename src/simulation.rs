@@ -190,8 +190,8 @@ pub fn run(
                 shortfalls: world
                     .factories
                     .iter()
-                    .filter(|f| f.crowded_steps > 0)
-                    .map(|f| (f.name.clone(), f.crowded_steps, f.max_backlog))
+                    .filter(|f| f.state.crowded_steps > 0)
+                    .map(|f| (f.name.clone(), f.state.crowded_steps, f.state.max_backlog))
                     .collect(),
                 steps,
                 frames: n_frames,

@@ -1,6 +1,6 @@
 //! The world and its time step, written as an ordered list of stages.
 
-use crate::checkpoint::{Checkpoint, FactoryState, ParticleState, SensorState, CHECKPOINT_VERSION};
+use crate::checkpoint::{Checkpoint, CHECKPOINT_VERSION};
 use crate::contact::{Body, ContactGeometry, ContactHistory, PairHistory, PairTable, SurfaceHistory};
 use crate::materials::Material;
 use crate::math::DVec3;
@@ -152,7 +152,7 @@ pub struct World {
 /// accumulated since t = 0 (J). `impact_energy` is the normal kinetic energy ½ m v_n² of
 /// arriving contacts; `shear_work` is Σ |F_t · v_t| Δt, the work of the tangential forces
 /// (what wears a liner).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SurfaceLoad {
     /// Σ P over the surface's contacts, N.
     pub normal_force: f64,
@@ -303,52 +303,23 @@ impl World {
 
     /// The complete dynamic state, for a checkpoint.
     pub fn checkpoint(&self, scenario: &str) -> Checkpoint {
-        let p = &self.particles;
-        let a = |v: &Vec<DVec3>| v.iter().map(|x| x.to_array()).collect::<Vec<_>>();
         Checkpoint {
             version: CHECKPOINT_VERSION,
             scenario: scenario.into(),
             time: self.time,
             step: self.step,
             dt: self.dt,
-            particles: ParticleState {
-                position: a(&p.position),
-                velocity: a(&p.velocity),
-                angular_velocity: a(&p.angular_velocity),
-                radius: p.radius.clone(),
-                mass: p.mass.clone(),
-                inertia: p.inertia.clone(),
-                material: p.material.clone(),
-                id: p.id.clone(),
-                force: a(&p.force),
-                torque: a(&p.torque),
-                next_id: p.next_id,
-            },
+            particles: self.particles.clone(),
             pair_keys: self.pair_history.keys.clone(),
             pair_state: self.pair_history.state.clone(),
             surface_history: self.surface_history.clone(),
-            surface_loads: self.surface_loads.iter().map(|l| [l.normal_force, l.tangential_force, l.impact_energy, l.shear_work]).collect(),
+            surface_loads: self.surface_loads.clone(),
             surface_wear: self.surface_wear.clone(),
-            factories: self
-                .factories
-                .iter()
-                .map(|f| FactoryState {
-                    rng: f.rng.clone(),
-                    inserted: f.inserted,
-                    inserted_mass: f.inserted_mass,
-                    pending: f.pending,
-                    crowded_steps: f.crowded_steps,
-                    max_backlog: f.max_backlog,
-                })
-                .collect(),
+            factories: self.factories.iter().map(|f| f.state.clone()).collect(),
             sinks: self.sinks.iter().map(|s| (s.removed, s.removed_mass)).collect(),
             domain_removed: self.domain_removed,
             initial: self.initial,
-            sensors: self
-                .sensors
-                .iter()
-                .map(|s| SensorState { cumulative_mass: s.cumulative_mass, particles: s.particles, events: s.events.iter().copied().collect() })
-                .collect(),
+            sensors: self.sensors.iter().map(|s| s.state.clone()).collect(),
         }
     }
 
@@ -360,7 +331,7 @@ impl World {
         if c.dt.to_bits() != self.dt.to_bits() {
             return Err(format!("the checkpoint's time step {} s differs from the scenario's {} s", c.dt, self.dt));
         }
-        let q = c.particles;
+        let q = &c.particles;
         let n = q.position.len();
         let lens = [q.velocity.len(), q.angular_velocity.len(), q.radius.len(), q.mass.len(), q.inertia.len(), q.material.len(), q.id.len(), q.force.len(), q.torque.len()];
         if lens.iter().any(|&l| l != n) {
@@ -385,37 +356,15 @@ impl World {
         if q.material.iter().any(|&m| m as usize >= self.materials.len()) {
             return Err("the checkpoint names materials the scenario does not have".into());
         }
-        let v = |x: Vec<[f64; 3]>| x.into_iter().map(DVec3::from_array).collect::<Vec<_>>();
-        self.particles = Particles {
-            position: v(q.position),
-            velocity: v(q.velocity),
-            angular_velocity: v(q.angular_velocity),
-            radius: q.radius,
-            mass: q.mass,
-            inertia: q.inertia,
-            material: q.material,
-            id: q.id,
-            force: v(q.force),
-            torque: v(q.torque),
-            next_id: q.next_id,
-        };
+        self.particles = c.particles;
         self.time = c.time;
         self.step = c.step;
         self.pair_history = PairHistory { keys: c.pair_keys, state: c.pair_state };
         self.surface_history = c.surface_history;
-        self.surface_loads = c
-            .surface_loads
-            .iter()
-            .map(|l| SurfaceLoad { normal_force: l[0], tangential_force: l[1], impact_energy: l[2], shear_work: l[3] })
-            .collect();
+        self.surface_loads = c.surface_loads;
         self.surface_wear = c.surface_wear;
         for (f, s) in self.factories.iter_mut().zip(c.factories) {
-            f.rng = s.rng;
-            f.inserted = s.inserted;
-            f.inserted_mass = s.inserted_mass;
-            f.pending = s.pending;
-            f.crowded_steps = s.crowded_steps;
-            f.max_backlog = s.max_backlog;
+            f.state = s;
         }
         for (k, (n, m)) in self.sinks.iter_mut().zip(c.sinks) {
             k.removed = n;
@@ -424,9 +373,7 @@ impl World {
         self.domain_removed = c.domain_removed;
         self.initial = c.initial;
         for (s, st) in self.sensors.iter_mut().zip(c.sensors) {
-            s.cumulative_mass = st.cumulative_mass;
-            s.particles = st.particles;
-            s.events = st.events.into_iter().collect();
+            s.state = st;
         }
         self.neighbours.invalidate();
         self.surfaces.update(self.time);
@@ -495,15 +442,15 @@ impl World {
     fn insert_particles(&mut self) {
         let before = self.particles.len();
         for f in &mut self.factories {
-            let first = f.crowded_steps == 0;
-            if f.insert(self.time, &mut self.particles) && (first || f.crowded_steps % 1000 == 0) {
+            let first = f.state.crowded_steps == 0;
+            if f.insert(self.time, &mut self.particles) && (first || f.state.crowded_steps % 1000 == 0) {
                 self.log.push(format!(
                     "factory '{}' at t = {:.4} s: the inlet region is too crowded to keep the rate; {:.3} kg behind \
                      ({} crowded steps so far); enlarge the region or lower the rate",
                     f.name,
                     self.time,
                     f.backlog(self.time),
-                    f.crowded_steps
+                    f.state.crowded_steps
                 ));
             }
         }
@@ -521,8 +468,8 @@ impl World {
         }
         let (mut inserted, mut inserted_count) = self.initial;
         for f in &self.factories {
-            inserted += f.inserted_mass;
-            inserted_count += f.inserted;
+            inserted += f.state.inserted_mass;
+            inserted_count += f.state.inserted;
         }
         MassBalance {
             inserted,

@@ -14,10 +14,9 @@ mod common;
 use common::*;
 use parry3d_f64::math::Pose;
 use sypka::contact::ContactLaw;
-use sypka::insertion::{Basis, Factory, Rate, RadiusDistribution, Region};
+use sypka::insertion::{Basis, Factory, FactoryState, Rate, RadiusDistribution, Region};
 use sypka::materials::Material;
 use sypka::math::{DQuat, DVec3};
-use sypka::rng::Rng;
 use sypka::surfaces::{mesh_shape, Active, Motion, SurfaceShape};
 use sypka::world::Sink;
 
@@ -98,12 +97,7 @@ fn factory(rate: Rate, region: Region) -> Factory {
         start: 0.1,
         stop: f64::INFINITY,
         total_mass: f64::INFINITY,
-        rng: Rng::new(3),
-        inserted: 0,
-        inserted_mass: 0.0,
-        pending: None,
-        crowded_steps: 0,
-        max_backlog: 0.0,
+        state: FactoryState::new(3),
     }
 }
 
@@ -119,7 +113,7 @@ fn factory_keeps_its_mass_rate_and_bookkeeping_closes() {
     while w.time < 1.2 {
         w.step().unwrap();
         if (w.time - 0.6).abs() < 1e-5 || (w.time - 1.1).abs() < 1e-5 {
-            m_at.push(w.factories[0].inserted_mass);
+            m_at.push(w.factories[0].state.inserted_mass);
         }
     }
     let rate = (m_at[1] - m_at[0]) / 0.5;
@@ -129,7 +123,7 @@ fn factory_keeps_its_mass_rate_and_bookkeeping_closes() {
     assert!(w.sinks[0].removed > 100, "particles must reach the sink");
     assert_eq!(b.inserted_count, b.present_count + b.removed_count);
     assert!(rel(b.inserted, b.present + b.removed) < 1e-12);
-    assert_eq!(w.factories[0].crowded_steps, 0);
+    assert_eq!(w.factories[0].state.crowded_steps, 0);
 }
 
 #[test]
@@ -139,7 +133,7 @@ fn a_crowded_inlet_says_so() {
     while w.time < 0.15 {
         w.step().unwrap();
     }
-    assert!(w.factories[0].crowded_steps > 0 && w.factories[0].max_backlog > 0.0);
+    assert!(w.factories[0].state.crowded_steps > 0 && w.factories[0].state.max_backlog > 0.0);
     assert!(w.log.iter().any(|l| l.contains("too crowded")), "{:?}", w.log);
 }
 

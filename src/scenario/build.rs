@@ -7,8 +7,7 @@ use crate::error::{Error, InputError};
 use crate::integrate::{choose_time_step, Partner, TimeStepReport, TimeStepRule};
 use crate::materials::Material;
 use crate::math::{vec3, DQuat, DVec3};
-use crate::insertion::{Basis, Factory, Rate, RadiusDistribution, Region};
-use crate::rng::Rng;
+use crate::insertion::{Basis, Factory, FactoryState, Rate, RadiusDistribution, Region};
 use crate::sensors::{FlowSensor, SensorShape};
 use crate::surfaces::{mesh_io, mesh_shape, Active, Motion, SurfaceShape};
 use crate::world::Sink;
@@ -388,12 +387,7 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
             start: f.start,
             stop: f.stop.unwrap_or(f64::INFINITY),
             total_mass: f.total_mass.unwrap_or(f64::INFINITY),
-            rng: Rng::new(f.seed),
-            inserted: 0,
-            inserted_mass: 0.0,
-            pending: None,
-            crowded_steps: 0,
-            max_backlog: 0.0,
+            state: FactoryState::new(f.seed),
         });
     }
 
