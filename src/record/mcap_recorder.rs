@@ -290,6 +290,11 @@ fn rgba(c: [f64; 3], a: f64) -> Option<Color> {
     color(c[0], c[1], c[2], a)
 }
 
+/// A dark billboard text of `size` px at `at`.
+fn label(at: DVec3, size: f64, text: String) -> TextPrimitive {
+    TextPrimitive { pose: Some(pose(at, DQuat::IDENTITY)), billboard: true, font_size: size, scale_invariant: true, color: color(0.1, 0.1, 0.1, 1.0), text }
+}
+
 fn f32r(x: f64) -> f64 {
     x as f32 as f64
 }
@@ -478,14 +483,7 @@ impl Drawer {
         let x0 = f.position.iter().map(|p| p.x).fold(f64::INFINITY, f64::min);
         let y0 = f.position.iter().map(|p| p.y).fold(f64::INFINITY, f64::min);
         let at = if top.is_finite() { DVec3::new(x0, y0, top + 0.02) } else { DVec3::ZERO };
-        legend.texts.push(TextPrimitive {
-            pose: Some(pose(at, DQuat::IDENTITY)),
-            billboard: true,
-            font_size: 14.0,
-            scale_invariant: true,
-            color: color(0.1, 0.1, 0.1, 1.0),
-            text: self.legend(),
-        });
+        legend.texts.push(label(at, 14.0, self.legend()));
         SceneUpdate { deletions: vec![], entities: vec![e, legend] }
     }
 
@@ -553,14 +551,7 @@ impl Drawer {
             e.triangles.push(TriangleListPrimitive { pose: Some(pose(DVec3::ZERO, DQuat::IDENTITY)), points, color: None, colors, indices: vec![] });
             let what = if law.is_some() { format!("wear depth, max {vmax:.3e} m") } else { format!("shear work, max {vmax:.3e} J/m²") };
             let c = vertices.iter().fold(DVec3::ZERO, |a, v| a + *v) / vertices.len().max(1) as f64;
-            e.texts.push(TextPrimitive {
-                pose: Some(pose(c, DQuat::IDENTITY)),
-                billboard: true,
-                font_size: 12.0,
-                scale_invariant: true,
-                color: color(0.1, 0.1, 0.1, 1.0),
-                text: format!("{name}: {what}"),
-            });
+            e.texts.push(label(c, 12.0, format!("{name}: {what}")));
             u.entities.push(e);
         }
         Some(u)
