@@ -51,9 +51,7 @@ fn incline_acceleration(deg: f64, mu: f64) -> f64 {
     let th = deg.to_radians();
     let n = pose.rotation * DVec3::Z;
     let r = 0.005;
-    let mass = 2500.0 * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
-    let e_star = w.pairs.get(0, 1).unwrap().e_star;
-    let d0 = (mass * g * th.cos() / (4.0 / 3.0 * e_star * r.sqrt())).powf(2.0 / 3.0);
+    let d0 = resting_overlap(&w, r, 2500.0, g * th.cos());
     w.add_particle(0, r, n * (r - d0) + pose.rotation * DVec3::new(0.3, 0.013, 0.0), DVec3::ZERO, DVec3::ZERO);
     let down = pose.rotation * -DVec3::X;
     for _ in 0..2_000 {
@@ -143,8 +141,7 @@ fn belt_sets_a_sphere_rolling_at_two_sevenths_of_its_speed() {
     let pose = Pose::from_parts(DVec3::ZERO, DQuat::IDENTITY);
     w.surfaces.add_moving("belt", 1, SurfaceShape::Plane, pose, Motion::Belt { velocity: DVec3::new(1.0, 0.0, 0.0) }, Active::default());
     let r = 0.005;
-    let mass = 2500.0 * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
-    let d0 = (mass * 9.81 / (4.0 / 3.0 * w.pairs.get(0, 1).unwrap().e_star * r.sqrt())).powf(2.0 / 3.0);
+    let d0 = resting_overlap(&w, r, 2500.0, 9.81);
     w.add_particle(0, r, DVec3::new(0.0, 0.0, r - d0), DVec3::ZERO, DVec3::ZERO);
     for _ in 0..150_000 {
         w.step().unwrap();
@@ -161,7 +158,7 @@ fn rotating_surface_drags_along_omega_cross_r() {
     w.surfaces.add_moving("turntable", 1, SurfaceShape::Plane, Pose::IDENTITY, motion, Active::default());
     let r = 0.005;
     let mass = 2500.0 * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
-    let d0 = (mass * 9.81 / (4.0 / 3.0 * w.pairs.get(0, 1).unwrap().e_star * r.sqrt())).powf(2.0 / 3.0);
+    let d0 = resting_overlap(&w, r, 2500.0, 9.81);
     w.add_particle(0, r, DVec3::new(0.3, 0.0, r - d0), DVec3::ZERO, DVec3::ZERO);
     for _ in 0..1000 {
         w.step().unwrap();

@@ -80,9 +80,7 @@ fn incline_acceleration(deg: f64, patch_shift: bool) -> f64 {
     let mut w = world(vec![m.clone(), m], 0.5, 0.5, law, 2e-7, DVec3::new(0.0, 0.0, -g));
     add_plane(&mut w, 1, DVec3::ZERO, n);
     // Start at the static overlap so there is no bounce.
-    let mass = 7800.0 * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
-    let e_star = w.pairs.get(0, 1).unwrap().e_star;
-    let d0 = (mass * g * th.cos() / (4.0 / 3.0 * e_star * r.sqrt())).powf(2.0 / 3.0);
+    let d0 = resting_overlap(&w, r, 7800.0, g * th.cos());
     w.add_particle(0, r, n * (r - d0), DVec3::ZERO, DVec3::ZERO);
     let slope = DVec3::new(th.cos(), 0.0, th.sin());
     for _ in 0..2_000 {
@@ -118,8 +116,7 @@ fn spin_down(patch_shift: bool) -> (f64, Vec<f64>) {
     let mut w = world(vec![m.clone(), m], 0.5, 0.3, law, 1e-6, DVec3::new(0.0, 0.0, -9.81));
     add_plane(&mut w, 1, DVec3::ZERO, DVec3::Z);
     let mass = 2500.0 * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
-    let e_star = w.pairs.get(0, 1).unwrap().e_star;
-    let d0 = (mass * 9.81 / (4.0 / 3.0 * e_star * r.sqrt())).powf(2.0 / 3.0);
+    let d0 = resting_overlap(&w, r, 2500.0, 9.81);
     w.add_particle(0, r, DVec3::new(0.0, 0.0, r - d0), DVec3::ZERO, DVec3::new(0.0, 100.0, 0.0));
     let energy = |w: &sypka::world::World| w.particles.kinetic_energy() + w.particles.rotational_energy() + mass * 9.81 * w.particles.position[0].z;
     let mut samples = Vec::new();
@@ -164,9 +161,7 @@ fn rolling_resistance_decelerates_at_five_sevenths_mu_r_g() {
         pairs.set(0, 1, PairProperties::new(&m, &m, 0.5, 0.5, mu_r, law));
         let mut w = sypka::world::World::new(vec![m.clone(), m], pairs, 1e-6, DVec3::new(0.0, 0.0, -g));
         add_plane(&mut w, 1, DVec3::ZERO, DVec3::Z);
-        let mass = 2500.0 * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
-        let e_star = w.pairs.get(0, 1).unwrap().e_star;
-        let d0 = (mass * g / (4.0 / 3.0 * e_star * r.sqrt())).powf(2.0 / 3.0);
+        let d0 = resting_overlap(&w, r, 2500.0, g);
         let v0 = 0.5;
         w.add_particle(0, r, DVec3::new(0.0, 0.0, r - d0), DVec3::new(v0, 0.0, 0.0), DVec3::new(0.0, v0 / (r - d0), 0.0));
         for _ in 0..5_000 {

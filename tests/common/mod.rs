@@ -79,3 +79,13 @@ pub fn impact(w: &mut World, max_steps: usize) -> Impact {
 pub fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs()
 }
+
+/// Static Hertz overlap (m) of a sphere of radius `r` (m) and density `rho` (kg/m³) resting
+/// on a flat surface of material pair (0, 1) of `w` under the normal load component `g_n`
+/// (m/s²): δ₀ = (m g_n / ((4/3) E* √R))^(2/3). Tests start resting spheres there, so there
+/// is no bounce.
+pub fn resting_overlap(w: &World, r: f64, rho: f64, g_n: f64) -> f64 {
+    let mass = rho * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
+    let e_star = w.pairs.get(0, 1).unwrap().e_star;
+    (mass * g_n / (4.0 / 3.0 * e_star * r.sqrt())).powf(2.0 / 3.0)
+}
