@@ -5,6 +5,7 @@ use crate::contact::{Body, ContactGeometry, ContactHistory, PairHistory, PairTab
 use crate::materials::Material;
 use crate::math::DVec3;
 use crate::neighbours::VerletList;
+use parry3d_f64::either::Either;
 use rayon::prelude::*;
 use crate::insertion::Factory;
 use crate::particles::Particles;
@@ -861,15 +862,14 @@ impl World {
         let (mut force, mut torque) = (DVec3::ZERO, DVec3::ZERO);
         fresh.clear();
         let dt = self.dt;
-        let all: Vec<u16>;
-        let list: &[u16] = if self.candidates_build == self.neighbours.builds && self.candidate_start.len() == self.particles.len() + 1 {
-            &self.candidates[self.candidate_start[i] as usize..self.candidate_start[i + 1] as usize]
+        // This particle's candidate surfaces while the list is valid, else all of them.
+        let list = if self.candidates_build == self.neighbours.builds && self.candidate_start.len() == self.particles.len() + 1 {
+            let k = &self.candidates[self.candidate_start[i] as usize..self.candidate_start[i + 1] as usize];
+            Either::Left(k.iter().map(|&s| s as usize))
         } else {
-            all = (0..self.surfaces.len() as u16).collect();
-            &all
+            Either::Right(0..self.surfaces.len())
         };
-        for &s in list {
-            let s = s as usize;
+        for s in list {
             contacts.clear();
             self.surfaces.contacts(s, c, r, mesh, contacts);
             if contacts.is_empty() {
