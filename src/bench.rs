@@ -8,7 +8,7 @@
 //! 0.2 × 0.2 m for 10k particles, scaled as √N for other sizes so the bed height stays
 //! the same (0.45 m at 50k).
 
-use crate::contact::{ContactLaw, DampingModel, PairProperties, PairTable, TwistingModel};
+use crate::contact::{ContactLaw, PairProperties, PairTable};
 use crate::materials::Material;
 use crate::math::{DQuat, DVec3};
 use crate::surfaces::SurfaceShape;
@@ -28,6 +28,10 @@ pub struct BenchResult {
     pub particles: usize,
     /// Contacts at the end (particle–particle + wall).
     pub contacts: usize,
+    /// Particle–particle Verlet-list entries at the end.
+    pub list_entries: usize,
+    /// Verlet-list rebuilds during the timed steps.
+    pub list_builds: u64,
     /// Timed steps.
     pub steps: u64,
     /// Worker threads.
@@ -65,7 +69,7 @@ pub fn bed_world(n: usize) -> World {
 /// As [`bed_world`], with a rectangular base `lx` × `ly` (m).
 pub fn bed_world_rect(lx: f64, ly: f64) -> World {
     let m = Material::new("bed", 2500.0, 1e7, 0.3);
-    let law = ContactLaw { damping: DampingModel::Unclamped, twisting: TwistingModel::None, patch_shift: false, ..ContactLaw::default() };
+    let law = ContactLaw::LIGGGHTS;
     let mut pairs = PairTable::new(1);
     pairs.set(0, 0, PairProperties::new(&m, &m, 0.5, 0.5, 0.0, law));
     let mut w = World::new(vec![m], pairs, BED_DT, DVec3::new(0.0, 0.0, -9.81));
@@ -242,7 +246,7 @@ pub fn time_steps(w: &mut World, steps: u64, threads: usize) -> BenchResult {
     for _ in 0..200 {
         let _ = w.step();
     }
-    let (t0, c0) = (std::time::Instant::now(), cpu_seconds());
+    let (t0, c0, b0) = (std::time::Instant::now(), cpu_seconds(), w.neighbours.builds);
     for _ in 0..steps {
         let _ = w.step();
     }
@@ -251,6 +255,8 @@ pub fn time_steps(w: &mut World, steps: u64, threads: usize) -> BenchResult {
     BenchResult {
         particles: w.particles.len(),
         contacts: w.contact_count(),
+        list_entries: w.neighbours.len(),
+        list_builds: w.neighbours.builds - b0,
         steps,
         threads,
         wall_seconds: wall,

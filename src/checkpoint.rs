@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// The format version written into every checkpoint.
-pub const CHECKPOINT_VERSION: u32 = 1;
+pub const CHECKPOINT_VERSION: u32 = 2;
 
 /// Everything that changes during a run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -29,10 +29,9 @@ pub struct Checkpoint {
     pub dt: f64,
     /// Particles.
     pub particles: Particles,
-    /// Particle–particle histories: id pairs and states.
-    pub pair_keys: Vec<(u32, u32)>,
-    /// States aligned with `pair_keys`.
-    pub pair_state: Vec<ContactHistory>,
+    /// The lasting particle–particle contacts: (id of the particle whose row holds the
+    /// entry, id of its partner) and the history seen from the first.
+    pub pair_contacts: Vec<((u32, u32), ContactHistory)>,
     /// Surface-contact histories per particle.
     pub surface_history: Vec<Vec<SurfaceHistory>>,
     /// Surface loads (last step's forces and the accumulated energies).

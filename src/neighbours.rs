@@ -55,24 +55,29 @@ impl CellGrid {
         }
     }
 
-    /// Calls `f(i, j)` once for every pair i < j in the same or adjacent cells.
-    pub fn for_each_pair(&self, mut f: impl FnMut(usize, usize)) {
-        for (i, c) in self.coords.iter().enumerate() {
-            for dx in -1..=1 {
-                for dy in -1..=1 {
-                    for dz in -1..=1 {
-                        let nc = [c[0] + dx, c[1] + dy, c[2] + dz];
-                        let b = hash(nc, self.mask);
-                        for &j in &self.order[self.start[b] as usize..self.start[b + 1] as usize] {
-                            let j = j as usize;
-                            if j > i && self.coords[j] == nc {
-                                f(i, j);
-                            }
+    /// Calls `f(j)` for every particle j > i in the same or an adjacent cell as particle i.
+    #[inline]
+    pub fn for_each_above(&self, i: usize, mut f: impl FnMut(usize)) {
+        let c = self.coords[i];
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    let nc = [c[0] + dx, c[1] + dy, c[2] + dz];
+                    let b = hash(nc, self.mask);
+                    for &j in &self.order[self.start[b] as usize..self.start[b + 1] as usize] {
+                        let j = j as usize;
+                        if j > i && self.coords[j] == nc {
+                            f(j);
                         }
                     }
                 }
             }
         }
+    }
+
+    /// The cell of particle i (integer coordinates).
+    pub fn cell_of(&self, i: usize) -> [i64; 3] {
+        self.coords[i]
     }
 }
 
@@ -95,11 +100,13 @@ mod tests {
         let mut g = CellGrid::default();
         g.build(&pos, 0.02);
         let mut found = Vec::new();
-        g.for_each_pair(|i, j| {
-            if pos[i].distance(pos[j]) < 0.02 {
-                found.push((i, j))
-            }
-        });
+        for i in 0..pos.len() {
+            g.for_each_above(i, |j| {
+                if pos[i].distance(pos[j]) < 0.02 {
+                    found.push((i, j))
+                }
+            });
+        }
         found.sort();
         let mut brute = Vec::new();
         for i in 0..pos.len() {
@@ -116,24 +123,46 @@ mod tests {
 
 /// A Verlet neighbour list: every pair closer than R_i + R_j + `skin`, rebuilt from a
 /// [`CellGrid`] only when some particle has moved more than half the skin since the last
-/// build. Pairs are sorted by index, so contacts are always visited in the same order
-/// whenever the list was built (the force sums do not depend on rebuild times).
+/// build. Stored by rows (compressed sparse rows): the entries of particle i are
+/// `start[i]..start[i + 1]`, each naming a partner j > i, ascending; contacts are therefore
+/// always visited in the same order whenever the list was built (the force sums do not
+/// depend on rebuild times).
 #[derive(Clone, Debug, Default)]
 pub struct VerletList {
     /// Skin distance, m.
     pub skin: f64,
-    /// Candidate pairs (i, j), i < j, ascending.
-    pub pairs: Vec<(u32, u32)>,
+    /// First entry of each particle's row, and the total at the end (length N + 1).
+    pub start: Vec<u32>,
+    /// The partner j of each entry.
+    pub partner: Vec<u32>,
     reference: Vec<DVec3>,
     grid: CellGrid,
     /// Number of builds so far.
     pub builds: u64,
 }
 
+/// Particles per row block of a parallel list build.
+const BUILD_BLOCK: usize = 2048;
+
 impl VerletList {
-    /// Forces a rebuild at the next check (particles were added or removed).
+    /// Forces a rebuild at the next check (particles were added, removed or re-sorted).
     pub fn invalidate(&mut self) {
         self.reference.clear();
+    }
+
+    /// Number of entries.
+    pub fn len(&self) -> usize {
+        self.partner.len()
+    }
+
+    /// True when the list has no entries.
+    pub fn is_empty(&self) -> bool {
+        self.partner.is_empty()
+    }
+
+    /// The entries (i, j) in list order.
+    pub fn iter(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
+        self.start.windows(2).enumerate().flat_map(move |(i, w)| self.partner[w[0] as usize..w[1] as usize].iter().map(move |&j| (i, j as usize)))
     }
 
     /// True when the list must be rebuilt for these positions.
@@ -146,22 +175,59 @@ impl VerletList {
         pos.par_iter().zip(self.reference.par_iter()).with_min_len(4096).any(|(a, b)| a.distance_squared(*b) > lim)
     }
 
-    /// Rebuilds the pair list for positions `pos` and radii `radius` (m).
+    /// The grid of the last build (cells of edge 2 R_max + skin).
+    pub fn grid(&self) -> &CellGrid {
+        &self.grid
+    }
+
+    /// Rebuilds the list for positions `pos` and radii `radius` (m), rows in parallel blocks.
     pub fn build(&mut self, pos: &[DVec3], radius: &[f64]) {
+        use rayon::prelude::*;
         let r_max = radius.iter().cloned().fold(0.0, f64::max);
         self.grid.build(pos, 2.0 * r_max + self.skin);
-        self.pairs.clear();
-        let skin = self.skin;
-        let pairs = &mut self.pairs;
-        self.grid.for_each_pair(|i, j| {
-            let s = radius[i] + radius[j] + skin;
-            if pos[i].distance_squared(pos[j]) < s * s {
-                pairs.push((i as u32, j as u32));
+        let (skin, grid) = (self.skin, &self.grid);
+        let n = pos.len();
+        let blocks: Vec<(Vec<u32>, Vec<u32>)> = (0..n.div_ceil(BUILD_BLOCK))
+            .into_par_iter()
+            .map(|b| {
+                let rows = b * BUILD_BLOCK..((b + 1) * BUILD_BLOCK).min(n);
+                let (mut counts, mut partners) = (Vec::with_capacity(rows.len()), Vec::new());
+                for i in rows {
+                    let first = partners.len();
+                    grid.for_each_above(i, |j| {
+                        let s = radius[i] + radius[j] + skin;
+                        if pos[i].distance_squared(pos[j]) < s * s {
+                            partners.push(j as u32);
+                        }
+                    });
+                    partners[first..].sort_unstable();
+                    counts.push((partners.len() - first) as u32);
+                }
+                (counts, partners)
+            })
+            .collect();
+        self.start.clear();
+        self.start.reserve(n + 1);
+        self.start.push(0);
+        self.partner.clear();
+        self.partner.reserve(blocks.iter().map(|b| b.1.len()).sum());
+        for (counts, partners) in blocks {
+            for c in counts {
+                let last = *self.start.last().unwrap();
+                self.start.push(last + c);
             }
-        });
-        self.pairs.sort_unstable();
+            self.partner.extend_from_slice(&partners);
+        }
         self.reference.clear();
         self.reference.extend_from_slice(pos);
         self.builds += 1;
+    }
+
+    /// Replaces the entries by `rows` (already in current particle indices, each row's
+    /// partners ascending), keeping the list stale so that it is rebuilt at the next check.
+    pub fn set_entries(&mut self, start: Vec<u32>, partner: Vec<u32>) {
+        self.start = start;
+        self.partner = partner;
+        self.invalidate();
     }
 }

@@ -33,7 +33,8 @@ fn stick_then_slip_at_mu_p() {
     // The wall moves at +u under a particle at rest: v_rel = +u x̂.
     let mut wl = wall();
     wl.velocity = DVec3::new(u, 0.0, 0.0);
-    let g = ContactGeometry::new(-DVec3::Z, delta, &particle(&m, r, DVec3::ZERO, DVec3::ZERO), &wl);
+    let b = particle(&m, r, DVec3::ZERO, DVec3::ZERO);
+    let g = ContactGeometry::new(-DVec3::Z, delta, &b, &wl);
     let k_t = 8.0 * pair.g_star * g.a;
     let mut h = ContactHistory::default();
     let p = sypka::contact::hertz_force(pair.e_star, r, delta);
@@ -58,7 +59,8 @@ fn twisting_moment_caps() {
     for (model, c) in [(TwistingModel::Spin, 3.0 * std::f64::consts::PI / 16.0), (TwistingModel::Marshall, 2.0 / 3.0)] {
         let law = ContactLaw { twisting: model, ..ContactLaw::default() };
         let pair = PairProperties::new(&m, &rigid(), 1.0, 0.4, 0.0, law);
-        let g = ContactGeometry::new(-DVec3::Z, 1e-6, &particle(&m, 0.005, DVec3::ZERO, DVec3::new(0.0, 0.0, 50.0)), &wall());
+        let (b, w) = (particle(&m, 0.005, DVec3::ZERO, DVec3::new(0.0, 0.0, 50.0)), wall());
+        let g = ContactGeometry::new(-DVec3::Z, 1e-6, &b, &w);
         let mut h = ContactHistory::default();
         let mut t = 0.0;
         for _ in 0..100_000 {

@@ -19,12 +19,13 @@ pub enum DampingModel {
     None,
 }
 
-/// Damping force on the normal, N: `−α √(m* k_H) δ^(1/4) v_n`.
+/// Damping force on the normal, N: `−α √(m* k_H) δ^(1/4) v_n = −α √(m* k_n) v_n`.
 ///
-/// `m_star` kg, `k_h` = (4/3) E* √R* in N/m^1.5, `delta` m, `v_n` m/s (negative while approaching).
+/// `root_mk` = √(m* k_n) in kg/s, with k_n = k_H √δ = (4/3) E* a the Hertz secant
+/// stiffness (N/m) and m* the effective mass (kg); `v_n` m/s (negative while approaching).
 #[inline]
-pub fn damping_force(alpha: f64, m_star: f64, k_h: f64, delta: f64, v_n: f64) -> f64 {
-    -alpha * (m_star * k_h).sqrt() * delta.sqrt().sqrt() * v_n
+pub fn damping_force(alpha: f64, root_mk: f64, v_n: f64) -> f64 {
+    -alpha * root_mk * v_n
 }
 
 /// α of the unclamped form: √5 β with β = −ln e / √(π² + ln² e) (β = 1 at e = 0).

@@ -1,13 +1,13 @@
 //! Contact geometry and kinematics, computed once per contact (`PHYSICS.md` §0–1).
 
-use crate::math::{tangential, DVec3};
+use crate::math::DVec3;
 
 /// What the contact law needs to know of one body at a contact.
 ///
 /// Units: `velocity` m/s (of the body's reference point for a surface: its point velocity
 /// at the contact), `angular_velocity` rad/s, `radius` m (the branch-vector length; a
-/// surface uses 0, its contact point lies on it), `curvature` 1/m (K = 1/R for a sphere,
-/// 0 for a plane, −1/R_w inside a drum), `mass` kg and `inertia` kg·m² (infinite for a
+/// surface uses 0, its contact point lies on it), `curvature` 1/m (of a surface: 0 for
+/// a plane, −1/R_w inside a drum; a sphere's is 1/R and is not read), `mass` kg and `inertia` kg·m² (infinite for a
 /// surface), `patch_shift` ν/G in 1/Pa (0 when rigid).
 #[derive(Clone, Copy, Debug)]
 pub struct Body {
@@ -27,14 +27,17 @@ pub struct Body {
     pub patch_shift: f64,
 }
 
-/// The geometry of one contact between body i (a particle) and body j.
+/// The geometry of one contact between body i (a sphere, K_i = 1/R_i) and body j (a
+/// sphere or a working surface).
 ///
 /// `n` points from i to j; `delta` is the overlap (m); `r_i`, `r_j` are the branch
-/// vectors from the centres to the contact point (m); `v_rel` is the velocity of j's
-/// contact point seen from i (m/s); `v_n = v_rel·n` is negative while approaching;
-/// `w_rel = ω_i − ω_j` (rad/s); `r_star` (m), `m_star` (kg), `a = √(R* δ)` (m).
+/// vectors from the centres to the contact point (m, `r_j` = 0 for a surface); `v_n` is
+/// the normal velocity of j's contact point seen from i (m/s, negative while
+/// approaching), `v_t` its tangential part; `w_rel = ω_i − ω_j` (rad/s); `r_star` (m),
+/// `m_star` (kg), `a = √(R* δ)` (m). `i`, `j` are the bodies themselves, for the slots
+/// that need more of them (rolling inertia, patch shift).
 #[derive(Clone, Copy, Debug)]
-pub struct ContactGeometry {
+pub struct ContactGeometry<'a> {
     /// Unit normal from i towards j.
     pub n: DVec3,
     /// Overlap δ, m.
@@ -49,24 +52,22 @@ pub struct ContactGeometry {
     pub r_i: DVec3,
     /// Branch vector of j, m.
     pub r_j: DVec3,
-    /// Relative velocity of j's contact point seen from i, m/s.
-    pub v_rel: DVec3,
     /// Normal relative velocity v_rel·n, m/s.
     pub v_n: f64,
     /// Tangential relative velocity, m/s.
     pub v_t: DVec3,
     /// Relative angular velocity ω_i − ω_j, rad/s.
     pub w_rel: DVec3,
-    /// Rolling inertia I_r (1/I_r = Σ 1/(I + m R²)), kg·m².
-    pub rolling_inertia: f64,
-    /// ν_i/G_i, 1/Pa.
-    pub patch_i: f64,
-    /// ν_j/G_j, 1/Pa.
-    pub patch_j: f64,
+    /// Body i.
+    pub i: &'a Body,
+    /// Body j.
+    pub j: &'a Body,
 }
 
-impl ContactGeometry {
-    /// Builds the geometry from the normal `n` (i → j), the overlap `delta` (m) and the two bodies.
+impl<'a> ContactGeometry<'a> {
+    /// Builds the geometry from the normal `n` (i → j), the overlap `delta` (m) and the two
+    /// bodies. j is a sphere when its `radius` is positive (R* = R_i R_j/(R_i + R_j)), else
+    /// a surface of curvature K_j (R* = R_i/(1 + R_i K_j)).
     ///
     /// # Example
     /// ```
@@ -79,17 +80,20 @@ impl ContactGeometry {
     /// assert!(g.v_n < 0.0 && (g.r_star - 0.01).abs() < 1e-15 && g.m_star == 1.0);
     /// ```
     #[inline]
-    pub fn new(n: DVec3, delta: f64, i: &Body, j: &Body) -> Self {
-        let r_star = 1.0 / (i.curvature + j.curvature);
-        let m_star = if j.mass.is_infinite() { i.mass } else { i.mass * j.mass / (i.mass + j.mass) };
+    pub fn new(n: DVec3, delta: f64, i: &'a Body, j: &'a Body) -> Self {
+        let sphere_j = j.radius > 0.0;
+        let (r_star, m_star) = if sphere_j {
+            // R_i R_j/(R_i + R_j) and m_i m_j/(m_i + m_j) with one division.
+            let (rs, ms) = (i.radius + j.radius, i.mass + j.mass);
+            let inv = 1.0 / (rs * ms);
+            (i.radius * j.radius * ms * inv, i.mass * j.mass * rs * inv)
+        } else {
+            (i.radius / (1.0 + i.radius * j.curvature), i.mass)
+        };
         let r_i = n * (i.radius - 0.5 * delta);
-        let r_j = if j.radius > 0.0 { -n * (j.radius - 0.5 * delta) } else { DVec3::ZERO };
+        let r_j = if sphere_j { -n * (j.radius - 0.5 * delta) } else { DVec3::ZERO };
         let v_rel = (j.velocity + j.angular_velocity.cross(r_j)) - (i.velocity + i.angular_velocity.cross(r_i));
         let v_n = v_rel.dot(n);
-        let inv_ir = |m: f64, inertia: f64, r: f64| {
-            let v = inertia + m * r * r;
-            if v.is_finite() { 1.0 / v } else { 0.0 }
-        };
         ContactGeometry {
             n,
             delta,
@@ -98,13 +102,26 @@ impl ContactGeometry {
             a: (r_star * delta).sqrt(),
             r_i,
             r_j,
-            v_rel,
             v_n,
-            v_t: tangential(v_rel, n),
+            v_t: v_rel - n * v_n,
             w_rel: i.angular_velocity - j.angular_velocity,
-            rolling_inertia: 1.0 / (inv_ir(i.mass, i.inertia, i.radius) + inv_ir(j.mass, j.inertia, j.radius)),
-            patch_i: i.patch_shift,
-            patch_j: j.patch_shift,
+            i,
+            j,
         }
+    }
+
+    /// Whether j is a particle (it has a branch vector) rather than a surface.
+    #[inline]
+    pub fn j_is_particle(&self) -> bool {
+        self.j.radius > 0.0
+    }
+
+    /// Rolling inertia I_r, kg·m²: 1/I_r = Σ 1/(I + m R²) over the bodies (a surface adds 0).
+    pub fn rolling_inertia(&self) -> f64 {
+        let inv = |b: &Body| {
+            let v = b.inertia + b.mass * b.radius * b.radius;
+            if v.is_finite() { 1.0 / v } else { 0.0 }
+        };
+        1.0 / (inv(self.i) + inv(self.j))
     }
 }

@@ -33,16 +33,21 @@ impl ContactHistory {
     pub fn rolling(&self) -> DVec3 {
         DVec3::from_array(self.rolling)
     }
-}
 
-/// Histories of particle–particle contacts as flat arrays sorted by the pair's ids
-/// (lower id first), carried from step to step by a merge walk (no hash map).
-#[derive(Clone, Debug, Default, Serialize, Deserialize)]
-pub struct PairHistory {
-    /// (id_i, id_j) with id_i < id_j, ascending.
-    pub keys: Vec<(u32, u32)>,
-    /// The history of each key.
-    pub state: Vec<ContactHistory>,
+    /// True while the contact lasts (it has a contact radius); false for a fresh or
+    /// reset history.
+    #[inline]
+    pub fn is_active(&self) -> bool {
+        self.contact_radius > 0.0
+    }
+
+    /// The same history seen from the other body (i and j swapped, n reversed): the spring
+    /// and the rolling moment change sign; the twist angle about n, measured from either
+    /// side, does not.
+    pub fn seen_from_other_side(self) -> Self {
+        let neg = |v: [f64; 3]| [-v[0], -v[1], -v[2]];
+        ContactHistory { spring: neg(self.spring), rolling: neg(self.rolling), ..self }
+    }
 }
 
 /// The history of one particle–surface contact, matched from step to step by its normal

@@ -32,15 +32,34 @@ pub struct ContactLaw {
 
 impl Default for ContactLaw {
     fn default() -> Self {
-        ContactLaw {
-            normal: NormalModel::Hertz,
-            damping: DampingModel::Calibrated,
-            tangential: TangentialModel::Mindlin,
-            twisting: TwistingModel::Spin,
-            rolling: RollingModel::None,
-            patch_shift: true,
-        }
+        ContactLaw::COMPLETE
     }
+}
+
+impl ContactLaw {
+    /// The default: Hertz, calibrated damping, Mindlin, spin moment, patch shift.
+    pub const COMPLETE: ContactLaw = ContactLaw {
+        normal: NormalModel::Hertz,
+        damping: DampingModel::Calibrated,
+        tangential: TangentialModel::Mindlin,
+        twisting: TwistingModel::Spin,
+        rolling: RollingModel::None,
+        patch_shift: true,
+    };
+
+    /// LIGGGHTS' `hertz tangential history` (`PHYSICS.md` §7).
+    pub const LIGGGHTS: ContactLaw = ContactLaw {
+        normal: NormalModel::Hertz,
+        damping: DampingModel::Unclamped,
+        tangential: TangentialModel::Mindlin,
+        twisting: TwistingModel::None,
+        rolling: RollingModel::None,
+        patch_shift: false,
+    };
+
+    /// The laws the particle–particle stage has compiled kernels for; index + 1 is the
+    /// `LAW` parameter of those kernels (0: read each pair's law at run time).
+    pub const COMPILED: [ContactLaw; 2] = [ContactLaw::COMPLETE, ContactLaw::LIGGGHTS];
 }
 
 /// What a contact exerts: `force` on i (N; j gets −force), `torque_i` and `torque_j`
@@ -60,12 +79,6 @@ pub struct ContactForces {
     pub tangential: f64,
 }
 
-/// Whether body j of a contact is a particle (it has a branch vector) or a surface.
-#[inline]
-fn j_is_particle(g: &ContactGeometry) -> bool {
-    g.r_j != DVec3::ZERO
-}
-
 impl ContactLaw {
     /// Evaluates one contact for one time step `dt` (s); only `history` is mutated.
     ///
@@ -80,21 +93,24 @@ impl ContactLaw {
     /// let f = pair.law.evaluate(&g, &pair, &mut ContactHistory::default(), 1e-6);
     /// assert!(f.force.x < 0.0 && (f.normal - hertz_force(pair.e_star, 0.0025, 1e-5)).abs() < 1e-12);
     /// ```
-    #[inline]
+    #[inline(always)]
     pub fn evaluate(&self, g: &ContactGeometry, pair: &PairProperties, h: &mut ContactHistory, dt: f64) -> ContactForces {
-        let k_h = 4.0 / 3.0 * pair.e_star * g.r_star.sqrt();
+        // Hertz: P = (4/3) E* √R* δ^1.5 = k_n δ with the secant stiffness k_n = (4/3) E* a.
+        let k_n = 4.0 / 3.0 * pair.e_star * g.a;
         let p_el = match self.normal {
-            NormalModel::Hertz => k_h * g.delta * g.delta.sqrt(),
+            NormalModel::Hertz => k_n * g.delta,
             NormalModel::None => 0.0,
         };
+        // √(m* k_n) scales both the normal and the tangential damper.
+        let root_mk = (g.m_star * k_n).sqrt();
         let p = match self.damping {
             DampingModel::None => p_el,
-            DampingModel::Calibrated => (p_el + damping_force(pair.alpha, g.m_star, k_h, g.delta, g.v_n)).max(0.0),
-            DampingModel::Unclamped => p_el + damping_force(pair.alpha, g.m_star, k_h, g.delta, g.v_n),
+            DampingModel::Calibrated => (p_el + damping_force(pair.alpha, root_mk, g.v_n)).max(0.0),
+            DampingModel::Unclamped => p_el + damping_force(pair.alpha, root_mk, g.v_n),
         };
         let f_cap = pair.friction * p.max(0.0);
         let k_t = 8.0 * pair.g_star * g.a;
-        let gamma_t = 2.0 * (5.0f64 / 6.0).sqrt() * pair.beta_eff * (k_t * g.m_star).sqrt();
+        let gamma_t = pair.tangential_damping * root_mk;
 
         let f_t = match self.tangential {
             TangentialModel::None => DVec3::ZERO,
@@ -126,9 +142,8 @@ impl ContactLaw {
             RollingModel::None => DVec3::ZERO,
             RollingModel::Cdt => cdt_moment(pair.rolling_friction, g.r_star, p.max(0.0), w_r),
             RollingModel::Epsd => {
-                let k_n = 4.0 / 3.0 * pair.e_star * g.a;
                 let k_r = 2.25 * k_n * (pair.rolling_friction * g.r_star).powi(2);
-                let c_r = pair.rolling_damping * 2.0 * (g.rolling_inertia * k_r).sqrt();
+                let c_r = pair.rolling_damping * 2.0 * (g.rolling_inertia() * k_r).sqrt();
                 let mut mk = h.rolling();
                 let m = epsd_moment(&mut mk, g.n, w_r, dt, k_r, c_r, pair.rolling_friction * g.r_star * p.max(0.0));
                 h.rolling = mk.to_array();
@@ -142,7 +157,8 @@ impl ContactLaw {
             // One shift per contact patch, so that the pair's moments cancel and the power
             // −c ‖ω_r‖ is never positive: i's own ν/G against a surface, the mean of both
             // bodies' for two particles.
-            let factor = if g.patch_j > 0.0 && j_is_particle(g) { 0.5 * (g.patch_i + g.patch_j) } else { g.patch_i };
+            let (pi, pj) = (g.i.patch_shift, g.j.patch_shift);
+            let factor = if pj > 0.0 && g.j_is_particle() { 0.5 * (pi + pj) } else { pi };
             let m = patch_shift_moment(factor, f_t_len, p, g.a, w_r);
             torque_i += m;
             torque_j -= m;

@@ -18,7 +18,7 @@ mod twisting;
 
 pub use damping::{alpha_for_restitution, restitution_for_alpha, unclamped_alpha, DampingModel};
 pub use geometry::{Body, ContactGeometry};
-pub use history::{ContactHistory, PairHistory, SurfaceHistory};
+pub use history::{ContactHistory, SurfaceHistory};
 pub use law::{ContactForces, ContactLaw};
 pub use normal::{hertz_contact_time, hertz_force, hertz_peak_overlap, NormalModel};
 pub use pair::{PairProperties, PairTable};

@@ -8,8 +8,9 @@ use crate::materials::Material;
 ///
 /// `restitution` e (−), `friction` μ (−), `rolling_friction` μ_r (−); derived: `e_star`
 /// E* (Pa), `g_star` G* (Pa), `alpha` the normal damping factor α (−), `beta_eff` = α/√5
-/// used by the tangential, twisting and rolling dampers, `rolling_damping` η_r (−, 0.3 as
-/// in Ai et al. 2011).
+/// used by the tangential, twisting and rolling dampers, `tangential_damping` c_t (−) with
+/// γ_t = 2√(5/6) β_eff √(k_t m*) = c_t √(k_n m*) (k_t/k_n = 6G*/E*, so c_t = 2α√(G*/E*)),
+/// `rolling_damping` η_r (−, 0.3 as in Ai et al. 2011).
 #[derive(Clone, Debug, PartialEq)]
 pub struct PairProperties {
     /// Coefficient of restitution, −.
@@ -28,6 +29,8 @@ pub struct PairProperties {
     pub alpha: f64,
     /// α/√5, −.
     pub beta_eff: f64,
+    /// c_t = 2α√(G*/E*): the tangential damping coefficient γ_t = c_t √(k_n m*), −.
+    pub tangential_damping: f64,
     /// EPSD viscous rolling damping ratio η_r, −.
     pub rolling_damping: f64,
 }
@@ -59,6 +62,7 @@ impl PairProperties {
             g_star,
             alpha,
             beta_eff: alpha / 5f64.sqrt(),
+            tangential_damping: 2.0 * alpha * (g_star / e_star).sqrt(),
             rolling_damping: 0.3,
         }
     }
@@ -87,5 +91,12 @@ impl PairTable {
     #[inline]
     pub fn get(&self, a: usize, b: usize) -> Option<&PairProperties> {
         self.pairs[a * self.n + b].as_ref()
+    }
+
+    /// The contact law every given pair uses, if they all use the same.
+    pub fn common_law(&self) -> Option<ContactLaw> {
+        let mut laws = self.pairs.iter().flatten().map(|p| p.law);
+        let first = laws.next()?;
+        laws.all(|l| l == first).then_some(first)
     }
 }

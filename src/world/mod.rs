@@ -1,16 +1,18 @@
 //! The world and its time step, written as an ordered list of stages.
 
+mod particle_contacts;
+mod surface_contacts;
+
 use crate::checkpoint::{Checkpoint, CHECKPOINT_VERSION};
-use crate::contact::{Body, ContactGeometry, ContactHistory, PairHistory, PairTable, SurfaceHistory};
+use crate::contact::{Body, PairTable, SurfaceHistory};
 use crate::materials::Material;
 use crate::math::DVec3;
 use crate::neighbours::VerletList;
-use parry3d_f64::either::Either;
 use rayon::prelude::*;
 use crate::insertion::Factory;
 use crate::particles::Particles;
 use crate::sensors::FlowSensor;
-use crate::surfaces::{MeshScratch, SurfaceContact, SurfaceSet};
+use crate::surfaces::SurfaceSet;
 
 /// The stages of one velocity-Verlet step, in order.
 ///
@@ -136,10 +138,7 @@ pub struct World {
     /// The particle–particle Verlet list.
     pub neighbours: VerletList,
     /// Contact histories aligned with the Verlet list entries.
-    pair_history: PairHistory,
-    pair_out: Vec<PairOut>,
-    adjacency_start: Vec<u32>,
-    adjacency: Vec<u32>,
+    pair_history: particle_contacts::PairHistories,
     /// Per particle, the surfaces within its radius plus the skin (CSR), valid for the
     /// Verlet build `candidates_build`.
     candidate_start: Vec<u32>,
@@ -197,19 +196,6 @@ pub struct MassBalance {
     pub removed_count: u64,
 }
 
-/// What one Verlet-list entry exerted this step.
-#[derive(Clone, Copy, Debug, Default)]
-struct PairOut {
-    force: DVec3,
-    torque_i: DVec3,
-    torque_j: DVec3,
-    ratio: f64,
-    touching: bool,
-}
-
-/// cos 30°: the widest normal turn over which a surface contact keeps its history.
-const COS_MATCH: f64 = 0.866_025_403_784_438_6;
-
 impl World {
     /// A world with no particles or surfaces.
     pub fn new(materials: Vec<Material>, pairs: PairTable, dt: f64, gravity: DVec3) -> Self {
@@ -238,10 +224,7 @@ impl World {
             log: Vec::new(),
             previous_position: Vec::new(),
             neighbours: VerletList::default(),
-            pair_history: PairHistory::default(),
-            pair_out: Vec::new(),
-            adjacency_start: Vec::new(),
-            adjacency: Vec::new(),
+            pair_history: Default::default(),
             candidate_start: Vec::new(),
             candidates: Vec::new(),
             candidates_build: u64::MAX,
@@ -281,10 +264,8 @@ impl World {
         let p = &self.particles;
         let mut v: Vec<(DVec3, DVec3, f64)> = self
             .neighbours
-            .pairs
             .iter()
-            .filter_map(|&(i, j)| {
-                let (i, j) = (i as usize, j as usize);
+            .filter_map(|(i, j)| {
                 if i >= p.len() || j >= p.len() {
                     return None;
                 }
@@ -311,8 +292,7 @@ impl World {
             step: self.step,
             dt: self.dt,
             particles: self.particles.clone(),
-            pair_keys: self.pair_history.keys.clone(),
-            pair_state: self.pair_history.state.clone(),
+            pair_contacts: self.pair_entries_by_id(),
             surface_history: self.surface_history.clone(),
             surface_loads: self.surface_loads.clone(),
             surface_wear: self.surface_wear.clone(),
@@ -338,11 +318,18 @@ impl World {
         if lens.iter().any(|&l| l != n) {
             return Err("the checkpoint is inconsistent: particle arrays of different lengths".into());
         }
-        if !q.id.windows(2).all(|w| w[0] < w[1]) || q.id.last().is_some_and(|&l| l >= q.next_id) {
-            return Err("the checkpoint is inconsistent: particle ids out of order".into());
+        let mut index_of: Vec<(u32, u32)> = q.id.iter().enumerate().map(|(i, &id)| (id, i as u32)).collect();
+        index_of.sort_unstable();
+        if index_of.windows(2).any(|w| w[0].0 == w[1].0) || q.id.iter().any(|&id| id >= q.next_id) {
+            return Err("the checkpoint is inconsistent: particle ids repeated or beyond the next id".into());
         }
-        if c.pair_keys.len() != c.pair_state.len() || !c.pair_keys.windows(2).all(|w| w[0] < w[1]) {
-            return Err("the checkpoint is inconsistent: contact histories".into());
+        let index = |id: u32| index_of.binary_search_by_key(&id, |e| e.0).map(|k| index_of[k].1).ok();
+        let mut pair_entries = Vec::with_capacity(c.pair_contacts.len());
+        for &((a, b), h) in &c.pair_contacts {
+            match (index(a), index(b)) {
+                (Some(i), Some(j)) if i != j => pair_entries.push((i, j, h)),
+                _ => return Err("the checkpoint is inconsistent: a contact history names a missing particle".into()),
+            }
         }
         if !(c.surface_history.is_empty() || c.surface_history.len() == n)
             || c.surface_history.iter().flatten().any(|h| h.surface as usize >= self.surfaces.len() && h.surface != u16::MAX)
@@ -360,7 +347,7 @@ impl World {
         self.particles = c.particles;
         self.time = c.time;
         self.step = c.step;
-        self.pair_history = PairHistory { keys: c.pair_keys, state: c.pair_state };
+        self.set_pair_entries(n, pair_entries);
         self.surface_history = c.surface_history;
         self.surface_loads = c.surface_loads;
         self.surface_wear = c.surface_wear;
@@ -436,7 +423,15 @@ impl World {
                 k += 1;
                 keep.get(k - 1).copied().unwrap_or(false)
             });
-            self.neighbours.invalidate();
+            let mut next = 0u32;
+            let new_index: Vec<u32> = keep
+                .iter()
+                .map(|&kept| {
+                    next += kept as u32;
+                    if kept { next - 1 } else { u32::MAX }
+                })
+                .collect();
+            self.renumber_pairs(&new_index);
         }
     }
 
@@ -563,386 +558,25 @@ impl World {
         Ok(())
     }
 
-    /// Evaluates all forces and torques at the current state (contacts and gravity).
+    /// Evaluates all forces and torques at the current state (gravity and contacts).
     pub fn compute_forces(&mut self) {
-        let p = &mut self.particles;
-        let g = self.gravity;
-        p.force.par_iter_mut().zip(p.mass.par_iter()).with_min_len(4096).for_each(|(f, m)| *f = g * *m);
-        p.torque.par_iter_mut().with_min_len(4096).for_each(|t| *t = DVec3::ZERO);
         self.stats = ContactStats::default();
         self.particle_contacts();
         self.surface_contacts();
     }
 
+    /// Particle i as a contact body (a sphere's curvature is not read: K = 1/R).
+    #[inline(always)]
     fn particle_body(&self, i: usize) -> Body {
         let p = &self.particles;
         Body {
             velocity: p.velocity[i],
             angular_velocity: p.angular_velocity[i],
             radius: p.radius[i],
-            curvature: 1.0 / p.radius[i],
+            curvature: 0.0,
             mass: p.mass[i],
             inertia: p.inertia[i],
             patch_shift: self.patch_factor[p.material[i] as usize],
         }
     }
-
-    /// Rebuilds the Verlet list when stale and carries the contact histories over to the
-    /// new list by a merge walk on the pairs' ids.
-    fn refresh_neighbours(&mut self) {
-        if self.neighbours.skin <= 0.0 {
-            let r_min = self.particles.radius.iter().cloned().fold(f64::INFINITY, f64::min);
-            self.neighbours.skin = 0.4 * r_min;
-        }
-        if !self.neighbours.stale(&self.particles.position) {
-            return;
-        }
-        self.neighbours.build(&self.particles.position, &self.particles.radius);
-        let id = &self.particles.id;
-        let old = std::mem::take(&mut self.pair_history);
-        let mut new = PairHistory { keys: Vec::with_capacity(self.neighbours.pairs.len()), state: Vec::with_capacity(self.neighbours.pairs.len()) };
-        let mut cursor = 0usize;
-        for &(i, j) in &self.neighbours.pairs {
-            let key = (id[i as usize], id[j as usize]);
-            while cursor < old.keys.len() && old.keys[cursor] < key {
-                cursor += 1;
-            }
-            let h = if cursor < old.keys.len() && old.keys[cursor] == key { old.state[cursor] } else { ContactHistory::default() };
-            new.keys.push(key);
-            new.state.push(h);
-        }
-        debug_assert!(new.keys.windows(2).all(|w| w[0] < w[1]), "indices follow id order");
-        self.pair_history = new;
-        // Each particle's list entries, ascending: 2k for the i side of entry k, 2k + 1 for j.
-        let n = self.particles.len();
-        self.adjacency_start.clear();
-        self.adjacency_start.resize(n + 1, 0);
-        for &(i, j) in &self.neighbours.pairs {
-            self.adjacency_start[i as usize + 1] += 1;
-            self.adjacency_start[j as usize + 1] += 1;
-        }
-        for p in 0..n {
-            self.adjacency_start[p + 1] += self.adjacency_start[p];
-        }
-        let mut fill: Vec<u32> = self.adjacency_start[..n].to_vec();
-        self.adjacency.clear();
-        self.adjacency.resize(2 * self.neighbours.pairs.len(), 0);
-        for (k, &(i, j)) in self.neighbours.pairs.iter().enumerate() {
-            for (p, side) in [(i as usize, 0u32), (j as usize, 1u32)] {
-                self.adjacency[fill[p] as usize] = 2 * k as u32 + side;
-                fill[p] += 1;
-            }
-        }
-    }
-
-    /// One list entry: the contact's effect, or `None` (history reset) when apart.
-    #[inline]
-    fn pair_contact(&self, i: usize, j: usize, h: &mut ContactHistory, dt: f64) -> Option<PairOut> {
-        let p = &self.particles;
-        let d_vec = p.position[j] - p.position[i];
-        let s = p.radius[i] + p.radius[j];
-        let d2 = d_vec.length_squared();
-        let pair = match self.pairs.get(p.material[i] as usize, p.material[j] as usize) {
-            Some(pair) if d2 < s * s && d2 > 0.0 => pair,
-            _ => {
-                *h = ContactHistory::default();
-                return None;
-            }
-        };
-        let d = d2.sqrt();
-        let delta = s - d;
-        let g = ContactGeometry::new(d_vec / d, delta, &self.particle_body(i), &self.particle_body(j));
-        let f = pair.law.evaluate(&g, pair, h, dt);
-        Some(PairOut { force: f.force, torque_i: f.torque_i, torque_j: f.torque_j, ratio: delta / p.radius[i].min(p.radius[j]), touching: true })
-    }
-
-    /// Particle–particle contacts. Every list entry is evaluated independently (in
-    /// parallel), then every particle sums its entries in list order, so the result does
-    /// not depend on the number of threads.
-    fn particle_contacts(&mut self) {
-        let n = self.particles.len();
-        if n < 2 {
-            self.pair_history = PairHistory::default();
-            self.neighbours.invalidate();
-            return;
-        }
-        self.refresh_neighbours();
-        let dt = self.dt;
-        let m = self.neighbours.pairs.len();
-        self.pair_out.resize(m, PairOut::default());
-        if rayon::current_num_threads() == 1 {
-            // One thread: accumulate directly in list order. Each particle receives its
-            // entries in ascending order, exactly as the parallel path sums them, so the
-            // results are bit-identical.
-            let mut state = std::mem::take(&mut self.pair_history.state);
-            let (mut count, mut worst) = (0usize, (0.0f64, usize::MAX));
-            for (k, h) in state.iter_mut().enumerate() {
-                let (i, j) = (self.neighbours.pairs[k].0 as usize, self.neighbours.pairs[k].1 as usize);
-                let Some(o) = self.pair_contact(i, j, h, dt) else { continue };
-                let p = &mut self.particles;
-                p.force[i] += o.force;
-                p.torque[i] += o.torque_i;
-                p.force[j] -= o.force;
-                p.torque[j] += o.torque_j;
-                count += 1;
-                if o.ratio > worst.0 {
-                    worst = (o.ratio, i);
-                }
-            }
-            self.pair_history.state = state;
-            self.stats.particle_contacts = count;
-            if worst.0 > self.stats.max_overlap_ratio {
-                self.stats.max_overlap_ratio = worst.0;
-                self.stats.worst_particle = worst.1;
-            }
-            return;
-        }
-        let mut state = std::mem::take(&mut self.pair_history.state);
-        let mut out = std::mem::take(&mut self.pair_out);
-        let this = &*self;
-        let pairs = &this.neighbours.pairs;
-        state.par_iter_mut().zip(out.par_iter_mut()).enumerate().with_min_len(1024).for_each(|(k, (h, o))| {
-            let (i, j) = (pairs[k].0 as usize, pairs[k].1 as usize);
-            *o = this.pair_contact(i, j, h, dt).unwrap_or_default();
-        });
-        let (start, adj) = (&self.adjacency_start, &self.adjacency);
-        let outs = &out;
-        let p = &mut self.particles;
-        let (count, worst) = p
-            .force
-            .par_iter_mut()
-            .zip(p.torque.par_iter_mut())
-            .enumerate()
-            .with_min_len(512)
-            .map(|(q, (f, t))| {
-                let mut count = 0usize;
-                let mut worst = (0.0f64, usize::MAX);
-                for &e in &adj[start[q] as usize..start[q + 1] as usize] {
-                    let o = &outs[(e >> 1) as usize];
-                    if !o.touching {
-                        continue;
-                    }
-                    if e & 1 == 0 {
-                        *f += o.force;
-                        *t += o.torque_i;
-                        count += 1;
-                        if o.ratio > worst.0 {
-                            worst = (o.ratio, q);
-                        }
-                    } else {
-                        *f -= o.force;
-                        *t += o.torque_j;
-                    }
-                }
-                (count, worst)
-            })
-            .reduce(
-                || (0, (0.0, usize::MAX)),
-                |a, b| (a.0 + b.0, if b.1 .0 > a.1 .0 || (b.1 .0 == a.1 .0 && b.1 .1 < a.1 .1) { b.1 } else { a.1 }),
-            );
-        self.stats.particle_contacts = count;
-        if worst.0 > self.stats.max_overlap_ratio {
-            self.stats.max_overlap_ratio = worst.0;
-            self.stats.worst_particle = worst.1;
-        }
-        self.pair_history.state = state;
-        self.pair_out = out;
-    }
-
-    /// Particle–surface contacts, in parallel over fixed chunks of particles; loads are
-    /// summed per chunk and the chunks in order, so results do not depend on threads.
-    fn surface_contacts(&mut self) {
-        let n = self.particles.len();
-        self.surface_history.resize_with(n, Vec::new);
-        if self.surfaces.is_empty() {
-            return;
-        }
-        let ns = self.surfaces.len();
-        self.surface_loads.resize(ns, SurfaceLoad::default());
-        self.refresh_surface_candidates();
-        if self.surface_wear.len() != ns {
-            self.surface_wear = self
-                .surfaces
-                .surfaces
-                .iter()
-                .map(|s| match &s.shape {
-                    crate::surfaces::SurfaceShape::Mesh(m) => vec![[0.0; 2]; m.as_trimesh().map_or(0, |t| t.num_triangles())],
-                    _ => Vec::new(),
-                })
-                .collect();
-        }
-        let mut history = std::mem::take(&mut self.surface_history);
-        let this = &*self;
-        let chunks: Vec<SurfaceChunk> = history
-            .par_chunks_mut(SURFACE_CHUNK)
-            .enumerate()
-            .map(|(c, hist)| {
-                let mut out = SurfaceChunk { loads: vec![SurfaceLoad::default(); ns], ..Default::default() };
-                let mut scratch = (Vec::new(), MeshScratch::default(), Vec::new());
-                for (k, h) in hist.iter_mut().enumerate() {
-                    let i = c * SURFACE_CHUNK + k;
-                    let (f, t) = this.surface_contacts_of(i, h, &mut scratch, &mut out);
-                    out.forces.push((f, t));
-                }
-                out
-            })
-            .collect();
-        self.surface_history = history;
-        for l in &mut self.surface_loads {
-            l.normal_force = 0.0;
-            l.tangential_force = 0.0;
-        }
-        for (c, ch) in chunks.into_iter().enumerate() {
-            for (k, (f, t)) in ch.forces.into_iter().enumerate() {
-                self.particles.force[c * SURFACE_CHUNK + k] += f;
-                self.particles.torque[c * SURFACE_CHUNK + k] += t;
-            }
-            for (l, x) in self.surface_loads.iter_mut().zip(&ch.loads) {
-                l.normal_force += x.normal_force;
-                l.tangential_force += x.tangential_force;
-                l.impact_energy += x.impact_energy;
-                l.shear_work += x.shear_work;
-            }
-            for (sf, tri, shear, impact) in ch.wear {
-                if let Some(w) = self.surface_wear[sf as usize].get_mut(tri as usize) {
-                    w[0] += shear;
-                    w[1] += impact;
-                }
-            }
-            self.stats.surface_contacts += ch.count;
-            if ch.worst.0 > self.stats.max_overlap_ratio {
-                self.stats.max_overlap_ratio = ch.worst.0;
-                self.stats.worst_particle = ch.worst.1;
-            }
-        }
-    }
-
-    /// Rebuilds the per-particle surface candidates with the Verlet list: a fixed surface
-    /// is a candidate when the particle's sphere grown by the skin reaches its bounding box
-    /// (a plane: its half-space); moving surfaces are always candidates.
-    fn refresh_surface_candidates(&mut self) {
-        if self.particles.len() < 2 || self.candidates_build == self.neighbours.builds {
-            return;
-        }
-        use crate::surfaces::{Motion, SurfaceShape};
-        let skin = self.neighbours.skin;
-        let n = self.particles.len();
-        self.candidate_start.clear();
-        self.candidates.clear();
-        self.candidate_start.push(0);
-        for i in 0..n {
-            let (c, r) = (self.particles.position[i], self.particles.radius[i] + skin);
-            for (k, s) in self.surfaces.surfaces.iter().enumerate() {
-                let near = match (&s.motion, &s.shape, s.aabb) {
-                    (Motion::Rotating { .. } | Motion::Translating { .. }, _, _) => true,
-                    (_, SurfaceShape::Plane, _) => s.pose.inverse_transform_point(c).z < r,
-                    (_, _, Some((lo, hi))) => (c + DVec3::splat(r)).cmpge(lo).all() && (c - DVec3::splat(r)).cmple(hi).all(),
-                    _ => true,
-                };
-                if near {
-                    self.candidates.push(k as u16);
-                }
-            }
-            self.candidate_start.push(self.candidates.len() as u32);
-        }
-        self.candidates_build = self.neighbours.builds;
-    }
-
-    /// The surface contacts of particle `i`: its total force and torque; updates its
-    /// history list and the chunk's loads and statistics.
-    fn surface_contacts_of(
-        &self,
-        i: usize,
-        old: &mut Vec<SurfaceHistory>,
-        scratch: &mut (Vec<SurfaceContact>, MeshScratch, Vec<SurfaceHistory>),
-        out: &mut SurfaceChunk,
-    ) -> (DVec3, DVec3) {
-        let (contacts, mesh, fresh) = scratch;
-        let (c, r) = (self.particles.position[i], self.particles.radius[i]);
-        let (mut force, mut torque) = (DVec3::ZERO, DVec3::ZERO);
-        fresh.clear();
-        let dt = self.dt;
-        // This particle's candidate surfaces while the list is valid, else all of them.
-        let list = if self.candidates_build == self.neighbours.builds && self.candidate_start.len() == self.particles.len() + 1 {
-            let k = &self.candidates[self.candidate_start[i] as usize..self.candidate_start[i + 1] as usize];
-            Either::Left(k.iter().map(|&s| s as usize))
-        } else {
-            Either::Right(0..self.surfaces.len())
-        };
-        for s in list {
-            contacts.clear();
-            self.surfaces.contacts(s, c, r, mesh, contacts);
-            if contacts.is_empty() {
-                continue;
-            }
-            let surf = &self.surfaces.surfaces[s];
-            let surf_mat = surf.material as usize;
-            let Some(pair) = self.pairs.get(self.particles.material[i] as usize, surf_mat) else { continue };
-            let bi = self.particle_body(i);
-            for k in contacts.iter() {
-                // Match the unused old contact of this surface with the closest normal.
-                let mut best: Option<(usize, f64)> = None;
-                for (m, h) in old.iter().enumerate() {
-                    if h.surface as usize == s {
-                        let cs = k.normal.dot(DVec3::from_array(h.normal));
-                        if cs > COS_MATCH && best.is_none_or(|(_, bc)| cs > bc) {
-                            best = Some((m, cs));
-                        }
-                    }
-                }
-                let is_new = best.is_none();
-                let mut h = match best {
-                    Some((m, _)) => {
-                        old[m].surface = u16::MAX; // used
-                        old[m].state
-                    }
-                    None => ContactHistory::default(),
-                };
-                let bj = Body {
-                    velocity: surf.motion.velocity_at(k.point, k.normal),
-                    angular_velocity: surf.motion.angular_velocity(),
-                    radius: 0.0,
-                    curvature: k.curvature,
-                    mass: f64::INFINITY,
-                    inertia: f64::INFINITY,
-                    patch_shift: self.patch_factor[surf_mat],
-                };
-                let g = ContactGeometry::new(k.normal, k.delta, &bi, &bj);
-                let f = pair.law.evaluate(&g, pair, &mut h, dt);
-                force += f.force;
-                torque += f.torque_i;
-                let load = &mut out.loads[s];
-                load.normal_force += f.normal;
-                load.tangential_force += f.tangential;
-                let shear = (f.force - g.n * g.n.dot(f.force)).dot(g.v_t).abs() * dt;
-                let impact = if is_new && g.v_n < 0.0 { 0.5 * self.particles.mass[i] * g.v_n * g.v_n } else { 0.0 };
-                load.shear_work += shear;
-                load.impact_energy += impact;
-                if matches!(surf.shape, crate::surfaces::SurfaceShape::Mesh(_)) {
-                    out.wear.push((s as u16, k.feature, shear, impact));
-                }
-                let ratio = k.delta / r;
-                if ratio > out.worst.0 {
-                    out.worst = (ratio, i);
-                }
-                out.count += 1;
-                fresh.push(SurfaceHistory { surface: s as u16, normal: k.normal.to_array(), state: h });
-            }
-        }
-        std::mem::swap(old, fresh);
-        (force, torque)
-    }
-}
-
-/// Particles per chunk of the surface-contact stage (fixed, so that sums do not depend on
-/// the number of threads).
-const SURFACE_CHUNK: usize = 256;
-
-#[derive(Default)]
-struct SurfaceChunk {
-    loads: Vec<SurfaceLoad>,
-    wear: Vec<(u16, u32, f64, f64)>,
-    forces: Vec<(DVec3, DVec3)>,
-    count: usize,
-    worst: (f64, usize),
 }

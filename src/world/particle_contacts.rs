@@ -1,0 +1,355 @@
+//! The particle–particle stage: the Verlet list, the contact histories aligned with its
+//! entries, the contact law on each entry and the per-particle sums.
+//!
+//! Sum order, the same for any number of threads and whatever the rebuild schedule:
+//! particle q's force is (m_q g + the entries of q's own row, partners ascending) +
+//! (the entries naming q as partner, rows ascending), each partial sum taken in that order
+//! from its first term. One thread adds the partner sums as it goes (into arrays zeroed
+//! first); several threads evaluate blocks of rows in parallel, keep what each entry exerts
+//! on its partner, and then let every particle gather those in row order.
+
+use super::World;
+use crate::contact::{Body, ContactForces, ContactGeometry, ContactHistory, ContactLaw, PairTable};
+use crate::math::DVec3;
+use rayon::prelude::*;
+
+/// Rows per block of the parallel force pass.
+const ROW_BLOCK: usize = 512;
+
+/// The particle–particle contact histories, one per Verlet-list entry, and the buffers of
+/// the parallel pass.
+#[derive(Clone, Debug, Default)]
+pub(super) struct PairHistories {
+    /// History of each list entry (default when the pair is apart).
+    pub state: Vec<ContactHistory>,
+    /// Threads only: each touching entry's force on its row particle and torque on its partner.
+    partner_out: Vec<[DVec3; 2]>,
+    /// Threads only: per particle, the entries naming it as partner, ascending (CSR).
+    as_partner_start: Vec<u32>,
+    as_partner: Vec<u32>,
+    /// The list build `as_partner` was made for.
+    as_partner_build: u64,
+}
+
+/// The particles as the contact kernel reads them: every slice cut to the same length,
+/// so that one bounds check per partner covers them all.
+struct View<'a> {
+    x: &'a [DVec3],
+    v: &'a [DVec3],
+    w: &'a [DVec3],
+    r: &'a [f64],
+    m: &'a [f64],
+    inertia: &'a [f64],
+    material: &'a [u16],
+    patch: &'a [f64],
+    pairs: &'a PairTable,
+}
+
+impl<'a> View<'a> {
+    fn of(world: &'a World) -> Self {
+        let p = &world.particles;
+        let n = p.len();
+        View {
+            x: &p.position[..n],
+            v: &p.velocity[..n],
+            w: &p.angular_velocity[..n],
+            r: &p.radius[..n],
+            m: &p.mass[..n],
+            inertia: &p.inertia[..n],
+            material: &p.material[..n],
+            patch: &world.patch_factor,
+            pairs: &world.pairs,
+        }
+    }
+
+    /// Particle i as a contact body; `patch` whether its ν/G is needed.
+    #[inline(always)]
+    fn body(&self, i: usize, patch: bool) -> Body {
+        Body {
+            velocity: self.v[i],
+            angular_velocity: self.w[i],
+            radius: self.r[i],
+            curvature: 0.0,
+            mass: self.m[i],
+            inertia: self.inertia[i],
+            patch_shift: if patch { self.patch[self.material[i] as usize] } else { 0.0 },
+        }
+    }
+
+    /// One entry: what the contact exerts, its overlap (m) and the smaller radius (m), or
+    /// `None` (and the history reset) when the pair is apart.
+    #[inline(always)]
+    fn contact<const LAW: usize>(&self, i: usize, bi: &Body, j: usize, h: &mut ContactHistory, dt: f64) -> Option<(ContactForces, f64, f64)> {
+        let d_vec = self.x[j] - self.x[i];
+        let s = bi.radius + self.r[j];
+        let d2 = d_vec.length_squared();
+        let (d, pair) = match self.pairs.get(self.material[i] as usize, self.material[j] as usize) {
+            Some(pair) if d2 < s * s && d2 > 0.0 && d2.sqrt() < s => (d2.sqrt(), pair),
+            _ => {
+                if h.is_active() {
+                    *h = ContactHistory::default();
+                }
+                return None;
+            }
+        };
+        let delta = s - d;
+        // A compiled law is a constant here, so its unused slots vanish from the kernel.
+        let law = if LAW == 0 { pair.law } else { ContactLaw::COMPILED[LAW - 1] };
+        let bj = self.body(j, law.patch_shift);
+        let g = ContactGeometry::new(d_vec * (1.0 / d), delta, bi, &bj);
+        Some((law.evaluate(&g, pair, h, dt), delta, bi.radius.min(bj.radius)))
+    }
+}
+
+/// Count of touching entries and the largest overlap ratio with its particle.
+type RowStats = (usize, (f64, usize));
+
+#[inline]
+fn worse(a: (f64, usize), b: (f64, usize)) -> (f64, usize) {
+    if b.0 > a.0 { b } else { a }
+}
+
+/// Keeps the largest overlap ratio δ/r_min (dividing only when it may be larger).
+#[inline(always)]
+fn note_overlap(worst: &mut (f64, usize), delta: f64, r_min: f64, i: usize) {
+    if delta > worst.0 * r_min {
+        *worst = worse(*worst, (delta / r_min, i));
+    }
+}
+
+impl World {
+    /// Particle–particle contacts: writes every particle's force (starting from m g) and
+    /// torque; the surface stage adds to them.
+    pub(super) fn particle_contacts(&mut self) {
+        let n = self.particles.len();
+        self.refresh_neighbours();
+        let law = self.pairs.common_law();
+        let compiled = ContactLaw::COMPILED.iter().position(|&l| Some(l) == law).map_or(0, |k| k + 1);
+        let serial = rayon::current_num_threads() == 1 || n < 2 * ROW_BLOCK;
+        let (count, worst) = match (compiled, serial) {
+            (1, true) => self.pair_pass_serial::<1>(),
+            (1, false) => self.pair_pass_parallel::<1>(),
+            (2, true) => self.pair_pass_serial::<2>(),
+            (2, false) => self.pair_pass_parallel::<2>(),
+            (_, true) => self.pair_pass_serial::<0>(),
+            (_, false) => self.pair_pass_parallel::<0>(),
+        };
+        self.stats.particle_contacts = count;
+        if worst.0 > self.stats.max_overlap_ratio {
+            self.stats.max_overlap_ratio = worst.0;
+            self.stats.worst_particle = worst.1;
+        }
+    }
+
+    /// One thread: partner sums are added as they come, into arrays zeroed first.
+    fn pair_pass_serial<const LAW: usize>(&mut self) -> RowStats {
+        let (dt, g) = (self.dt, self.gravity);
+        let mut force = std::mem::take(&mut self.particles.force);
+        let mut torque = std::mem::take(&mut self.particles.torque);
+        let mut state = std::mem::take(&mut self.pair_history.state);
+        force.iter_mut().for_each(|f| *f = DVec3::ZERO);
+        torque.iter_mut().for_each(|t| *t = DVec3::ZERO);
+        let (view, list) = (View::of(self), &self.neighbours);
+        let (mut count, mut worst) = (0usize, (0.0f64, usize::MAX));
+        for i in 0..view.x.len() {
+            let bi = view.body(i, true);
+            let (mut f_i, mut t_i) = (g * bi.mass, DVec3::ZERO);
+            let (a, b) = (list.start[i] as usize, list.start[i + 1] as usize);
+            for (&j, h) in list.partner[a..b].iter().zip(&mut state[a..b]) {
+                let j = j as usize;
+                if let Some((c, delta, r_min)) = view.contact::<LAW>(i, &bi, j, h, dt) {
+                    f_i += c.force;
+                    t_i += c.torque_i;
+                    force[j] -= c.force;
+                    torque[j] += c.torque_j;
+                    count += 1;
+                    note_overlap(&mut worst, delta, r_min, i);
+                }
+            }
+            force[i] += f_i;
+            torque[i] += t_i;
+        }
+        self.particles.force = force;
+        self.particles.torque = torque;
+        self.pair_history.state = state;
+        (count, worst)
+    }
+
+    /// Several threads: blocks of rows in parallel (each writes its own particles' row sums
+    /// and what its entries exert on their partners), then every particle adds the entries
+    /// naming it, in row order.
+    fn pair_pass_parallel<const LAW: usize>(&mut self) -> RowStats {
+        let (dt, g) = (self.dt, self.gravity);
+        self.index_partners();
+        let n = self.particles.len();
+        let mut force = std::mem::take(&mut self.particles.force);
+        let mut torque = std::mem::take(&mut self.particles.torque);
+        let mut hist = std::mem::take(&mut self.pair_history);
+        hist.partner_out.resize(self.neighbours.len(), [DVec3::ZERO; 2]);
+        let (view, list) = (View::of(self), &self.neighbours);
+        // Split the per-particle and per-entry arrays into blocks of rows.
+        let mut blocks = Vec::with_capacity(n.div_ceil(ROW_BLOCK));
+        {
+            let (mut f, mut t, mut s, mut o) = (&mut force[..], &mut torque[..], &mut hist.state[..], &mut hist.partner_out[..]);
+            for b in 0..n.div_ceil(ROW_BLOCK) {
+                let rows = b * ROW_BLOCK..((b + 1) * ROW_BLOCK).min(n);
+                let entries = (list.start[rows.end] - list.start[rows.start]) as usize;
+                let (f0, f1) = std::mem::take(&mut f).split_at_mut(rows.len());
+                let (t0, t1) = std::mem::take(&mut t).split_at_mut(rows.len());
+                let (s0, s1) = std::mem::take(&mut s).split_at_mut(entries);
+                let (o0, o1) = std::mem::take(&mut o).split_at_mut(entries);
+                (f, t, s, o) = (f1, t1, s1, o1);
+                blocks.push((rows, f0, t0, s0, o0));
+            }
+        }
+        let stats: Vec<RowStats> = blocks
+            .into_par_iter()
+            .map(|(rows, f, t, s, o)| {
+                let (mut count, mut worst) = (0usize, (0.0f64, usize::MAX));
+                let base = list.start[rows.start] as usize;
+                for (r, i) in rows.enumerate() {
+                    let bi = view.body(i, true);
+                    let (mut f_i, mut t_i) = (g * bi.mass, DVec3::ZERO);
+                    let (a, b) = (list.start[i] as usize, list.start[i + 1] as usize);
+                    for k in a..b {
+                        let j = list.partner[k] as usize;
+                        if let Some((c, delta, r_min)) = view.contact::<LAW>(i, &bi, j, &mut s[k - base], dt) {
+                            f_i += c.force;
+                            t_i += c.torque_i;
+                            o[k - base] = [c.force, c.torque_j];
+                            count += 1;
+                            note_overlap(&mut worst, delta, r_min, i);
+                        }
+                    }
+                    f[r] = f_i;
+                    t[r] = t_i;
+                }
+                (count, worst)
+            })
+            .collect();
+        let (start, entries, out, state) = (&hist.as_partner_start, &hist.as_partner, &hist.partner_out, &hist.state);
+        force.par_iter_mut().zip(torque.par_iter_mut()).enumerate().with_min_len(ROW_BLOCK).for_each(|(q, (f, t))| {
+            // As the one-thread pass: the partner sums start from +0.
+            let (mut fs, mut ts) = (DVec3::ZERO, DVec3::ZERO);
+            for &k in &entries[start[q] as usize..start[q + 1] as usize] {
+                let k = k as usize;
+                if state[k].is_active() {
+                    fs -= out[k][0];
+                    ts += out[k][1];
+                }
+            }
+            *f += fs;
+            *t += ts;
+        });
+        self.particles.force = force;
+        self.particles.torque = torque;
+        self.pair_history = hist;
+        stats.into_iter().fold((0, (0.0, usize::MAX)), |a, b| (a.0 + b.0, worse(a.1, b.1)))
+    }
+
+    /// Builds, once per list build, the per-particle index of entries naming it as partner.
+    fn index_partners(&mut self) {
+        let h = &mut self.pair_history;
+        if h.as_partner_build == self.neighbours.builds && h.as_partner_start.len() == self.particles.len() + 1 {
+            return;
+        }
+        let list = &self.neighbours;
+        let n = self.particles.len();
+        h.as_partner_start.clear();
+        h.as_partner_start.resize(n + 1, 0);
+        for &j in &list.partner {
+            h.as_partner_start[j as usize + 1] += 1;
+        }
+        for q in 0..n {
+            h.as_partner_start[q + 1] += h.as_partner_start[q];
+        }
+        let mut fill: Vec<u32> = h.as_partner_start[..n].to_vec();
+        h.as_partner.clear();
+        h.as_partner.resize(list.len(), 0);
+        for (k, &j) in list.partner.iter().enumerate() {
+            h.as_partner[fill[j as usize] as usize] = k as u32;
+            fill[j as usize] += 1;
+        }
+        h.as_partner_build = list.builds;
+    }
+
+    /// Rebuilds the Verlet list when stale and carries the contact histories over to the
+    /// new list, row by row (both lists are in the current particle indices).
+    pub(super) fn refresh_neighbours(&mut self) {
+        if self.neighbours.skin <= 0.0 && !self.particles.is_empty() {
+            let r_min = self.particles.radius.iter().cloned().fold(f64::INFINITY, f64::min);
+            self.neighbours.skin = 0.4 * r_min;
+        }
+        if !self.neighbours.stale(&self.particles.position) {
+            return;
+        }
+        let (old_start, old_partner) = (std::mem::take(&mut self.neighbours.start), std::mem::take(&mut self.neighbours.partner));
+        let old_state = std::mem::take(&mut self.pair_history.state);
+        self.neighbours.build(&self.particles.position, &self.particles.radius);
+        let list = &self.neighbours;
+        let mut state = vec![ContactHistory::default(); list.len()];
+        let old_rows = old_start.len().saturating_sub(1);
+        for i in 0..old_rows.min(self.particles.len()) {
+            let (mut a, b) = (old_start[i] as usize, old_start[i + 1] as usize);
+            for k in list.start[i] as usize..list.start[i + 1] as usize {
+                let j = list.partner[k];
+                while a < b && old_partner[a] < j {
+                    a += 1;
+                }
+                if a < b && old_partner[a] == j {
+                    state[k] = old_state[a];
+                }
+            }
+        }
+        self.pair_history.state = state;
+    }
+
+    /// Re-expresses the contact histories after the particles were renumbered:
+    /// `new_index[old]` is a particle's new index (`u32::MAX` when removed). A pair whose
+    /// order turns round has its history seen from the other side (spring and rolling
+    /// moment negated; the twist angle is the same from both sides). The list is left stale.
+    pub(super) fn renumber_pairs(&mut self, new_index: &[u32]) {
+        let entries = self
+            .neighbours
+            .iter()
+            .zip(&self.pair_history.state)
+            .filter(|(_, h)| h.is_active())
+            .map(|((i, j), h)| (new_index[i], new_index[j], *h))
+            .collect();
+        self.set_pair_entries(self.particles.len(), entries);
+    }
+
+    /// Replaces the list and its histories by `entries` (particle indices and history,
+    /// either order; entries naming `u32::MAX` are dropped) and leaves the list stale.
+    pub(super) fn set_pair_entries(&mut self, n: usize, mut entries: Vec<(u32, u32, ContactHistory)>) {
+        entries.retain(|e| e.0 != u32::MAX && e.1 != u32::MAX && e.0 != e.1 && (e.0 as usize) < n && (e.1 as usize) < n);
+        for e in &mut entries {
+            if e.0 > e.1 {
+                *e = (e.1, e.0, e.2.seen_from_other_side());
+            }
+        }
+        entries.sort_unstable_by_key(|e| (e.0, e.1));
+        entries.dedup_by_key(|e| (e.0, e.1));
+        let mut start = vec![0u32; n + 1];
+        for e in &entries {
+            start[e.0 as usize + 1] += 1;
+        }
+        for i in 0..n {
+            start[i + 1] += start[i];
+        }
+        let partner = entries.iter().map(|e| e.1).collect();
+        self.pair_history.state = entries.into_iter().map(|e| e.2).collect();
+        self.neighbours.set_entries(start, partner);
+    }
+
+    /// The active particle–particle histories as (id_i, id_j, history), in list order.
+    pub(super) fn pair_entries_by_id(&self) -> Vec<((u32, u32), ContactHistory)> {
+        let id = &self.particles.id;
+        self.neighbours
+            .iter()
+            .zip(&self.pair_history.state)
+            .filter(|(_, h)| h.is_active())
+            .map(|((i, j), h)| ((id[i], id[j]), *h))
+            .collect()
+    }
+}

@@ -1,0 +1,228 @@
+//! The particle–surface stage: per-particle candidate surfaces (refreshed with the
+//! Verlet list), the contacts through parry, histories matched by normal, and the loads
+//! and wear of each surface.
+
+use super::{SurfaceLoad, World};
+use crate::contact::{Body, ContactGeometry, ContactHistory, SurfaceHistory};
+use crate::math::DVec3;
+use crate::surfaces::{MeshScratch, SurfaceContact};
+use parry3d_f64::either::Either;
+use rayon::prelude::*;
+
+/// cos 30°: the widest normal turn over which a surface contact keeps its history.
+const COS_MATCH: f64 = 0.866_025_403_784_438_6;
+
+impl World {
+    /// Particle–surface contacts, in parallel over fixed chunks of particles; loads are
+    /// summed per chunk and the chunks in order, so results do not depend on threads.
+    pub(super) fn surface_contacts(&mut self) {
+        let n = self.particles.len();
+        self.surface_history.resize_with(n, Vec::new);
+        if self.surfaces.is_empty() {
+            return;
+        }
+        let ns = self.surfaces.len();
+        self.surface_loads.resize(ns, SurfaceLoad::default());
+        self.refresh_surface_candidates();
+        if self.surface_wear.len() != ns {
+            self.surface_wear = self
+                .surfaces
+                .surfaces
+                .iter()
+                .map(|s| match &s.shape {
+                    crate::surfaces::SurfaceShape::Mesh(m) => vec![[0.0; 2]; m.as_trimesh().map_or(0, |t| t.num_triangles())],
+                    _ => Vec::new(),
+                })
+                .collect();
+        }
+        let mut history = std::mem::take(&mut self.surface_history);
+        let mut force = std::mem::take(&mut self.particles.force);
+        let mut torque = std::mem::take(&mut self.particles.torque);
+        let this = &*self;
+        let chunks: Vec<SurfaceChunk> = history
+            .par_chunks_mut(SURFACE_CHUNK)
+            .zip(force.par_chunks_mut(SURFACE_CHUNK).zip(torque.par_chunks_mut(SURFACE_CHUNK)))
+            .enumerate()
+            .map(|(c, (hist, (f, t)))| {
+                let mut out = SurfaceChunk { loads: vec![SurfaceLoad::default(); ns], ..Default::default() };
+                let mut scratch = (Vec::new(), MeshScratch::default(), Vec::new());
+                for (k, h) in hist.iter_mut().enumerate() {
+                    let i = c * SURFACE_CHUNK + k;
+                    if h.is_empty() && this.surely_clear(i) {
+                        continue;
+                    }
+                    if let Some((fi, ti)) = this.surface_contacts_of(i, h, &mut scratch, &mut out) {
+                        f[k] += fi;
+                        t[k] += ti;
+                    }
+                }
+                out
+            })
+            .collect();
+        self.surface_history = history;
+        self.particles.force = force;
+        self.particles.torque = torque;
+        for l in &mut self.surface_loads {
+            l.normal_force = 0.0;
+            l.tangential_force = 0.0;
+        }
+        for ch in chunks {
+            for (l, x) in self.surface_loads.iter_mut().zip(&ch.loads) {
+                l.normal_force += x.normal_force;
+                l.tangential_force += x.tangential_force;
+                l.impact_energy += x.impact_energy;
+                l.shear_work += x.shear_work;
+            }
+            for (sf, tri, shear, impact) in ch.wear {
+                if let Some(w) = self.surface_wear[sf as usize].get_mut(tri as usize) {
+                    w[0] += shear;
+                    w[1] += impact;
+                }
+            }
+            self.stats.surface_contacts += ch.count;
+            if ch.worst.0 > self.stats.max_overlap_ratio {
+                self.stats.max_overlap_ratio = ch.worst.0;
+                self.stats.worst_particle = ch.worst.1;
+            }
+        }
+    }
+
+    /// Rebuilds the per-particle surface candidates with the Verlet list: a fixed surface
+    /// is a candidate when the particle's sphere grown by the skin reaches its bounding box
+    /// (a plane: its half-space); moving surfaces are always candidates.
+    fn refresh_surface_candidates(&mut self) {
+        if self.particles.len() < 2 || self.candidates_build == self.neighbours.builds {
+            return;
+        }
+        use crate::surfaces::{Motion, SurfaceShape};
+        let skin = self.neighbours.skin;
+        let n = self.particles.len();
+        self.candidate_start.clear();
+        self.candidates.clear();
+        self.candidate_start.push(0);
+        for i in 0..n {
+            let (c, r) = (self.particles.position[i], self.particles.radius[i] + skin);
+            for (k, s) in self.surfaces.surfaces.iter().enumerate() {
+                let near = match (&s.motion, &s.shape, s.aabb) {
+                    (Motion::Rotating { .. } | Motion::Translating { .. }, _, _) => true,
+                    (_, SurfaceShape::Plane, _) => s.pose.inverse_transform_point(c).z < r,
+                    (_, _, Some((lo, hi))) => (c + DVec3::splat(r)).cmpge(lo).all() && (c - DVec3::splat(r)).cmple(hi).all(),
+                    _ => true,
+                };
+                if near {
+                    self.candidates.push(k as u16);
+                }
+            }
+            self.candidate_start.push(self.candidates.len() as u32);
+        }
+        self.candidates_build = self.neighbours.builds;
+    }
+
+    /// True when particle i has no candidate surface in the current candidate lists.
+    #[inline]
+    fn surely_clear(&self, i: usize) -> bool {
+        self.candidates_valid() && self.candidate_start[i] == self.candidate_start[i + 1]
+    }
+
+    #[inline]
+    fn candidates_valid(&self) -> bool {
+        self.candidates_build == self.neighbours.builds && self.candidate_start.len() == self.particles.len() + 1
+    }
+
+    /// The surface contacts of particle `i`: its total force and torque (`None` without
+    /// contacts); updates its history list and the chunk's loads and statistics.
+    fn surface_contacts_of(
+        &self,
+        i: usize,
+        old: &mut Vec<SurfaceHistory>,
+        scratch: &mut (Vec<SurfaceContact>, MeshScratch, Vec<SurfaceHistory>),
+        out: &mut SurfaceChunk,
+    ) -> Option<(DVec3, DVec3)> {
+        let (contacts, mesh, fresh) = scratch;
+        let (c, r) = (self.particles.position[i], self.particles.radius[i]);
+        let (mut force, mut torque) = (DVec3::ZERO, DVec3::ZERO);
+        fresh.clear();
+        let dt = self.dt;
+        // This particle's candidate surfaces while the list is valid, else all of them.
+        let list = if self.candidates_valid() {
+            let k = &self.candidates[self.candidate_start[i] as usize..self.candidate_start[i + 1] as usize];
+            Either::Left(k.iter().map(|&s| s as usize))
+        } else {
+            Either::Right(0..self.surfaces.len())
+        };
+        for s in list {
+            contacts.clear();
+            self.surfaces.contacts(s, c, r, mesh, contacts);
+            if contacts.is_empty() {
+                continue;
+            }
+            let surf = &self.surfaces.surfaces[s];
+            let surf_mat = surf.material as usize;
+            let Some(pair) = self.pairs.get(self.particles.material[i] as usize, surf_mat) else { continue };
+            let bi = self.particle_body(i);
+            for k in contacts.iter() {
+                // Match the unused old contact of this surface with the closest normal.
+                let mut best: Option<(usize, f64)> = None;
+                for (m, h) in old.iter().enumerate() {
+                    if h.surface as usize == s {
+                        let cs = k.normal.dot(DVec3::from_array(h.normal));
+                        if cs > COS_MATCH && best.is_none_or(|(_, bc)| cs > bc) {
+                            best = Some((m, cs));
+                        }
+                    }
+                }
+                let is_new = best.is_none();
+                let mut h = match best {
+                    Some((m, _)) => {
+                        old[m].surface = u16::MAX; // used
+                        old[m].state
+                    }
+                    None => ContactHistory::default(),
+                };
+                let bj = Body {
+                    velocity: surf.motion.velocity_at(k.point, k.normal),
+                    angular_velocity: surf.motion.angular_velocity(),
+                    radius: 0.0,
+                    curvature: k.curvature,
+                    mass: f64::INFINITY,
+                    inertia: f64::INFINITY,
+                    patch_shift: self.patch_factor[surf_mat],
+                };
+                let g = ContactGeometry::new(k.normal, k.delta, &bi, &bj);
+                let f = pair.law.evaluate(&g, pair, &mut h, dt);
+                force += f.force;
+                torque += f.torque_i;
+                let load = &mut out.loads[s];
+                load.normal_force += f.normal;
+                load.tangential_force += f.tangential;
+                let shear = (f.force - g.n * g.n.dot(f.force)).dot(g.v_t).abs() * dt;
+                let impact = if is_new && g.v_n < 0.0 { 0.5 * self.particles.mass[i] * g.v_n * g.v_n } else { 0.0 };
+                load.shear_work += shear;
+                load.impact_energy += impact;
+                if matches!(surf.shape, crate::surfaces::SurfaceShape::Mesh(_)) {
+                    out.wear.push((s as u16, k.feature, shear, impact));
+                }
+                let ratio = k.delta / r;
+                if ratio > out.worst.0 {
+                    out.worst = (ratio, i);
+                }
+                out.count += 1;
+                fresh.push(SurfaceHistory { surface: s as u16, normal: k.normal.to_array(), state: h });
+            }
+        }
+        std::mem::swap(old, fresh);
+        (!old.is_empty()).then_some((force, torque))
+    }
+}
+
+/// Particles per chunk of the surface-contact stage (fixed, so that sums do not depend on
+/// the number of threads).
+const SURFACE_CHUNK: usize = 256;
+
+#[derive(Default)]
+struct SurfaceChunk {
+    loads: Vec<SurfaceLoad>,
+    wear: Vec<(u16, u32, f64, f64)>,
+    count: usize,
+    worst: (f64, usize),
+}
