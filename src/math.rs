@@ -46,8 +46,9 @@ pub fn rotate_into_plane(xi: DVec3, n: DVec3) -> DVec3 {
     if len2 == 0.0 {
         return xi;
     }
-    let t = tangential(xi, n);
-    let t2 = t.length_squared();
+    let c = xi.dot(n);
+    let t = xi - n * c;
+    let t2 = len2 - c * c;
     if t2 <= 1e-30 * len2 {
         DVec3::ZERO
     } else {

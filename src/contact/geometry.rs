@@ -30,8 +30,9 @@ pub struct Body {
 /// The geometry of one contact between body i (a sphere, K_i = 1/R_i) and body j (a
 /// sphere or a working surface).
 ///
-/// `n` points from i to j; `delta` is the overlap (m); `r_i`, `r_j` are the branch
-/// vectors from the centres to the contact point (m, `r_j` = 0 for a surface); `v_n` is
+/// `n` points from i to j; `delta` is the overlap (m); `l_i`, `l_j` are the lengths of
+/// the branch vectors from the centres to the contact point, r_i = l_i n and
+/// r_j = −l_j n (m; l = R − δ/2, and l_j = 0 for a surface); `v_n` is
 /// the normal velocity of j's contact point seen from i (m/s, negative while
 /// approaching), `v_t` its tangential part; `w_rel = ω_i − ω_j` (rad/s); `r_star` (m),
 /// `m_star` (kg), `a = √(R* δ)` (m). `i`, `j` are the bodies themselves, for the slots
@@ -48,10 +49,10 @@ pub struct ContactGeometry<'a> {
     pub m_star: f64,
     /// Contact radius a = √(R* δ), m.
     pub a: f64,
-    /// Branch vector of i, m.
-    pub r_i: DVec3,
-    /// Branch vector of j, m.
-    pub r_j: DVec3,
+    /// Branch length of i, m.
+    pub l_i: f64,
+    /// Branch length of j, m (0 for a surface).
+    pub l_j: f64,
     /// Normal relative velocity v_rel·n, m/s.
     pub v_n: f64,
     /// Tangential relative velocity, m/s.
@@ -90,9 +91,10 @@ impl<'a> ContactGeometry<'a> {
         } else {
             (i.radius / (1.0 + i.radius * j.curvature), i.mass)
         };
-        let r_i = n * (i.radius - 0.5 * delta);
-        let r_j = if sphere_j { -n * (j.radius - 0.5 * delta) } else { DVec3::ZERO };
-        let v_rel = (j.velocity + j.angular_velocity.cross(r_j)) - (i.velocity + i.angular_velocity.cross(r_i));
+        let l_i = i.radius - 0.5 * delta;
+        let l_j = if sphere_j { j.radius - 0.5 * delta } else { 0.0 };
+        // v_j + ω_j × r_j − v_i − ω_i × r_i with r_i = l_i n, r_j = −l_j n.
+        let v_rel = j.velocity - i.velocity - (i.angular_velocity * l_i + j.angular_velocity * l_j).cross(n);
         let v_n = v_rel.dot(n);
         ContactGeometry {
             n,
@@ -100,8 +102,8 @@ impl<'a> ContactGeometry<'a> {
             r_star,
             m_star,
             a: (r_star * delta).sqrt(),
-            r_i,
-            r_j,
+            l_i,
+            l_j,
             v_n,
             v_t: v_rel - n * v_n,
             w_rel: i.angular_velocity - j.angular_velocity,

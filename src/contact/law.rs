@@ -126,8 +126,10 @@ impl ContactLaw {
         };
         h.contact_radius = g.a;
         let f_t_len = f_t.length();
-        let mut torque_i = g.r_i.cross(f_t);
-        let mut torque_j = g.r_j.cross(-f_t);
+        // r_i × F_t and r_j × (−F_t), with r_i = l_i n and r_j = −l_j n.
+        let n_x_ft = g.n.cross(f_t);
+        let mut torque_i = n_x_ft * g.l_i;
+        let mut torque_j = n_x_ft * g.l_j;
 
         if self.twisting != TwistingModel::None {
             let w_tw = -g.w_rel.dot(g.n);

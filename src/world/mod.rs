@@ -373,12 +373,10 @@ impl World {
     pub fn step(&mut self) -> Result<(), Instability> {
         self.prepare();
         let dt = self.dt;
-        self.kick(0.5 * dt);
         if !self.sensors.is_empty() {
             self.previous_position.clone_from(&self.particles.position);
         }
-        let p = &mut self.particles;
-        p.position.par_iter_mut().zip(p.velocity.par_iter()).with_min_len(2048).for_each(|(x, v)| *x += *v * dt);
+        self.kick(0.5 * dt, dt);
         self.time += dt;
         self.step += 1;
         self.surfaces.update(self.time);
@@ -388,8 +386,8 @@ impl World {
         self.remove_particles();
         self.insert_particles();
         self.compute_forces();
-        self.kick(0.5 * dt);
-        self.guards()
+        let first_bad = self.kick(0.5 * dt, 0.0);
+        self.guards(first_bad)
     }
 
     /// Removes particles that left the domain or entered a sink, keeping the order of the rest.
@@ -477,16 +475,39 @@ impl World {
         }
     }
 
-    fn kick(&mut self, h: f64) {
+    /// v += F/m h, ω += T/I h, then x += v `drift` (s; 0 for none), in one pass. Returns
+    /// the first particle whose state is no longer finite and the first one faster than
+    /// the speed limit (`usize::MAX` for none).
+    fn kick(&mut self, h: f64, drift: f64) -> (usize, usize) {
+        const BLOCK: usize = 4096;
+        let lim2 = self.speed_limit * self.speed_limit;
         let p = &mut self.particles;
-        (p.velocity.par_iter_mut(), p.force.par_iter(), p.mass.par_iter())
-            .into_par_iter()
-            .with_min_len(2048)
-            .for_each(|(v, f, m)| *v += *f * (h / m));
-        (p.angular_velocity.par_iter_mut(), p.torque.par_iter(), p.inertia.par_iter())
-            .into_par_iter()
-            .with_min_len(2048)
-            .for_each(|(w, t, i)| *w += *t * (h / i));
+        let (m, inertia, f, t) = (&p.mass, &p.inertia, &p.force, &p.torque);
+        p.position
+            .par_chunks_mut(BLOCK)
+            .zip(p.velocity.par_chunks_mut(BLOCK))
+            .zip(p.angular_velocity.par_chunks_mut(BLOCK))
+            .enumerate()
+            .map(|(b, ((x, v), w))| {
+                let (mut bad, mut fast) = (usize::MAX, usize::MAX);
+                let o = b * BLOCK;
+                let n = x.len();
+                let (m, inertia, f, t) = (&m[o..o + n], &inertia[o..o + n], &f[o..o + n], &t[o..o + n]);
+                for k in 0..n {
+                    v[k] += f[k] * (h / m[k]);
+                    w[k] += t[k] * (h / inertia[k]);
+                    x[k] += v[k] * drift;
+                    // A NaN or an infinity anywhere makes the sum non-finite.
+                    if !(x[k] + v[k] + w[k]).element_sum().is_finite() {
+                        bad = bad.min(o + k);
+                    }
+                    if v[k].length_squared() > lim2 {
+                        fast = fast.min(o + k);
+                    }
+                }
+                (bad, fast)
+            })
+            .reduce(|| (usize::MAX, usize::MAX), |a, b| (a.0.min(b.0), a.1.min(b.1)))
     }
 
     /// The time-step advice of an instability message.
@@ -503,42 +524,36 @@ impl World {
         "; or use a smaller time step".into()
     }
 
-    fn guards(&self) -> Result<(), Instability> {
+    /// Stops the run on the first non-finite particle, the first runaway one (`first_bad`,
+    /// from the final kick) or an overlap beyond the limit.
+    fn guards(&self, first_bad: (usize, usize)) -> Result<(), Instability> {
         let p = &self.particles;
-        let bad = (0..p.len())
-            .into_par_iter()
-            .with_min_len(4096)
-            .find_first(|&i| !(p.position[i].is_finite() && p.velocity[i].is_finite() && p.angular_velocity[i].is_finite()));
-        if let Some(i) = bad {
-            {
-                return Err(Instability {
-                    particle: p.id[i],
-                    time: self.time,
-                    message: format!(
-                        "position or velocity is no longer finite (NaN or infinite); the time step {:.3e} s is likely too \
-                         large for the stiffest contact{}",
-                        self.dt,
-                        self.remedy()
-                    ),
-                });
-            }
+        if first_bad.0 < p.len() {
+            let i = first_bad.0;
+            return Err(Instability {
+                particle: p.id[i],
+                time: self.time,
+                message: format!(
+                    "position or velocity is no longer finite (NaN or infinite); the time step {:.3e} s is likely too \
+                     large for the stiffest contact{}",
+                    self.dt,
+                    self.remedy()
+                ),
+            });
         }
-        let lim2 = self.speed_limit * self.speed_limit;
-        if lim2.is_finite() {
-            let fast = (0..p.len()).into_par_iter().with_min_len(4096).find_first(|&i| p.velocity[i].length_squared() > lim2);
-            if let Some(i) = fast {
-                return Err(Instability {
-                    particle: p.id[i],
-                    time: self.time,
-                    message: format!(
-                        "speed {:.3e} m/s is more than 50 times the fastest expected ({:.3} m/s): energy grew without a \
-                         source, a sign of an unstable contact{}",
-                        p.velocity[i].length(),
-                        self.speed_limit / 50.0,
-                        self.remedy()
-                    ),
-                });
-            }
+        if first_bad.1 < p.len() {
+            let i = first_bad.1;
+            return Err(Instability {
+                particle: p.id[i],
+                time: self.time,
+                message: format!(
+                    "speed {:.3e} m/s is more than 50 times the fastest expected ({:.3} m/s): energy grew without a \
+                     source, a sign of an unstable contact{}",
+                    p.velocity[i].length(),
+                    self.speed_limit / 50.0,
+                    self.remedy()
+                ),
+            });
         }
         if self.stats.max_overlap_ratio > self.max_overlap_ratio {
             let i = self.stats.worst_particle;

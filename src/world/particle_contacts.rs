@@ -83,9 +83,10 @@ impl<'a> View<'a> {
         let d_vec = self.x[j] - self.x[i];
         let s = bi.radius + self.r[j];
         let d2 = d_vec.length_squared();
-        let (d, pair) = match self.pairs.get(self.material[i] as usize, self.material[j] as usize) {
-            Some(pair) if d2 < s * s && d2 > 0.0 && d2.sqrt() < s => (d2.sqrt(), pair),
-            _ => {
+        let d = d2.sqrt();
+        let pair = match (d2 < s * s && d2 > 0.0 && d < s).then(|| self.pairs.get(self.material[i] as usize, self.material[j] as usize)).flatten() {
+            Some(pair) => pair,
+            None => {
                 if h.is_active() {
                     *h = ContactHistory::default();
                 }

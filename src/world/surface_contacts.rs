@@ -3,7 +3,7 @@
 //! and wear of each surface.
 
 use super::{SurfaceLoad, World};
-use crate::contact::{Body, ContactGeometry, ContactHistory, SurfaceHistory};
+use crate::contact::{Body, ContactGeometry, ContactHistory, ContactLaw, SurfaceHistory};
 use crate::math::DVec3;
 use crate::surfaces::{MeshScratch, SurfaceContact};
 use parry3d_f64::either::Either;
@@ -38,8 +38,23 @@ impl World {
         let mut history = std::mem::take(&mut self.surface_history);
         let mut force = std::mem::take(&mut self.particles.force);
         let mut torque = std::mem::take(&mut self.particles.torque);
-        let this = &*self;
-        let chunks: Vec<SurfaceChunk> = history
+        let law = self.pairs.common_law();
+        let chunks = match ContactLaw::COMPILED.iter().position(|&l| Some(l) == law) {
+            Some(0) => self.surface_pass::<1>(&mut history, &mut force, &mut torque),
+            Some(1) => self.surface_pass::<2>(&mut history, &mut force, &mut torque),
+            _ => self.surface_pass::<0>(&mut history, &mut force, &mut torque),
+        };
+        self.surface_history = history;
+        self.particles.force = force;
+        self.particles.torque = torque;
+        self.merge_surface_chunks(chunks);
+    }
+
+    /// The contacts of every particle, in fixed chunks; forces and torques added in place.
+    fn surface_pass<const LAW: usize>(&self, history: &mut [Vec<SurfaceHistory>], force: &mut [DVec3], torque: &mut [DVec3]) -> Vec<SurfaceChunk> {
+        let ns = self.surfaces.len();
+        let this = self;
+        history
             .par_chunks_mut(SURFACE_CHUNK)
             .zip(force.par_chunks_mut(SURFACE_CHUNK).zip(torque.par_chunks_mut(SURFACE_CHUNK)))
             .enumerate()
@@ -51,17 +66,18 @@ impl World {
                     if h.is_empty() && this.surely_clear(i) {
                         continue;
                     }
-                    if let Some((fi, ti)) = this.surface_contacts_of(i, h, &mut scratch, &mut out) {
+                    if let Some((fi, ti)) = this.surface_contacts_of::<LAW>(i, h, &mut scratch, &mut out) {
                         f[k] += fi;
                         t[k] += ti;
                     }
                 }
                 out
             })
-            .collect();
-        self.surface_history = history;
-        self.particles.force = force;
-        self.particles.torque = torque;
+            .collect()
+    }
+
+    /// Adds the chunks' loads, wear and statistics, in chunk order.
+    fn merge_surface_chunks(&mut self, chunks: Vec<SurfaceChunk>) {
         for l in &mut self.surface_loads {
             l.normal_force = 0.0;
             l.tangential_force = 0.0;
@@ -131,7 +147,7 @@ impl World {
 
     /// The surface contacts of particle `i`: its total force and torque (`None` without
     /// contacts); updates its history list and the chunk's loads and statistics.
-    fn surface_contacts_of(
+    fn surface_contacts_of<const LAW: usize>(
         &self,
         i: usize,
         old: &mut Vec<SurfaceHistory>,
@@ -189,7 +205,8 @@ impl World {
                     patch_shift: self.patch_factor[surf_mat],
                 };
                 let g = ContactGeometry::new(k.normal, k.delta, &bi, &bj);
-                let f = pair.law.evaluate(&g, pair, &mut h, dt);
+                let law = if LAW == 0 { pair.law } else { ContactLaw::COMPILED[LAW - 1] };
+                let f = law.evaluate(&g, pair, &mut h, dt);
                 force += f.force;
                 torque += f.torque_i;
                 let load = &mut out.loads[s];
