@@ -94,6 +94,23 @@ impl Particles {
         r(&mut self.torque, keep);
     }
 
+    /// Reorders the particles: new index k holds the particle that was at `order[k]`.
+    pub fn permute(&mut self, order: &[u32]) {
+        fn p<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
+            *v = order.iter().map(|&o| v[o as usize]).collect();
+        }
+        p(&mut self.position, order);
+        p(&mut self.velocity, order);
+        p(&mut self.angular_velocity, order);
+        p(&mut self.radius, order);
+        p(&mut self.mass, order);
+        p(&mut self.inertia, order);
+        p(&mut self.material, order);
+        p(&mut self.id, order);
+        p(&mut self.force, order);
+        p(&mut self.torque, order);
+    }
+
     /// Total mass, kg.
     pub fn total_mass(&self) -> f64 {
         self.mass.iter().sum()

@@ -129,6 +129,15 @@ impl SurfaceSet {
                 return;
             }
         }
+        if let SurfaceShape::Plane = surf.shape {
+            // The half-space directly in world coordinates: one rotation instead of three.
+            let up = surf.pose.rotation * DVec3::Z;
+            let h = (c - surf.pose.translation).dot(up);
+            if h < r {
+                out.push(SurfaceContact { normal: -up, delta: r - h, point: c - up * h, curvature: 0.0, feature: 0 });
+            }
+            return;
+        }
         let start = out.len();
         surf.shape.contacts(surf.pose.inverse_transform_point(c), r, scratch, out);
         for k in &mut out[start..] {

@@ -55,6 +55,9 @@ pub enum Stage {
     Guards,
 }
 
+/// Worlds smaller than this are not re-sorted (see [`World::sort_interval`]).
+const SORT_MIN_PARTICLES: usize = 2048;
+
 /// Why a run had to stop: the particle, the time (s) and a sentence.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Instability {
@@ -115,6 +118,9 @@ pub struct World {
     pub speed_limit: f64,
     /// Statistics of the last force evaluation.
     pub stats: ContactStats,
+    /// Steps between re-sorts of the particles in cell order (0: never), applied to worlds
+    /// of at least 2,048 particles (smaller ones fit in the caches).
+    pub sort_interval: u64,
     /// Loads on each working surface.
     pub surface_loads: Vec<SurfaceLoad>,
     /// Per mesh triangle of each surface: accumulated shear work and impact energy, J
@@ -213,6 +219,7 @@ impl World {
             rayleigh_step: f64::INFINITY,
             speed_limit: f64::INFINITY,
             stats: ContactStats::default(),
+            sort_interval: 1000,
             surface_loads: Vec::new(),
             surface_wear: Vec::new(),
             factories: Vec::new(),
@@ -573,11 +580,59 @@ impl World {
         Ok(())
     }
 
-    /// Evaluates all forces and torques at the current state (gravity and contacts).
+    /// Evaluates all forces and torques at the current state (gravity and contacts); every
+    /// `sort_interval` steps the particles are first re-sorted in cell order.
     pub fn compute_forces(&mut self) {
+        if self.sort_interval > 0 && self.step % self.sort_interval == 0 && self.particles.len() >= SORT_MIN_PARTICLES {
+            self.sort_particles();
+        }
         self.stats = ContactStats::default();
         self.particle_contacts();
         self.surface_contacts();
+    }
+
+    /// Re-sorts the particles along a Z-order (Morton) curve through cells of the largest
+    /// diameter, so that particles close in space are close in memory. Histories follow
+    /// their particles; ids do not change. The order depends on the state only (not on the
+    /// skin or the rebuild schedule), so results stay bit-identical.
+    fn sort_particles(&mut self) {
+        let p = &self.particles;
+        let cell = 2.0 * p.radius.iter().cloned().fold(0.0, f64::max);
+        let lo = p.position.iter().fold(DVec3::splat(f64::INFINITY), |a, &x| a.min(x));
+        // Spreads the low 21 bits of v so that two zero bits follow each.
+        fn spread(v: u64) -> u64 {
+            let mut x = v & 0x1f_ffff;
+            x = (x | x << 32) & 0x1f_0000_0000_ffff;
+            x = (x | x << 16) & 0x1f_0000_ff00_00ff;
+            x = (x | x << 8) & 0x100f_00f0_0f00_f00f;
+            x = (x | x << 4) & 0x10c3_0c30_c30c_30c3;
+            (x | x << 2) & 0x1249_2492_4924_9249
+        }
+        let mut keys: Vec<(u64, u32)> = p
+            .position
+            .iter()
+            .enumerate()
+            .map(|(i, &x)| {
+                let q = ((x - lo) / cell).floor();
+                let (a, b, c) = (q.x as u64, q.y as u64, q.z as u64);
+                (spread(a) | spread(b) << 1 | spread(c) << 2, i as u32)
+            })
+            .collect();
+        keys.sort_unstable();
+        if keys.iter().enumerate().all(|(k, e)| e.1 as usize == k) {
+            return;
+        }
+        let order: Vec<u32> = keys.iter().map(|e| e.1).collect();
+        let mut new_index = vec![0u32; order.len()];
+        for (k, &o) in order.iter().enumerate() {
+            new_index[o as usize] = k as u32;
+        }
+        self.particles.permute(&order);
+        if self.surface_history.len() == order.len() {
+            let mut old = std::mem::take(&mut self.surface_history);
+            self.surface_history = order.iter().map(|&o| std::mem::take(&mut old[o as usize])).collect();
+        }
+        self.renumber_pairs(&new_index);
     }
 
     /// Particle i as a contact body (a sphere's curvature is not read: K = 1/R).
@@ -592,6 +647,56 @@ impl World {
             mass: p.mass[i],
             inertia: p.inertia[i],
             patch_shift: self.patch_factor[p.material[i] as usize],
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contact::{ContactLaw, PairProperties, RollingModel};
+
+    fn pressed_pair() -> World {
+        let m = Material::new("m", 2500.0, 1e7, 0.3);
+        let mut pairs = PairTable::new(1);
+        let law = ContactLaw { rolling: RollingModel::Epsd, ..ContactLaw::COMPLETE };
+        pairs.set(0, 0, PairProperties::new(&m, &m, 0.5, 0.5, 0.1, law));
+        let mut w = World::new(vec![m], pairs, 1e-6, DVec3::ZERO);
+        w.add_particle(0, 0.005, DVec3::new(0.0, 0.0, 0.0069), DVec3::new(0.02, 0.0, -0.01), DVec3::new(0.0, 3.0, 1.0));
+        w.add_particle(0, 0.005, DVec3::new(0.0, 0.0, -0.003), DVec3::new(-0.02, 0.01, 0.01), DVec3::new(1.0, -2.0, -1.0));
+        // Far away and first in Z-order; the other two straddle a cell boundary in z.
+        w.add_particle(0, 0.005, DVec3::splat(-1.0), DVec3::ZERO, DVec3::ZERO);
+        w
+    }
+
+    /// A re-sort that turns a pair's order round must not change the motion: its history
+    /// (tangential spring, twist angle, rolling spring) is re-expressed from the other side.
+    /// Two spheres pressed together, sliding, twisting and rolling are followed with and
+    /// without a swap halfway; they agree to rounding (1e-12 relative). Keeping the history
+    /// as it was after the swap (not negating spring and rolling moment) reverses the
+    /// tangential force and misses by orders of magnitude more.
+    #[test]
+    fn renumbering_keeps_the_contact_history() {
+        let (mut a, mut b) = (pressed_pair(), pressed_pair());
+        for _ in 0..300 {
+            a.step().unwrap();
+            b.step().unwrap();
+        }
+        assert!(a.pair_history.state.iter().any(|h| h.is_active() && h.spring() != DVec3::ZERO && h.twist != 0.0));
+        b.sort_particles();
+        assert_eq!(b.particles.id, vec![2, 1, 0], "the sort must turn the pair round");
+        for _ in 0..300 {
+            a.step().unwrap();
+            b.step().unwrap();
+        }
+        assert_eq!(a.contact_count(), 1);
+        for (ia, ib) in [(0, 2), (1, 1)] {
+            for (x, y, scale) in [
+                (a.particles.velocity[ia], b.particles.velocity[ib], 0.02),
+                (a.particles.angular_velocity[ia], b.particles.angular_velocity[ib], 3.0),
+            ] {
+                assert!((x - y).length() < 1e-12 * scale, "{x} vs {y}");
+            }
         }
     }
 }
