@@ -24,9 +24,9 @@ use crate::surfaces::SurfaceSet;
 /// | `Sensors` | mass crossing each flow sensor during the drift |
 /// | `Removal` | particles out of the domain or in a sink, counted |
 /// | `Insertion` | factories place what their rate asks for, without overlap |
-/// | `ParticleContacts` | Verlet list (rebuilt past half the skin), contact law on each entry, per-particle sums in list order |
+/// | `ParticleContacts` | every 1000 steps a Z-order re-sort; Verlet list (rebuilt past half the skin), contact law on each entry, per-particle sums in a fixed order |
 /// | `SurfaceContacts` | particle–surface contacts, history matched by normal, loads and wear per triangle |
-/// | `BodyForces` | gravity (written first, before the contacts are added) |
+/// | `BodyForces` | gravity: the first term of each particle's force sum |
 /// | `FinalKick` | v += F/m Δt/2, ω += T/I Δt/2 |
 /// | `Guards` | non-finite state, overlap beyond `max_overlap_ratio` or a runaway speed stops the run |
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -628,10 +628,10 @@ impl World {
             new_index[o as usize] = k as u32;
         }
         self.particles.permute(&order);
-        if self.surface_history.len() == order.len() {
-            let mut old = std::mem::take(&mut self.surface_history);
-            self.surface_history = order.iter().map(|&o| std::mem::take(&mut old[o as usize])).collect();
-        }
+        // Particles inserted this step have no surface history yet.
+        let mut old = std::mem::take(&mut self.surface_history);
+        old.resize_with(order.len(), Vec::new);
+        self.surface_history = order.iter().map(|&o| std::mem::take(&mut old[o as usize])).collect();
         self.renumber_pairs(&new_index);
     }
 
@@ -698,5 +698,46 @@ mod tests {
                 assert!((x - y).length() < 1e-12 * scale, "{x} vs {y}");
             }
         }
+    }
+
+    /// Surface histories follow their particles through a re-sort, also right after an
+    /// insertion (the new particle has none yet). Spheres sliding on a plane, apart from each
+    /// other, have one contact each, so the sort cannot change any sum: the runs with and
+    /// without re-sorting must agree bit for bit, particle by particle.
+    #[test]
+    fn surface_histories_follow_a_sort_after_an_insertion() {
+        let run = |sort_interval: u64| {
+            let m = Material::new("m", 2500.0, 1e7, 0.3);
+            let mut pairs = PairTable::new(1);
+            pairs.set(0, 0, PairProperties::new(&m, &m, 0.5, 0.5, 0.0, ContactLaw::COMPLETE));
+            let mut w = World::new(vec![m], pairs, 2e-6, DVec3::new(0.0, 0.0, -9.81));
+            w.sort_interval = sort_interval;
+            w.surfaces.add("floor", 0, crate::surfaces::SurfaceShape::Plane, parry3d_f64::math::Pose::IDENTITY);
+            // Reverse Z-order, so that the sort moves everything.
+            for k in (0..2100).rev() {
+                let (x, y) = ((k % 50) as f64 * 0.02, (k / 50) as f64 * 0.02);
+                w.add_particle(0, 0.005, DVec3::new(x, y, 0.00499), DVec3::new(0.1 * (k % 3) as f64, 0.05, 0.0), DVec3::ZERO);
+            }
+            for s in 0..1100 {
+                if s == 999 {
+                    // As a factory inserts: straight into the store, inside the step's stages.
+                    w.particles.push(0, 0.005, 2500.0, DVec3::new(-0.5, -0.5, 0.00499), DVec3::X * 0.1, DVec3::ZERO);
+                    w.neighbours.invalidate();
+                }
+                w.step().unwrap();
+            }
+            let mut by_id: Vec<(u32, [u64; 6])> = (0..w.particles.len())
+                .map(|i| {
+                    let (v, x) = (w.particles.velocity[i], w.particles.position[i]);
+                    (w.particles.id[i], [v.x, v.y, v.z, x.x, x.y, x.z].map(f64::to_bits))
+                })
+                .collect();
+            by_id.sort();
+            (by_id, w.particles.id[0])
+        };
+        let (plain, first_plain) = run(0);
+        let (sorted, first_sorted) = run(1000);
+        assert_ne!(first_plain, first_sorted, "the sort must reorder the particles");
+        assert!(plain == sorted, "histories did not follow their particles");
     }
 }

@@ -3,8 +3,8 @@
 //!
 //! Sum order, the same for any number of threads and whatever the rebuild schedule:
 //! particle q's force is (m_q g + the entries of q's own row, partners ascending) +
-//! (the entries naming q as partner, rows ascending), each partial sum taken in that order
-//! from its first term. One thread adds the partner sums as it goes (into arrays zeroed
+//! (0 + the entries naming q as partner, rows ascending), each sum taken left to right
+//! (torques alike, from 0). One thread adds the partner sums as it goes (into arrays zeroed
 //! first); several threads evaluate blocks of rows in parallel, keep what each entry exerts
 //! on its partner, and then let every particle gather those in row order.
 
@@ -22,7 +22,7 @@ const ROW_BLOCK: usize = 512;
 pub(super) struct PairHistories {
     /// History of each list entry (default when the pair is apart).
     pub state: Vec<ContactHistory>,
-    /// Threads only: each touching entry's force on its row particle and torque on its partner.
+    /// Threads only: each entry's force on its row particle and torque on its partner (0 when apart).
     partner_out: Vec<[DVec3; 2]>,
     /// Threads only: per particle, the entries naming it as partner, ascending (CSR).
     as_partner_start: Vec<u32>,
@@ -214,13 +214,16 @@ impl World {
                     let (a, b) = (list.start[i] as usize, list.start[i + 1] as usize);
                     for k in a..b {
                         let j = list.partner[k] as usize;
-                        if let Some((c, delta, r_min)) = view.contact::<LAW>(i, &bi, j, &mut s[k - base], dt) {
-                            f_i += c.force;
-                            t_i += c.torque_i;
-                            o[k - base] = [c.force, c.torque_j];
-                            count += 1;
-                            note_overlap(&mut worst, delta, r_min, i);
-                        }
+                        o[k - base] = match view.contact::<LAW>(i, &bi, j, &mut s[k - base], dt) {
+                            Some((c, delta, r_min)) => {
+                                f_i += c.force;
+                                t_i += c.torque_i;
+                                count += 1;
+                                note_overlap(&mut worst, delta, r_min, i);
+                                [c.force, c.torque_j]
+                            }
+                            None => [DVec3::ZERO; 2],
+                        };
                     }
                     f[r] = f_i;
                     t[r] = t_i;
@@ -228,16 +231,14 @@ impl World {
                 (count, worst)
             })
             .collect();
-        let (start, entries, out, state) = (&hist.as_partner_start, &hist.as_partner, &hist.partner_out, &hist.state);
+        let (start, entries, out) = (&hist.as_partner_start, &hist.as_partner, &hist.partner_out);
         force.par_iter_mut().zip(torque.par_iter_mut()).enumerate().with_min_len(ROW_BLOCK).for_each(|(q, (f, t))| {
-            // As the one-thread pass: the partner sums start from +0.
+            // As the one-thread pass: the partner sums start from +0. Entries apart hold +0,
+            // which changes nothing: a sum started from +0 never becomes −0.
             let (mut fs, mut ts) = (DVec3::ZERO, DVec3::ZERO);
             for &k in &entries[start[q] as usize..start[q + 1] as usize] {
-                let k = k as usize;
-                if state[k].is_active() {
-                    fs -= out[k][0];
-                    ts += out[k][1];
-                }
+                fs -= out[k as usize][0];
+                ts += out[k as usize][1];
             }
             *f += fs;
             *t += ts;
