@@ -4,7 +4,7 @@ mod particle_contacts;
 mod surface_contacts;
 
 use crate::checkpoint::{Checkpoint, CHECKPOINT_VERSION};
-use crate::contact::{Body, PairTable, SurfaceHistory};
+use crate::contact::{PairTable, SurfaceHistory};
 use crate::materials::Material;
 use crate::math::DVec3;
 use crate::neighbours::VerletList;
@@ -633,21 +633,6 @@ impl World {
         old.resize_with(order.len(), Vec::new);
         self.surface_history = order.iter().map(|&o| std::mem::take(&mut old[o as usize])).collect();
         self.renumber_pairs(&new_index);
-    }
-
-    /// Particle i as a contact body (a sphere's curvature is not read: K = 1/R).
-    #[inline(always)]
-    fn particle_body(&self, i: usize) -> Body {
-        let p = &self.particles;
-        Body {
-            velocity: p.velocity[i],
-            angular_velocity: p.angular_velocity[i],
-            radius: p.radius[i],
-            curvature: 0.0,
-            mass: p.mass[i],
-            inertia: p.inertia[i],
-            patch_shift: self.patch_factor[p.material[i] as usize],
-        }
     }
 }
 

@@ -33,7 +33,7 @@ pub(super) struct PairHistories {
 
 /// The particles as the contact kernel reads them: every slice cut to the same length,
 /// so that one bounds check per partner covers them all.
-struct View<'a> {
+pub(super) struct View<'a> {
     x: &'a [DVec3],
     v: &'a [DVec3],
     w: &'a [DVec3],
@@ -46,7 +46,7 @@ struct View<'a> {
 }
 
 impl<'a> View<'a> {
-    fn of(world: &'a World) -> Self {
+    pub(super) fn of(world: &'a World) -> Self {
         let p = &world.particles;
         let n = p.len();
         View {
@@ -62,9 +62,10 @@ impl<'a> View<'a> {
         }
     }
 
-    /// Particle i as a contact body; `patch` whether its ν/G is needed.
+    /// Particle i as a contact body (a sphere's curvature is not read: K = 1/R); `patch`
+    /// whether its ν/G is needed.
     #[inline(always)]
-    fn body(&self, i: usize, patch: bool) -> Body {
+    pub(super) fn body(&self, i: usize, patch: bool) -> Body {
         Body {
             velocity: self.v[i],
             angular_velocity: self.w[i],

@@ -2,7 +2,7 @@
 //! Verlet list), the contacts through parry, histories matched by normal, and the loads
 //! and wear of each surface.
 
-use super::{SurfaceLoad, World};
+use super::{particle_contacts::View, SurfaceLoad, World};
 use crate::contact::{Body, ContactGeometry, ContactHistory, ContactLaw, SurfaceHistory};
 use crate::math::DVec3;
 use crate::surfaces::{MeshScratch, SurfaceContact};
@@ -175,7 +175,7 @@ impl World {
             let surf = &self.surfaces.surfaces[s];
             let surf_mat = surf.material as usize;
             let Some(pair) = self.pairs.get(self.particles.material[i] as usize, surf_mat) else { continue };
-            let bi = self.particle_body(i);
+            let bi = View::of(self).body(i, true);
             for k in contacts.iter() {
                 // Match the unused old contact of this surface with the closest normal.
                 let mut best: Option<(usize, f64)> = None;
