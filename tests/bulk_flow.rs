@@ -53,15 +53,7 @@ fn incline_acceleration(deg: f64, mu: f64) -> f64 {
     let r = 0.005;
     let d0 = resting_overlap(&w, r, 2500.0, g * th.cos());
     w.add_particle(0, r, n * (r - d0) + pose.rotation * DVec3::new(0.3, 0.013, 0.0), DVec3::ZERO, DVec3::ZERO);
-    let down = pose.rotation * -DVec3::X;
-    for _ in 0..2_000 {
-        w.step().unwrap();
-    }
-    let (t0, v0) = (w.time, w.particles.velocity[0].dot(down));
-    for _ in 0..50_000 {
-        w.step().unwrap();
-    }
-    (w.particles.velocity[0].dot(down) - v0) / (w.time - t0)
+    mean_acceleration(&mut w, pose.rotation * -DVec3::X, 2_000, 50_000)
 }
 
 #[test]

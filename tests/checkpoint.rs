@@ -7,17 +7,9 @@
 //!   `sypka inspect` says it is truncated and `--repair` writes a complete copy.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
-fn sypka() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_sypka"))
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join("checkpoint");
-    std::fs::create_dir_all(&d).unwrap();
-    d.join(name)
-}
+mod common;
+use common::{sypka, tmp};
 
 const SCENARIO: &str = r#"Scenario(version: 1, name: "ck", duration: 0.3, time_step: Fixed(2e-5),
     materials: { "glass": (density: 2500.0, youngs_modulus: 1.0e7, poisson_ratio: 0.3),

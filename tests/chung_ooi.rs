@@ -24,11 +24,16 @@ fn test1(m: Material, delta: f64, force: f64, tc: f64) {
     let k = impact(&mut w, 10_000);
     // The overlap statistic is δ/R of the smaller sphere; δ is the total overlap.
     println!("test 1 {}: δmax {:.2} µm F {:.4} kN tc {:.2} µs vout {:.5}", w.materials[0].name, k.delta_max * 1e6, k.force_max / 1e3, k.contact_time * 1e6, k.v_out.x);
+    assert_published(&k, delta, force, tc);
+    assert!(rel(-k.v_out.x, 10.0) < 0.005, "exit speed {}", k.v_out.x);
+    assert!(rel(w.particles.velocity[1].x, 10.0) < 0.005);
+}
+
+/// Peak overlap and force within 1 %, contact time within 2 % of the published values.
+fn assert_published(k: &Impact, delta: f64, force: f64, tc: f64) {
     assert!(rel(k.delta_max, delta) < 0.01, "δmax {} vs {}", k.delta_max, delta);
     assert!(rel(k.force_max, force) < 0.01, "Fmax {} vs {}", k.force_max, force);
     assert!(rel(k.contact_time, tc) < 0.02, "tc {} vs {}", k.contact_time, tc);
-    assert!(rel(-k.v_out.x, 10.0) < 0.005, "exit speed {}", k.v_out.x);
-    assert!(rel(w.particles.velocity[1].x, 10.0) < 0.005);
 }
 
 #[test]
@@ -49,9 +54,7 @@ fn test2(m: Material, delta: f64, force: f64, tc: f64) {
     w.add_particle(0, r, DVec3::new(0.0, 0.0, r + 1e-7), DVec3::new(0.0, 0.0, -0.2), DVec3::ZERO);
     let k = impact(&mut w, 10_000);
     println!("test 2 {}: δmax {:.2} µm F {:.4} kN tc {:.1} µs vout {:.6}", w.materials[0].name, k.delta_max * 1e6, k.force_max / 1e3, k.contact_time * 1e6, k.v_out.z);
-    assert!(rel(k.delta_max, delta) < 0.01, "δmax {} vs {}", k.delta_max, delta);
-    assert!(rel(k.force_max, force) < 0.01, "Fmax {} vs {}", k.force_max, force);
-    assert!(rel(k.contact_time, tc) < 0.02, "tc {} vs {}", k.contact_time, tc);
+    assert_published(&k, delta, force, tc);
     assert!(rel(k.v_out.z, 0.2) < 0.005, "exit speed {}", k.v_out.z);
 }
 

@@ -84,15 +84,7 @@ fn incline_acceleration(deg: f64, patch_shift: bool) -> f64 {
     // Start at the static overlap so there is no bounce.
     let d0 = resting_overlap(&w, r, 7800.0, g * th.cos());
     w.add_particle(0, r, n * (r - d0), DVec3::ZERO, DVec3::ZERO);
-    let slope = DVec3::new(th.cos(), 0.0, th.sin());
-    for _ in 0..2_000 {
-        w.step().unwrap();
-    }
-    let (t0, v0) = (w.time, w.particles.velocity[0].dot(slope));
-    for _ in 0..20_000 {
-        w.step().unwrap();
-    }
-    (w.particles.velocity[0].dot(slope) - v0) / (w.time - t0)
+    mean_acceleration(&mut w, DVec3::new(th.cos(), 0.0, th.sin()), 2_000, 20_000)
 }
 
 #[test]
@@ -166,14 +158,7 @@ fn rolling_resistance_decelerates_at_five_sevenths_mu_r_g() {
         let d0 = resting_overlap(&w, r, 2500.0, g);
         let v0 = 0.5;
         w.add_particle(0, r, DVec3::new(0.0, 0.0, r - d0), DVec3::new(v0, 0.0, 0.0), DVec3::new(0.0, v0 / (r - d0), 0.0));
-        for _ in 0..5_000 {
-            w.step().unwrap();
-        }
-        let (t0, v1) = (w.time, w.particles.velocity[0].x);
-        for _ in 0..20_000 {
-            w.step().unwrap();
-        }
-        let a = (w.particles.velocity[0].x - v1) / (w.time - t0);
+        let a = mean_acceleration(&mut w, DVec3::X, 5_000, 20_000);
         let expected = -5.0 / 7.0 * mu_r * g;
         println!("{model:?}: a = {a:.6} m/s², theory {expected:.6}");
         assert!(rel(a, expected) < 0.01, "{model:?}: {a} vs {expected}");

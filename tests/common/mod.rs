@@ -1,4 +1,5 @@
-//! Shared helpers for the physics tests: small worlds built in code, and impact probes.
+//! Shared helpers for the tests: small worlds built in code, impact probes, and the
+//! `sypka` binary with a scratch folder for its files.
 #![allow(dead_code)]
 
 use sypka::contact::{ContactLaw, PairProperties, PairTable};
@@ -7,6 +8,8 @@ use sypka::math::{DQuat, DVec3};
 use sypka::surfaces::SurfaceShape;
 use sypka::world::World;
 use parry3d_f64::math::Pose;
+use std::path::PathBuf;
+use std::process::Command;
 
 /// A world of `materials` where every pair uses `law` with restitution `e` and friction `mu`.
 pub fn world(materials: Vec<Material>, e: f64, mu: f64, law: ContactLaw, dt: f64, gravity: DVec3) -> World {
@@ -88,4 +91,29 @@ pub fn resting_overlap(w: &World, r: f64, rho: f64, g_n: f64) -> f64 {
     let mass = rho * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
     let e_star = w.pairs.get(0, 1).unwrap().e_star;
     (mass * g_n / (4.0 / 3.0 * e_star * r.sqrt())).powf(2.0 / 3.0)
+}
+
+/// The mean acceleration of particle 0 along `dir` (m/s²) over `steps` steps, measured
+/// after `settle` steps that let the start transient die out.
+pub fn mean_acceleration(w: &mut World, dir: DVec3, settle: usize, steps: usize) -> f64 {
+    for _ in 0..settle {
+        w.step().unwrap();
+    }
+    let (t0, v0) = (w.time, w.particles.velocity[0].dot(dir));
+    for _ in 0..steps {
+        w.step().unwrap();
+    }
+    (w.particles.velocity[0].dot(dir) - v0) / (w.time - t0)
+}
+
+/// The `sypka` binary built for these tests.
+pub fn sypka() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_sypka"))
+}
+
+/// A path in this test crate's scratch folder (`<target tmp>/<crate>/<name>`), created.
+pub fn tmp(name: &str) -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(env!("CARGO_CRATE_NAME"));
+    std::fs::create_dir_all(&d).unwrap();
+    d.join(name)
 }
