@@ -213,10 +213,6 @@ impl FactoryState {
 pub const PLACEMENT_ATTEMPTS: usize = 40;
 
 impl Factory {
-    fn mass_of(&self, r: f64) -> f64 {
-        self.density * 4.0 / 3.0 * std::f64::consts::PI * r * r * r
-    }
-
     /// The mass (kg) or count the factory should have inserted by `t`.
     fn behind(&self, t: f64) -> bool {
         if t < self.start || self.state.inserted_mass >= self.total_mass {
@@ -224,8 +220,8 @@ impl Factory {
         }
         let span = t.min(self.stop) - self.start;
         match self.rate {
-            Rate::Mass(q) => self.state.inserted_mass < (q * span).min(self.total_mass),
-            Rate::Count(c) => (self.state.inserted as f64) < (c * span).floor() && self.state.inserted_mass < self.total_mass,
+            Rate::Mass(q) => self.state.inserted_mass < q * span,
+            Rate::Count(c) => (self.state.inserted as f64) < (c * span).floor(),
         }
     }
 
@@ -237,7 +233,7 @@ impl Factory {
         let span = t.min(self.stop) - self.start;
         let due = match self.rate {
             Rate::Mass(q) => q * span,
-            Rate::Count(c) => (c * span).floor() * self.mass_of(0.5 * (self.radius.min() + self.radius.max())),
+            Rate::Count(c) => (c * span).floor() * crate::particles::sphere_mass(self.density, 0.5 * (self.radius.min() + self.radius.max())),
         };
         (due.min(self.total_mass) - self.state.inserted_mass).max(0.0)
     }

@@ -74,11 +74,6 @@ impl CellGrid {
             }
         }
     }
-
-    /// The cell of particle i (integer coordinates).
-    pub fn cell_of(&self, i: usize) -> [i64; 3] {
-        self.coords[i]
-    }
 }
 
 #[cfg(test)]
@@ -173,11 +168,6 @@ impl VerletList {
         let lim = 0.25 * self.skin * self.skin;
         use rayon::prelude::*;
         pos.par_iter().zip(self.reference.par_iter()).with_min_len(4096).any(|(a, b)| a.distance_squared(*b) > lim)
-    }
-
-    /// The grid of the last build (cells of edge 2 R_max + skin).
-    pub fn grid(&self) -> &CellGrid {
-        &self.grid
     }
 
     /// Rebuilds the list for positions `pos` and radii `radius` (m), rows in parallel blocks.

@@ -4,6 +4,22 @@
 use crate::math::DVec3;
 use serde::{Deserialize, Serialize};
 
+/// Mass of a solid sphere of density `rho` (kg/m³) and radius `r` (m), kg.
+#[inline]
+pub fn sphere_mass(rho: f64, r: f64) -> f64 {
+    rho * 4.0 / 3.0 * std::f64::consts::PI * r * r * r
+}
+
+/// Keeps the elements `v[i]` for which `keep[i]` is true, in their order (`v` may be
+/// shorter than `keep`).
+pub fn retain_by_mask<T>(v: &mut Vec<T>, keep: &[bool]) {
+    let mut k = 0;
+    v.retain(|_| {
+        k += 1;
+        keep[k - 1]
+    });
+}
+
 /// All particles of a world, one entry per array per particle (structure of arrays).
 ///
 /// Units: position m, velocity m/s, angular velocity rad/s, radius m, mass kg,
@@ -57,7 +73,7 @@ impl Particles {
 
     /// Adds a solid sphere of radius `r` (m) and density `rho` (kg/m³); returns its index.
     pub fn push(&mut self, material: u16, r: f64, rho: f64, x: DVec3, v: DVec3, w: DVec3) -> usize {
-        let m = rho * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
+        let m = sphere_mass(rho, r);
         let id = self.next_id;
         self.next_id += 1;
         self.position.push(x);
@@ -75,23 +91,16 @@ impl Particles {
 
     /// Keeps the particles for which `keep[i]` is true, in their order.
     pub fn retain(&mut self, keep: &[bool]) {
-        fn r<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
-            let mut k = 0;
-            v.retain(|_| {
-                k += 1;
-                keep[k - 1]
-            });
-        }
-        r(&mut self.position, keep);
-        r(&mut self.velocity, keep);
-        r(&mut self.angular_velocity, keep);
-        r(&mut self.radius, keep);
-        r(&mut self.mass, keep);
-        r(&mut self.inertia, keep);
-        r(&mut self.material, keep);
-        r(&mut self.id, keep);
-        r(&mut self.force, keep);
-        r(&mut self.torque, keep);
+        retain_by_mask(&mut self.position, keep);
+        retain_by_mask(&mut self.velocity, keep);
+        retain_by_mask(&mut self.angular_velocity, keep);
+        retain_by_mask(&mut self.radius, keep);
+        retain_by_mask(&mut self.mass, keep);
+        retain_by_mask(&mut self.inertia, keep);
+        retain_by_mask(&mut self.material, keep);
+        retain_by_mask(&mut self.id, keep);
+        retain_by_mask(&mut self.force, keep);
+        retain_by_mask(&mut self.torque, keep);
     }
 
     /// Reorders the particles: new index k holds the particle that was at `order[k]`.

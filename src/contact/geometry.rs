@@ -112,12 +112,6 @@ impl<'a> ContactGeometry<'a> {
         }
     }
 
-    /// Whether j is a particle (it has a branch vector) rather than a surface.
-    #[inline]
-    pub fn j_is_particle(&self) -> bool {
-        self.j.radius > 0.0
-    }
-
     /// Rolling inertia I_r, kg·m²: 1/I_r = Σ 1/(I + m R²) over the bodies (a surface adds 0).
     pub fn rolling_inertia(&self) -> f64 {
         let inv = |b: &Body| {

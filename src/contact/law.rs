@@ -57,9 +57,16 @@ impl ContactLaw {
         patch_shift: false,
     };
 
-    /// The laws the particle–particle stage has compiled kernels for; index + 1 is the
-    /// `LAW` parameter of those kernels (0: read each pair's law at run time).
+    /// The laws the contact stages have compiled kernels for; index + 1 is the `LAW`
+    /// parameter of those kernels (0: read each pair's law at run time).
     pub const COMPILED: [ContactLaw; 2] = [ContactLaw::COMPLETE, ContactLaw::LIGGGHTS];
+
+    /// The law a kernel compiled for `LAW` evaluates: a constant (its unused slots fold
+    /// away) or, for `LAW` = 0, the pair's own.
+    #[inline(always)]
+    pub fn for_kernel<const LAW: usize>(pair_law: ContactLaw) -> ContactLaw {
+        if LAW == 0 { pair_law } else { ContactLaw::COMPILED[LAW - 1] }
+    }
 }
 
 /// What a contact exerts: `force` on i (N; j gets −force), `torque_i` and `torque_j`
@@ -157,10 +164,10 @@ impl ContactLaw {
 
         if self.patch_shift && f_t_len > 0.0 {
             // One shift per contact patch, so that the pair's moments cancel and the power
-            // −c ‖ω_r‖ is never positive: i's own ν/G against a surface, the mean of both
-            // bodies' for two particles.
+            // −c ‖ω_r‖ is never positive: i's own ν/G against a surface (rigid, ν/G = 0) or
+            // a rigid particle, the mean of both bodies' for two deformable particles.
             let (pi, pj) = (g.i.patch_shift, g.j.patch_shift);
-            let factor = if pj > 0.0 && g.j_is_particle() { 0.5 * (pi + pj) } else { pi };
+            let factor = if pj > 0.0 { 0.5 * (pi + pj) } else { pi };
             let m = patch_shift_moment(factor, f_t_len, p, g.a, w_r);
             torque_i += m;
             torque_j -= m;

@@ -7,9 +7,9 @@ use crate::materials::Material;
 /// The run-constant parameters of one material pair.
 ///
 /// `restitution` e (−), `friction` μ (−), `rolling_friction` μ_r (−); derived: `e_star`
-/// E* (Pa), `g_star` G* (Pa), `alpha` the normal damping factor α (−), `beta_eff` = α/√5
-/// used by the tangential, twisting and rolling dampers, `tangential_damping` c_t (−) with
-/// γ_t = 2√(5/6) β_eff √(k_t m*) = c_t √(k_n m*) (k_t/k_n = 6G*/E*, so c_t = 2α√(G*/E*)),
+/// E* (Pa), `g_star` G* (Pa), `alpha` the normal damping factor α (−), `tangential_damping`
+/// c_t (−) of the tangential and twisting dampers, with γ_t = 2√(5/6) β √(k_t m*) =
+/// c_t √(k_n m*) for β = α/√5 (k_t/k_n = 6G*/E*, so c_t = 2α√(G*/E*)),
 /// `rolling_damping` η_r (−, 0.3 as in Ai et al. 2011).
 #[derive(Clone, Debug, PartialEq)]
 pub struct PairProperties {
@@ -27,8 +27,6 @@ pub struct PairProperties {
     pub g_star: f64,
     /// Normal damping factor α, −.
     pub alpha: f64,
-    /// α/√5, −.
-    pub beta_eff: f64,
     /// c_t = 2α√(G*/E*): the tangential damping coefficient γ_t = c_t √(k_n m*), −.
     pub tangential_damping: f64,
     /// EPSD viscous rolling damping ratio η_r, −.
@@ -61,7 +59,6 @@ impl PairProperties {
             e_star,
             g_star,
             alpha,
-            beta_eff: alpha / 5f64.sqrt(),
             tangential_damping: 2.0 * alpha * (g_star / e_star).sqrt(),
             rolling_damping: 0.3,
         }
@@ -93,10 +90,14 @@ impl PairTable {
         self.pairs[a * self.n + b].as_ref()
     }
 
-    /// The contact law every given pair uses, if they all use the same.
-    pub fn common_law(&self) -> Option<ContactLaw> {
+    /// The `LAW` parameter of the kernels for this table: k + 1 when every given pair uses
+    /// `ContactLaw::COMPILED[k]`, else 0 (each pair's law read at run time).
+    pub fn kernel_law(&self) -> usize {
         let mut laws = self.pairs.iter().flatten().map(|p| p.law);
-        let first = laws.next()?;
-        laws.all(|l| l == first).then_some(first)
+        let Some(first) = laws.next() else { return 0 };
+        if !laws.all(|l| l == first) {
+            return 0;
+        }
+        ContactLaw::COMPILED.iter().position(|&l| l == first).map_or(0, |k| k + 1)
     }
 }

@@ -694,7 +694,7 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
     for f in &factories {
         let span = (f.stop.min(s.duration) - f.start).max(0.0);
         let r = 0.5 * (f.radius.min() + f.radius.max());
-        let m = f.density * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
+        let m = crate::particles::sphere_mass(f.density, r);
         let by_rate = match f.rate {
             Rate::Mass(q) => q * span / m,
             Rate::Count(c) => c * span,

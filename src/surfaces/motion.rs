@@ -33,6 +33,11 @@ pub enum Motion {
 }
 
 impl Motion {
+    /// True when the surface's pose changes with time (a belt moves its material, not its pose).
+    pub fn moves_pose(&self) -> bool {
+        matches!(self, Motion::Rotating { .. } | Motion::Translating { .. })
+    }
+
     /// The pose at time `t` (s) of a surface whose pose at t = 0 is `pose0`.
     pub fn pose_at(&self, pose0: &Pose, t: f64) -> Pose {
         match *self {

@@ -19,7 +19,7 @@ pub struct WorkingSurface {
     pub body: RigidBodyHandle,
     /// rapier collider on that body.
     pub collider: ColliderHandle,
-    /// World pose of the local frame (cached from rapier each step).
+    /// World pose of the local frame at the current time (the rapier body follows it).
     pub pose: Pose,
     /// Pose at t = 0.
     pub initial_pose: Pose,
@@ -31,6 +31,15 @@ pub struct WorkingSurface {
     pub present: bool,
     /// World bounding box (min, max), m; `None` for planes (unbounded).
     pub aabb: Option<(DVec3, DVec3)>,
+}
+
+impl WorkingSurface {
+    /// For a plane: the height (m) of `c` above it and its free-side unit normal.
+    #[inline]
+    pub fn plane_height(&self, c: DVec3) -> (f64, DVec3) {
+        let up = self.pose.rotation * DVec3::Z;
+        ((c - self.pose.translation).dot(up), up)
+    }
 }
 
 /// All working surfaces of a world.
@@ -54,7 +63,7 @@ impl SurfaceSet {
     /// rapier bodies whose poses are set every step.
     pub fn add_moving(&mut self, name: &str, material: u16, shape: SurfaceShape, pose: Pose, motion: Motion, active: Active) -> usize {
         let builder = match motion {
-            Motion::Rotating { .. } | Motion::Translating { .. } => RigidBodyBuilder::kinematic_position_based(),
+            m if m.moves_pose() => RigidBodyBuilder::kinematic_position_based(),
             _ => RigidBodyBuilder::fixed(),
         };
         let body = self.bodies.insert(builder.pose(pose));
@@ -99,7 +108,7 @@ impl SurfaceSet {
     pub fn update(&mut self, t: f64) {
         for s in &mut self.surfaces {
             s.present = s.active.contains(t);
-            if matches!(s.motion, Motion::Fixed | Motion::Belt { .. }) {
+            if !s.motion.moves_pose() {
                 continue;
             }
             let pose = s.motion.pose_at(&s.initial_pose, t);
@@ -131,8 +140,7 @@ impl SurfaceSet {
         }
         if let SurfaceShape::Plane = surf.shape {
             // The half-space directly in world coordinates: one rotation instead of three.
-            let up = surf.pose.rotation * DVec3::Z;
-            let h = (c - surf.pose.translation).dot(up);
+            let (h, up) = surf.plane_height(c);
             if h < r {
                 out.push(SurfaceContact { normal: -up, delta: r - h, point: c - up * h, curvature: 0.0, feature: 0 });
             }

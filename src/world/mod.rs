@@ -356,6 +356,7 @@ impl World {
         self.step = c.step;
         self.set_pair_entries(n, pair_entries);
         self.surface_history = c.surface_history;
+        self.surface_history.resize_with(n, Vec::new);
         self.surface_loads = c.surface_loads;
         self.surface_wear = c.surface_wear;
         for (f, s) in self.factories.iter_mut().zip(c.factories) {
@@ -423,11 +424,7 @@ impl World {
         }
         if any {
             self.particles.retain(&keep);
-            let mut k = 0;
-            self.surface_history.retain(|_| {
-                k += 1;
-                keep.get(k - 1).copied().unwrap_or(false)
-            });
+            crate::particles::retain_by_mask(&mut self.surface_history, &keep);
             let mut next = 0u32;
             let new_index: Vec<u32> = keep
                 .iter()
@@ -583,6 +580,8 @@ impl World {
     /// Evaluates all forces and torques at the current state (gravity and contacts); every
     /// `sort_interval` steps the particles are first re-sorted in cell order.
     pub fn compute_forces(&mut self) {
+        // One surface-history list per particle, also for those inserted since the last call.
+        self.surface_history.resize_with(self.particles.len(), Vec::new);
         if self.sort_interval > 0 && self.step % self.sort_interval == 0 && self.particles.len() >= SORT_MIN_PARTICLES {
             self.sort_particles();
         }
@@ -628,9 +627,7 @@ impl World {
             new_index[o as usize] = k as u32;
         }
         self.particles.permute(&order);
-        // Particles inserted this step have no surface history yet.
         let mut old = std::mem::take(&mut self.surface_history);
-        old.resize_with(order.len(), Vec::new);
         self.surface_history = order.iter().map(|&o| std::mem::take(&mut old[o as usize])).collect();
         self.renumber_pairs(&new_index);
     }

@@ -95,8 +95,7 @@ impl<'a> View<'a> {
             }
         };
         let delta = s - d;
-        // A compiled law is a constant here, so its unused slots vanish from the kernel.
-        let law = if LAW == 0 { pair.law } else { ContactLaw::COMPILED[LAW - 1] };
+        let law = ContactLaw::for_kernel::<LAW>(pair.law);
         let bj = self.body(j, law.patch_shift);
         let g = ContactGeometry::new(d_vec * (1.0 / d), delta, bi, &bj);
         Some((law.evaluate(&g, pair, h, dt), delta, bi.radius.min(bj.radius)))
@@ -125,10 +124,8 @@ impl World {
     pub(super) fn particle_contacts(&mut self) {
         let n = self.particles.len();
         self.refresh_neighbours();
-        let law = self.pairs.common_law();
-        let compiled = ContactLaw::COMPILED.iter().position(|&l| Some(l) == law).map_or(0, |k| k + 1);
         let serial = rayon::current_num_threads() == 1 || n < 2 * ROW_BLOCK;
-        let (count, worst) = match (compiled, serial) {
+        let (count, worst) = match (self.pairs.kernel_law(), serial) {
             (1, true) => self.pair_pass_serial::<1>(),
             (1, false) => self.pair_pass_parallel::<1>(),
             (2, true) => self.pair_pass_serial::<2>(),

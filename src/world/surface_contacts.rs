@@ -4,7 +4,7 @@
 
 use super::{particle_contacts::View, SurfaceLoad, World};
 use crate::contact::{Body, ContactGeometry, ContactHistory, ContactLaw, SurfaceHistory};
-use crate::math::DVec3;
+use crate::math::{tangential, DVec3};
 use crate::surfaces::{MeshScratch, SurfaceContact};
 use parry3d_f64::either::Either;
 use rayon::prelude::*;
@@ -16,8 +16,6 @@ impl World {
     /// Particle–surface contacts, in parallel over fixed chunks of particles; loads are
     /// summed per chunk and the chunks in order, so results do not depend on threads.
     pub(super) fn surface_contacts(&mut self) {
-        let n = self.particles.len();
-        self.surface_history.resize_with(n, Vec::new);
         if self.surfaces.is_empty() {
             return;
         }
@@ -38,10 +36,9 @@ impl World {
         let mut history = std::mem::take(&mut self.surface_history);
         let mut force = std::mem::take(&mut self.particles.force);
         let mut torque = std::mem::take(&mut self.particles.torque);
-        let law = self.pairs.common_law();
-        let chunks = match ContactLaw::COMPILED.iter().position(|&l| Some(l) == law) {
-            Some(0) => self.surface_pass::<1>(&mut history, &mut force, &mut torque),
-            Some(1) => self.surface_pass::<2>(&mut history, &mut force, &mut torque),
+        let chunks = match self.pairs.kernel_law() {
+            1 => self.surface_pass::<1>(&mut history, &mut force, &mut torque),
+            2 => self.surface_pass::<2>(&mut history, &mut force, &mut torque),
             _ => self.surface_pass::<0>(&mut history, &mut force, &mut torque),
         };
         self.surface_history = history;
@@ -110,7 +107,7 @@ impl World {
         if self.particles.len() < 2 || self.candidates_build == self.neighbours.builds {
             return;
         }
-        use crate::surfaces::{Motion, SurfaceShape};
+        use crate::surfaces::SurfaceShape;
         let skin = self.neighbours.skin;
         let n = self.particles.len();
         self.candidate_start.clear();
@@ -119,9 +116,9 @@ impl World {
         for i in 0..n {
             let (c, r) = (self.particles.position[i], self.particles.radius[i] + skin);
             for (k, s) in self.surfaces.surfaces.iter().enumerate() {
-                let near = match (&s.motion, &s.shape, s.aabb) {
-                    (Motion::Rotating { .. } | Motion::Translating { .. }, _, _) => true,
-                    (_, SurfaceShape::Plane, _) => s.pose.inverse_transform_point(c).z < r,
+                let near = match (s.motion.moves_pose(), &s.shape, s.aabb) {
+                    (true, _, _) => true,
+                    (_, SurfaceShape::Plane, _) => s.plane_height(c).0 < r,
                     (_, _, Some((lo, hi))) => (c + DVec3::splat(r)).cmpge(lo).all() && (c - DVec3::splat(r)).cmple(hi).all(),
                     _ => true,
                 };
@@ -159,6 +156,7 @@ impl World {
         let (mut force, mut torque) = (DVec3::ZERO, DVec3::ZERO);
         fresh.clear();
         let dt = self.dt;
+        let bi = View::of(self).body(i, true);
         // This particle's candidate surfaces while the list is valid, else all of them.
         let list = if self.candidates_valid() {
             let k = &self.candidates[self.candidate_start[i] as usize..self.candidate_start[i + 1] as usize];
@@ -175,7 +173,6 @@ impl World {
             let surf = &self.surfaces.surfaces[s];
             let surf_mat = surf.material as usize;
             let Some(pair) = self.pairs.get(self.particles.material[i] as usize, surf_mat) else { continue };
-            let bi = View::of(self).body(i, true);
             for k in contacts.iter() {
                 // Match the unused old contact of this surface with the closest normal.
                 let mut best: Option<(usize, f64)> = None;
@@ -202,17 +199,17 @@ impl World {
                     curvature: k.curvature,
                     mass: f64::INFINITY,
                     inertia: f64::INFINITY,
-                    patch_shift: self.patch_factor[surf_mat],
+                    patch_shift: 0.0,
                 };
                 let g = ContactGeometry::new(k.normal, k.delta, &bi, &bj);
-                let law = if LAW == 0 { pair.law } else { ContactLaw::COMPILED[LAW - 1] };
+                let law = ContactLaw::for_kernel::<LAW>(pair.law);
                 let f = law.evaluate(&g, pair, &mut h, dt);
                 force += f.force;
                 torque += f.torque_i;
                 let load = &mut out.loads[s];
                 load.normal_force += f.normal;
                 load.tangential_force += f.tangential;
-                let shear = (f.force - g.n * g.n.dot(f.force)).dot(g.v_t).abs() * dt;
+                let shear = tangential(f.force, g.n).dot(g.v_t).abs() * dt;
                 let impact = if is_new && g.v_n < 0.0 { 0.5 * self.particles.mass[i] * g.v_n * g.v_n } else { 0.0 };
                 load.shear_work += shear;
                 load.impact_energy += impact;
