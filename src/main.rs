@@ -85,8 +85,10 @@ fn cmd_inspect(file: &std::path::Path, csv: Option<&std::path::Path>, repair: Op
     if let Some((_, n)) = ins.topics.get("/particles") {
         println!("frames: {n}");
     }
-    for (topic, v) in &ins.last {
-        println!("last {topic}: {v}");
+    for (topic, rows) in &ins.series {
+        if let Some(v) = rows.last() {
+            println!("last {topic}: {v}");
+        }
     }
     if let Some(dir) = csv {
         match inspect::write_csv(&ins, dir) {
@@ -124,15 +126,27 @@ fn cmd_check(path: &std::path::Path, sets: &[String], force: bool) -> i32 {
     for w in &built.warnings {
         println!("warning: {w}");
     }
-    if let Err(e) = built.check_resources() {
-        if !force {
-            eprintln!("error: {e}");
-            return 2;
-        }
-        println!("warning: {e}");
+    if !resources_ok(&built, force, |w| println!("{w}")) {
+        return 2;
     }
     println!("ok");
     0
+}
+
+/// False (the run refused, exit 2) when the memory estimate exceeds what is free, unless
+/// `force`: then `warn` gets the warning line.
+fn resources_ok(built: &scenario::Built, force: bool, warn: impl Fn(&str)) -> bool {
+    match built.check_resources() {
+        Ok(()) => true,
+        Err(e) if force => {
+            warn(&format!("warning: {e}"));
+            true
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            false
+        }
+    }
 }
 
 /// Progress bar, warnings and checkpoints of `sypka run`.
@@ -178,12 +192,8 @@ fn cmd_run(
     for w in &built.warnings {
         eprintln!("warning: {w}");
     }
-    if let Err(e) = built.check_resources() {
-        if !force {
-            eprintln!("error: {e}");
-            return 2;
-        }
-        eprintln!("warning: {e}");
+    if !resources_ok(&built, force, |w| eprintln!("{w}")) {
+        return 2;
     }
     if let Some(ck) = resume {
         let restored = sypka::checkpoint::Checkpoint::load(ck).and_then(|c| {
@@ -205,7 +215,7 @@ fn cmd_run(
             built.output.clone()
         }
     });
-    let mut rec = match McapRecorder::create_live(&out, built.style.clone(), live) {
+    let mut rec = match McapRecorder::create(&out, built.style.clone(), live) {
         Ok(r) => r,
         Err(e) => {
             eprintln!("error: {e}");
@@ -280,7 +290,7 @@ fn cmd_run(
                 out.display()
             );
             if plan.checkpoint_every.is_some() {
-                eprintln!("checkpoint: {} (continue with --resume)", out.with_extension("ckpt").display());
+                eprintln!("checkpoint: {} (continue with --resume)", hooks.checkpoint.display());
             }
             128 + sig
         }

@@ -238,3 +238,37 @@ fn samples(world: &World, plan: &RunPlan, rec: &mut dyn Recorder) -> Result<(), 
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contact::{ContactLaw, PairProperties, PairTable};
+    use crate::materials::Material;
+    use crate::math::DVec3;
+    use crate::record::MemoryRecorder;
+
+    /// The run loop on a sphere dropped onto a plane, recorded in memory: frames and
+    /// statistics follow their rates from t = 0 to the end (spacing 1/rate to within one
+    /// step), the surfaces are given once at setup and the recorder is finished.
+    #[test]
+    fn frames_and_stats_follow_their_rates() {
+        let m = Material::new("m", 2500.0, 1e7, 0.3);
+        let mut pairs = PairTable::new(1);
+        pairs.set(0, 0, PairProperties::new(&m, &m, 0.5, 0.5, 0.0, ContactLaw::COMPLETE));
+        let mut w = World::new(vec![m], pairs, 1e-5, DVec3::new(0.0, 0.0, -9.81));
+        w.surfaces.add("floor", 0, crate::surfaces::SurfaceShape::Plane, parry3d_f64::math::Pose::IDENTITY);
+        w.add_particle(0, 0.005, DVec3::new(0.0, 0.0, 0.01), DVec3::ZERO, DVec3::ZERO);
+        let plan = RunPlan { duration: 0.05, frame_rate: 100.0, stats_rate: 400.0, loads: Vec::new(), checkpoint_every: None, contacts: 0 };
+        let mut rec = MemoryRecorder::default();
+        run(&mut w, &plan, &mut rec, &AtomicUsize::new(0), &mut ()).unwrap();
+        assert!(rec.finished && rec.surfaces.len() == 1);
+        for (times, rate) in [(rec.frames.iter().map(|f| f.time).collect::<Vec<_>>(), 100.0), (rec.stats.iter().map(|s| s.time).collect(), 400.0)] {
+            assert_eq!(times[0], 0.0);
+            assert!((times.last().unwrap() - 0.05).abs() <= 1e-5, "last sample at {}", times.last().unwrap());
+            assert!(times.len() as f64 >= 0.05 * rate, "{} samples at {rate} per second", times.len());
+            for p in times.windows(2) {
+                assert!(p[1] > p[0] && p[1] - p[0] <= 1.0 / rate + 1e-5 + 1e-12, "gap {} at {rate} per second", p[1] - p[0]);
+            }
+        }
+    }
+}

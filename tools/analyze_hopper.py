@@ -11,15 +11,9 @@
 - Beverloo: W = C rho_b sqrt(g) (D - k d)^2.5 with C = 0.58, k = 1.4 / 1.5 / 2.0 / 2.9.
 Needs the PyPI packages mcap and mcap-protobuf-support (bash tools/setup_python.sh).
 """
-import argparse, json, math, struct
+import argparse, math, struct
 from mcap.reader import make_reader
-from mcap.decoder import DecoderFactory as _DF
-from mcap_protobuf.decoder import DecoderFactory
-
-
-class Json(_DF):
-    def decoder_for(self, enc, schema):
-        return (lambda b: json.loads(b)) if enc == "json" else None
+from validate_mcap import decoder_factories
 
 ap = argparse.ArgumentParser()
 ap.add_argument("mcap"); ap.add_argument("D", type=float)
@@ -28,11 +22,11 @@ a = ap.parse_args()
 
 series, frame, frame_t = [], None, -1.0
 with open(a.mcap, "rb") as f:
-    for schema, ch, msg, dec in make_reader(f, decoder_factories=[DecoderFactory(), Json()]).iter_decoded_messages(
+    for schema, ch, msg, dec in make_reader(f, decoder_factories=decoder_factories()).iter_decoded_messages(
             topics=["/sensors/orifice", "/particles/state"]):
         t = msg.log_time / 1e9
         if ch.topic == "/sensors/orifice":
-            series.append((t, json.loads(msg.data)["cumulative_mass"]))
+            series.append((t, dec["cumulative_mass"]))
         elif t <= a.open + 1e-9 and t > frame_t:
             frame, frame_t = dec, t
 

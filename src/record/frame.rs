@@ -53,7 +53,7 @@ impl Frame {
             .iter()
             .enumerate()
             .filter(|(_, s)| !matches!(s.motion, Motion::Fixed) || s.active != crate::surfaces::Active::default())
-            .map(|(index, s)| SurfacePose { index, translation: s.pose.translation, rotation: s.pose.rotation.to_array(), present: s.present })
+            .map(|(index, s)| SurfacePose::of(index, s))
             .collect();
         let wear = world.surface_wear.iter().enumerate().filter(|(_, w)| !w.is_empty()).map(|(i, w)| (i, w.clone())).collect();
         Frame {
@@ -87,19 +87,6 @@ pub struct Style {
     pub wear_law: Vec<Option<(f64, f64)>>,
     /// Draw the strongest this many contacts on `/contacts` (0: off).
     pub contacts: usize,
-}
-
-impl Default for Style {
-    fn default() -> Self {
-        Style {
-            color_by: super::ColorBy::Speed,
-            speed_scale: 1.0,
-            size_range: (0.0, 1.0),
-            materials: Vec::new(),
-            wear_law: Vec::new(),
-            contacts: 0,
-        }
-    }
 }
 
 /// A working surface as drawn: name and world-frame geometry at t = 0 (m).
@@ -158,13 +145,12 @@ pub enum SurfaceGeometry {
 impl SurfacePose {
     /// The current pose of every surface of `world`.
     pub fn all(world: &World) -> Vec<SurfacePose> {
-        world
-            .surfaces
-            .surfaces
-            .iter()
-            .enumerate()
-            .map(|(index, s)| SurfacePose { index, translation: s.pose.translation, rotation: s.pose.rotation.to_array(), present: s.present })
-            .collect()
+        world.surfaces.surfaces.iter().enumerate().map(|(index, s)| SurfacePose::of(index, s)).collect()
+    }
+
+    /// The pose of surface `index` now.
+    pub fn of(index: usize, s: &crate::surfaces::WorkingSurface) -> SurfacePose {
+        SurfacePose { index, translation: s.pose.translation, rotation: s.pose.rotation.to_array(), present: s.present }
     }
 }
 

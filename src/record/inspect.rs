@@ -11,8 +11,6 @@ pub struct Inspection {
     pub topics: BTreeMap<String, (String, u64)>,
     /// First and last log time, s.
     pub span: (f64, f64),
-    /// The last JSON message of every JSON topic.
-    pub last: BTreeMap<String, serde_json::Value>,
     /// Every JSON message: topic → rows.
     pub series: BTreeMap<String, Vec<serde_json::Value>>,
     /// False when the file has no valid summary (unfinished or cut short).
@@ -48,8 +46,7 @@ pub fn inspect(path: &Path, mut each: impl FnMut(&mcap::Message)) -> Result<Insp
         out.topics.entry(m.channel.topic.clone()).or_insert((schema, 0)).1 += 1;
         if m.channel.message_encoding == "json" {
             if let Ok(v) = serde_json::from_slice::<serde_json::Value>(&m.data) {
-                out.series.entry(m.channel.topic.clone()).or_default().push(v.clone());
-                out.last.insert(m.channel.topic.clone(), v);
+                out.series.entry(m.channel.topic.clone()).or_default().push(v);
             }
         }
         each(&m);
@@ -90,9 +87,7 @@ pub fn write_csv(ins: &Inspection, dir: &Path) -> Result<Vec<std::path::PathBuf>
 /// Copies every recoverable message of `from` into a complete, indexed MCAP at `to`.
 pub fn repair(from: &Path, to: &Path) -> Result<Inspection, String> {
     let file = std::fs::File::create(to).map_err(|e| format!("cannot create {}: {e}", to.display()))?;
-    let mut w = mcap::WriteOptions::new()
-        .compression(Some(mcap::Compression::Zstd))
-        .chunk_size(Some(8 << 20))
+    let mut w = super::mcap_recorder::write_options()
         .create(std::io::BufWriter::new(file))
         .map_err(|e| e.to_string())?;
     let mut err = None;

@@ -37,16 +37,13 @@ pub fn scene_bounds(world: &World) -> (DVec3, f64) {
 /// assert!(l.contains("\"/particles\"") && l.contains("/sensors/exit.mass_flow_rate"));
 /// ```
 pub fn layout_json(center: DVec3, extent: f64, sensors: &[String]) -> String {
-    let flow: Vec<serde_json::Value> = sensors
-        .iter()
-        .map(|s| json!({ "value": format!("/sensors/{s}.mass_flow_rate"), "enabled": true, "timestampMethod": "receiveTime" }))
-        .collect();
-    let second_plot = if flow.is_empty() {
-        json!({ "paths": [ { "value": "/stats.contacts", "enabled": true, "timestampMethod": "receiveTime" } ],
-                "showLegend": true, "isSynced": true, "xAxisVal": "timestamp", "showXAxisLabels": true, "showYAxisLabels": true })
-    } else {
-        json!({ "paths": flow, "showLegend": true, "isSynced": true, "xAxisVal": "timestamp", "showXAxisLabels": true, "showYAxisLabels": true })
+    // A time plot of the message paths `paths`.
+    let plot = |paths: Vec<String>| {
+        let paths: Vec<serde_json::Value> = paths.into_iter().map(|p| json!({ "value": p, "enabled": true, "timestampMethod": "receiveTime" })).collect();
+        json!({ "paths": paths, "showLegend": true, "isSynced": true, "xAxisVal": "timestamp", "showXAxisLabels": true, "showYAxisLabels": true })
     };
+    let flow: Vec<String> = sensors.iter().map(|s| format!("/sensors/{s}.mass_flow_rate")).collect();
+    let second_plot = plot(if flow.is_empty() { vec!["/stats.contacts".into()] } else { flow });
     let grid = (extent * 4.0 * 10.0).round().max(1.0) / 10.0;
     let v = json!({
         "configById": {
@@ -74,13 +71,7 @@ pub fn layout_json(center: DVec3, extent: f64, sensors: &[String]) -> String {
                     }
                 }
             },
-            "Plot!energy": {
-                "paths": [
-                    { "value": "/stats.kinetic_energy", "enabled": true, "timestampMethod": "receiveTime" },
-                    { "value": "/stats.rotational_energy", "enabled": true, "timestampMethod": "receiveTime" }
-                ],
-                "showLegend": true, "isSynced": true, "xAxisVal": "timestamp", "showXAxisLabels": true, "showYAxisLabels": true
-            },
+            "Plot!energy": plot(vec!["/stats.kinetic_energy".into(), "/stats.rotational_energy".into()]),
             "Plot!contacts": second_plot
         },
         "globalVariables": {},

@@ -50,30 +50,23 @@ pub struct McapRecorder {
     worker: Option<JoinHandle<Result<(), String>>>,
 }
 
+/// How every Sypka MCAP is written: zstd chunks of 8 MiB.
+pub(crate) fn write_options() -> mcap::WriteOptions {
+    mcap::WriteOptions::new().compression(Some(mcap::Compression::Zstd)).chunk_size(Some(8 << 20))
+}
+
 impl McapRecorder {
-    /// Creates (or replaces) the file at `path` and starts the writer thread. Fails when
-    /// the file cannot be created (a missing or unwritable folder).
-    pub fn create(path: &Path) -> Result<Self, RecordError> {
-        Self::create_with(path, Style::default())
-    }
-
-    /// As [`McapRecorder::create`], drawing with `style`.
-    pub fn create_with(path: &Path, style: Style) -> Result<Self, RecordError> {
-        Self::create_live(path, style, None)
-    }
-
-    /// As [`McapRecorder::create_with`], also streaming every message live to Foxglove on
-    /// `live` (`HOST:PORT`; needs the `live` feature).
-    pub fn create_live(path: &Path, style: Style, live: Option<&str>) -> Result<Self, RecordError> {
+    /// Creates (or replaces) the file at `path`, drawing with `style`, and starts the
+    /// writer thread; with `live` (`HOST:PORT`; needs the `live` feature) every message is
+    /// also streamed to Foxglove. Fails when the file cannot be created (a missing or
+    /// unwritable folder).
+    pub fn create(path: &Path, style: Style, live: Option<&str>) -> Result<Self, RecordError> {
         let live = match live {
             Some(addr) => Some(super::live::Live::start(addr).map_err(RecordError)?),
             None => None,
         };
         let file = File::create(path).map_err(|e| RecordError(format!("cannot create {}: {e}", path.display())))?;
-        let opts = mcap::WriteOptions::new()
-            .compression(Some(mcap::Compression::Zstd))
-            .chunk_size(Some(8 << 20))
-            .library(format!("sypka/{}", env!("CARGO_PKG_VERSION")));
+        let opts = write_options().library(format!("sypka/{}", env!("CARGO_PKG_VERSION")));
         let writer = opts.create(BufWriter::new(file)).map_err(|e| RecordError(format!("{}: {e}", path.display())))?;
         let (tx, rx) = sync_channel::<Msg>(4);
         let worker = std::thread::Builder::new()
@@ -199,7 +192,7 @@ fn write_loop(w: mcap::Writer<BufWriter<File>>, rx: Receiver<Msg>, style: Style,
             match m {
                 Msg::Geometry(g, poses) => {
                     let d = Drawer::new(g, poses, style.clone());
-                    d.geometry(0.0).encode(&mut buf).map_err(|e| e.to_string())?;
+                    d.geometry().encode(&mut buf).map_err(|e| e.to_string())?;
                     o.put(ch.geometry, 0, &buf)?;
                     drawer = Some(d);
                 }
@@ -282,8 +275,38 @@ struct Drawer {
     reference: Vec<SurfacePose>,
     style: Style,
     present: Vec<bool>,
-    triangle_area: Vec<Vec<f64>>,
+    wear_mesh: Vec<WearMesh>,
     line_width: f64,
+}
+
+/// What the wear map of one mesh needs that does not change: triangle areas (m²), the
+/// drawn points (each triangle 1 mm off both faces of the two-sided liner, so that it shows
+/// over /geometry; 6 points per triangle) and the label's place (the vertex centroid, m).
+#[derive(Default)]
+struct WearMesh {
+    area: Vec<f64>,
+    points: Vec<Point3>,
+    centre: DVec3,
+}
+
+impl WearMesh {
+    fn of(g: &SurfaceGeometry) -> Self {
+        let SurfaceGeometry::Mesh { vertices, triangles, .. } = g else { return WearMesh::default() };
+        let mut m = WearMesh { points: Vec::with_capacity(6 * triangles.len()), ..Default::default() };
+        for t in triangles {
+            let (a, b, c) = (vertices[t[0] as usize], vertices[t[1] as usize], vertices[t[2] as usize]);
+            m.area.push(0.5 * (b - a).cross(c - a).length());
+            let n = (b - a).cross(c - a).normalize_or_zero() * 1e-3;
+            for side in [n, -n] {
+                for p in [a, b, c] {
+                    let p = p + side;
+                    m.points.push(Point3 { x: p.x, y: p.y, z: p.z });
+                }
+            }
+        }
+        m.centre = vertices.iter().fold(DVec3::ZERO, |a, v| a + *v) / vertices.len().max(1) as f64;
+        m
+    }
 }
 
 fn rgba(c: [f64; 3], a: f64) -> Option<Color> {
@@ -301,22 +324,10 @@ fn f32r(x: f64) -> f64 {
 
 impl Drawer {
     fn new(surfaces: Vec<SurfaceGeometry>, reference: Vec<SurfacePose>, style: Style) -> Self {
-        let triangle_area = surfaces
-            .iter()
-            .map(|g| match g {
-                SurfaceGeometry::Mesh { vertices, triangles, .. } => triangles
-                    .iter()
-                    .map(|t| {
-                        let (a, b, c) = (vertices[t[0] as usize], vertices[t[1] as usize], vertices[t[2] as usize]);
-                        0.5 * (b - a).cross(c - a).length()
-                    })
-                    .collect(),
-                _ => Vec::new(),
-            })
-            .collect();
+        let wear_mesh = surfaces.iter().map(WearMesh::of).collect();
         let present = vec![true; surfaces.len()];
         let line_width = 0.15 * style.size_range.0.max(1e-4);
-        Drawer { surfaces, reference, style, present, triangle_area, line_width }
+        Drawer { surfaces, reference, style, present, wear_mesh, line_width }
     }
 
     /// The rigid motion from a surface's reference pose to `now`.
@@ -403,10 +414,10 @@ impl Drawer {
         out
     }
 
-    /// Every surface at its reference pose.
-    fn geometry(&self, t: f64) -> SceneUpdate {
+    /// Every surface at its reference pose, at t = 0.
+    fn geometry(&self) -> SceneUpdate {
         let ident = (DVec3::ZERO, DQuat::IDENTITY);
-        SceneUpdate { deletions: vec![], entities: (0..self.surfaces.len()).flat_map(|k| self.surface_entities(k, t, ident)).collect() }
+        SceneUpdate { deletions: vec![], entities: (0..self.surfaces.len()).flat_map(|k| self.surface_entities(k, 0.0, ident)).collect() }
     }
 
     /// The moving and time-windowed surfaces at this frame (`None`: nothing moves).
@@ -528,30 +539,20 @@ impl Drawer {
         }
         let mut u = SceneUpdate { deletions: vec![], entities: vec![] };
         for (k, w) in &f.wear {
-            let Some(SurfaceGeometry::Mesh { name, vertices, triangles }) = self.surfaces.get(*k) else { continue };
+            let Some(SurfaceGeometry::Mesh { name, .. }) = self.surfaces.get(*k) else { continue };
+            let mesh = &self.wear_mesh[*k];
             let law = self.style.wear_law.get(*k).copied().flatten();
-            let value = wear_values(w, &self.triangle_area[*k], law);
+            let value = wear_values(w, &mesh.area, law);
             let vmax = value.iter().cloned().fold(0.0, f64::max);
             let mut e = entity(&format!("{name}:wear"), f.time);
-            let mut points = Vec::with_capacity(3 * triangles.len());
-            let mut colors = Vec::with_capacity(3 * triangles.len());
-            for (t, v) in triangles.iter().zip(&value) {
+            let mut colors = Vec::with_capacity(mesh.points.len());
+            for v in &value {
                 let c = ramp(if vmax > 0.0 { (v / vmax).sqrt() } else { 0.0 });
-                let (a, b, cc) = (vertices[t[0] as usize], vertices[t[1] as usize], vertices[t[2] as usize]);
-                // Drawn 1 mm off both faces of the (two-sided) liner, so it shows over /geometry.
-                let n = (b - a).cross(cc - a).normalize_or_zero() * 1e-3;
-                for side in [n, -n] {
-                    for p in [a, b, cc] {
-                        let p = p + side;
-                        points.push(Point3 { x: p.x, y: p.y, z: p.z });
-                        colors.push(Color { r: c[0], g: c[1], b: c[2], a: 1.0 });
-                    }
-                }
+                colors.extend(std::iter::repeat_n(Color { r: c[0], g: c[1], b: c[2], a: 1.0 }, 6));
             }
-            e.triangles.push(TriangleListPrimitive { pose: Some(pose(DVec3::ZERO, DQuat::IDENTITY)), points, color: None, colors, indices: vec![] });
+            e.triangles.push(TriangleListPrimitive { pose: Some(pose(DVec3::ZERO, DQuat::IDENTITY)), points: mesh.points.clone(), color: None, colors, indices: vec![] });
             let what = if law.is_some() { format!("wear depth, max {vmax:.3e} m") } else { format!("shear work, max {vmax:.3e} J/m²") };
-            let c = vertices.iter().fold(DVec3::ZERO, |a, v| a + *v) / vertices.len().max(1) as f64;
-            e.texts.push(label(c, 12.0, format!("{name}: {what}")));
+            e.texts.push(label(mesh.centre, 12.0, format!("{name}: {what}")));
             u.entities.push(e);
         }
         Some(u)

@@ -47,8 +47,9 @@ pub struct Built {
 }
 
 /// Memory per particle assumed by the estimate, bytes: the store (~200 B), neighbour list
-/// and histories (~600 B at a coordination of 6), output frames in flight (~300 B), with a
-/// margin; the measured figure is ~1–2 KB (see the README's Performance section).
+/// and histories (~250 B, twice that while the list is rebuilt), output frames in flight
+/// (~300 B), with a margin; the measured figure is 0.8–1.4 KB (see the README's
+/// Performance section).
 pub const BYTES_PER_PARTICLE: f64 = 2048.0;
 
 /// Memory the system can still give, bytes (`MemAvailable` of `/proc/meminfo`), if known.
@@ -158,6 +159,15 @@ impl Problems<'_> {
             self.add(path, format!("must be positive, got {x}"));
         }
     }
+    /// A box given by its corners: both finite, `max` above `min` on every axis.
+    fn bounds(&mut self, path: &str, min: Triple, max: Triple) {
+        self.finite(format!("{path}.min"), min);
+        self.finite(format!("{path}.max"), max);
+        if !(max.0 > min.0 && max.1 > min.1 && max.2 > min.2) {
+            self.add(path, "max must exceed min in x, y and z");
+        }
+    }
+
     fn finite(&mut self, path: impl Into<String>, t: Triple) {
         if !(t.0.is_finite() && t.1.is_finite() && t.2.is_finite()) {
             self.add(path, format!("must be finite, got ({}, {}, {})", t.0, t.1, t.2));
@@ -213,12 +223,10 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
         if c > 0.0 && s.duration / c > 1e9 {
             pr.add("output.checkpoint_every", format!("{c} s over {} s is more than 10⁹ checkpoints", s.duration));
         }
+        pr.positive("output.checkpoint_every", c);
     }
     if s.surfaces.len() > 60_000 {
         pr.add("surfaces", format!("{} surfaces; at most 60,000 (merge them into meshes)", s.surfaces.len()));
-    }
-    if let Some(c) = s.output.checkpoint_every {
-        pr.positive("output.checkpoint_every", c);
     }
     pr.positive("max_overlap_ratio", s.max_overlap_ratio);
     if let Some(v) = s.expected_speed {
@@ -588,20 +596,12 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
         }
     }
     let domain = s.domain.map(|d| {
-        pr.finite("domain.min", d.min);
-        pr.finite("domain.max", d.max);
-        if !(d.max.0 > d.min.0 && d.max.1 > d.min.1 && d.max.2 > d.min.2) {
-            pr.add("domain", "max must exceed min in x, y and z");
-        }
+        pr.bounds("domain", d.min, d.max);
         (vec3(d.min), vec3(d.max))
     });
     let mut sinks = Vec::new();
     for (k, sk) in s.sinks.iter().enumerate() {
-        pr.finite(format!("sinks[{k}].min"), sk.min);
-        pr.finite(format!("sinks[{k}].max"), sk.max);
-        if !(sk.max.0 > sk.min.0 && sk.max.1 > sk.min.1 && sk.max.2 > sk.min.2) {
-            pr.add(format!("sinks[{k}]"), "max must exceed min in x, y and z");
-        }
+        pr.bounds(&format!("sinks[{k}]"), sk.min, sk.max);
         sinks.push(Sink { name: sk.name.clone(), min: vec3(sk.min), max: vec3(sk.max), removed: 0, removed_mass: 0.0 });
     }
     let mut sensors = Vec::new();
@@ -711,11 +711,10 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
     let memory = peak * BYTES_PER_PARTICLE + triangles as f64 * 250.0 + 64e6;
 
     let r_lo = smallest.iter().flatten().cloned().fold(f64::INFINITY, f64::min);
-    let r_hi = s.particles.iter().map(|p| p.radius).chain(factories.iter().map(|f| f.radius.max())).fold(0.0, f64::max);
     let style = crate::record::Style {
         color_by: s.output.color_by,
         speed_scale: if speed > 0.0 { speed } else { 1.0 },
-        size_range: (if r_lo.is_finite() { r_lo } else { 0.0 }, r_hi),
+        size_range: (if r_lo.is_finite() { r_lo } else { 0.0 }, largest),
         materials: materials.iter().map(|m| m.name.clone()).collect(),
         wear_law: surfaces.iter().map(|x| s.materials[&materials[x.1].name].wear.map(|w| (w.coefficient, w.hardness))).collect(),
         contacts: s.output.contacts,
