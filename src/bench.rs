@@ -190,12 +190,18 @@ pub fn settled_bed(n: usize, log: &mut dyn FnMut(&str)) -> World {
         Ok(()) => log(&format!("cached the settled bed in {}", path.display())),
         Err(e) => log(&format!("could not cache the bed in {}: {e}", path.display())),
     }
+    // A fresh world, as when loaded from the cache (no contact history).
     let mut fresh = bed_world(n);
-    let p = &w.particles;
-    for i in 0..n {
-        fresh.add_particle(0, p.radius[i], p.position[i], p.velocity[i], p.angular_velocity[i]);
-    }
+    add_copy(&mut fresh, &w, DVec3::ZERO);
     fresh
+}
+
+/// Adds the particles of `from` to `to`, shifted by `offset` (m).
+fn add_copy(to: &mut World, from: &World, offset: DVec3) {
+    let p = &from.particles;
+    for i in 0..p.len() {
+        to.add_particle(0, p.radius[i], p.position[i] + offset, p.velocity[i], p.angular_velocity[i]);
+    }
 }
 
 /// A large bed built fast: tx × ty copies of the settled 10k bed side by side (0.2 m
@@ -211,13 +217,9 @@ fn tiled_bed(n: usize, log: &mut dyn FnMut(&str)) -> World {
     let tile = settled_bed(10_000, log);
     log(&format!("tiling the settled 10k bed {tx} × {ty} into {n} particles"));
     let mut w = bed_world_rect(0.2 * tx as f64, 0.2 * ty as f64);
-    let p = &tile.particles;
     for a in 0..tx {
         for b in 0..ty {
-            let off = DVec3::new(0.2 * a as f64, 0.2 * b as f64, 0.0);
-            for i in 0..p.len() {
-                w.add_particle(0, p.radius[i], p.position[i] + off, p.velocity[i], p.angular_velocity[i]);
-            }
+            add_copy(&mut w, &tile, DVec3::new(0.2 * a as f64, 0.2 * b as f64, 0.0));
         }
     }
     w
@@ -242,7 +244,7 @@ pub fn peak_rss_bytes() -> u64 {
 }
 
 /// Relaxes the bed for 200 untimed steps (contact history is not cached), then times `steps`.
-pub fn time_steps(w: &mut World, steps: u64, threads: usize) -> BenchResult {
+pub fn time_steps(w: &mut World, steps: u64) -> BenchResult {
     for _ in 0..200 {
         let _ = w.step();
     }
@@ -258,7 +260,7 @@ pub fn time_steps(w: &mut World, steps: u64, threads: usize) -> BenchResult {
         list_entries: w.neighbours.len(),
         list_builds: w.neighbours.builds - b0,
         steps,
-        threads,
+        threads: rayon::current_num_threads(),
         wall_seconds: wall,
         cpu_seconds: cpu,
         particle_steps_per_second: Rates { wall: ps / wall.max(1e-12), cpu: ps / cpu.max(1e-12) },

@@ -26,7 +26,7 @@ fn main() -> ExitCode {
         Command::Inspect { file, csv, repair } => cmd_inspect(&file, csv.as_deref(), repair.as_deref()),
         Command::Bench { particles, steps, threads } => with_threads(threads, || {
             let mut w = sypka::bench::settled_bed(particles, &mut |l| eprintln!("{l}"));
-            let r = sypka::bench::time_steps(&mut w, steps, threads);
+            let r = sypka::bench::time_steps(&mut w, steps);
             println!("{}", serde_json::to_string(&r).expect("json"));
             0
         }),
