@@ -10,7 +10,7 @@ use std::sync::Arc;
 use sypka::error::Error;
 use sypka::record::McapRecorder;
 use sypka::scenario;
-use sypka::simulation::{run, RunPlan};
+use sypka::simulation::run;
 
 #[path = "cli.rs"]
 mod cli;
@@ -114,7 +114,7 @@ fn cmd_check(path: &std::path::Path, sets: &[String], force: bool) -> i32 {
     println!("scenario: {} ({})", built.name, path.display());
     println!("particles: {}   surfaces: {}", built.world.particles.len(), built.world.surfaces.len());
     println!("rayleigh time step: {:.4e} s", r.rayleigh);
-    println!("time step: {:.4e} s   steps: {}   duration: {} s", r.dt, r.steps, built.duration);
+    println!("time step: {:.4e} s   steps: {}   duration: {} s", r.dt, r.steps, built.plan.duration);
     println!("expected impact speed: {:.4} m/s", r.expected_speed);
     for c in &r.contacts {
         println!(
@@ -247,17 +247,9 @@ fn cmd_run(
             built.report.steps
         );
     }
-    let plan = RunPlan {
-        duration: built.duration,
-        frame_rate: built.frame_rate,
-        stats_rate: built.stats_rate,
-        loads: built.loads.clone(),
-        checkpoint_every: built.checkpoint_every,
-        contacts: built.style.contacts,
-    };
     let tty = !quiet && std::io::stderr().is_terminal();
     let mut hooks = Hooks { tty, scenario: built.name.clone(), checkpoint: out.with_extension("ckpt") };
-    let result = run(&mut built.world, &plan, &mut rec, &interrupt, &mut hooks);
+    let result = run(&mut built.world, &built.plan, &mut rec, &interrupt, &mut hooks);
     if tty {
         eprintln!();
     }
@@ -289,7 +281,7 @@ fn cmd_run(
                 built.world.step,
                 out.display()
             );
-            if plan.checkpoint_every.is_some() {
+            if built.plan.checkpoint_every.is_some() {
                 eprintln!("checkpoint: {} (continue with --resume)", hooks.checkpoint.display());
             }
             128 + sig

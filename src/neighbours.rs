@@ -136,6 +136,19 @@ pub struct VerletList {
     pub builds: u64,
 }
 
+/// Row starts of a compressed-sparse-row table of `n` rows whose entries belong to the rows
+/// `rows` (one per entry, any order): row r will hold `start[r]..start[r + 1]`.
+pub fn row_starts(n: usize, rows: impl Iterator<Item = usize>) -> Vec<u32> {
+    let mut start = vec![0u32; n + 1];
+    for r in rows {
+        start[r + 1] += 1;
+    }
+    for r in 0..n {
+        start[r + 1] += start[r];
+    }
+    start
+}
+
 /// Particles per row block of a parallel list build.
 const BUILD_BLOCK: usize = 2048;
 

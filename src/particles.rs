@@ -10,6 +10,35 @@ pub fn sphere_mass(rho: f64, r: f64) -> f64 {
     rho * 4.0 / 3.0 * std::f64::consts::PI * r * r * r
 }
 
+/// Calls `$f(&mut array, $arg)` (or, with `len`, `$f(array.len())`) for every per-particle
+/// array of a [`Particles`]: the one list of its fields.
+macro_rules! each_array {
+    (len $p:ident, $f:ident) => {
+        each_array!(@names [&] $p, |v| $f(v.len()))
+    };
+    ($p:ident, $f:ident, $arg:expr) => {
+        each_array!(@names [&mut] $p, |v| $f(v, $arg))
+    };
+    (@names [$($b:tt)*] $p:ident, |$v:ident| $e:expr) => {{
+        { let $v = $($b)* $p.position; $e; }
+        { let $v = $($b)* $p.velocity; $e; }
+        { let $v = $($b)* $p.angular_velocity; $e; }
+        { let $v = $($b)* $p.radius; $e; }
+        { let $v = $($b)* $p.mass; $e; }
+        { let $v = $($b)* $p.inertia; $e; }
+        { let $v = $($b)* $p.material; $e; }
+        { let $v = $($b)* $p.id; $e; }
+        { let $v = $($b)* $p.force; $e; }
+        { let $v = $($b)* $p.torque; $e; }
+    }};
+}
+
+/// Reorders `v`: new index k holds the element that was at `order[k]`.
+pub fn permute_by<T: Default>(v: &mut Vec<T>, order: &[u32]) {
+    let mut old = std::mem::take(v);
+    *v = order.iter().map(|&o| std::mem::take(&mut old[o as usize])).collect();
+}
+
 /// Keeps the elements `v[i]` for which `keep[i]` is true, in their order (`v` may be
 /// shorter than `keep`).
 pub fn retain_by_mask<T>(v: &mut Vec<T>, keep: &[bool]) {
@@ -91,33 +120,21 @@ impl Particles {
 
     /// Keeps the particles for which `keep[i]` is true, in their order.
     pub fn retain(&mut self, keep: &[bool]) {
-        retain_by_mask(&mut self.position, keep);
-        retain_by_mask(&mut self.velocity, keep);
-        retain_by_mask(&mut self.angular_velocity, keep);
-        retain_by_mask(&mut self.radius, keep);
-        retain_by_mask(&mut self.mass, keep);
-        retain_by_mask(&mut self.inertia, keep);
-        retain_by_mask(&mut self.material, keep);
-        retain_by_mask(&mut self.id, keep);
-        retain_by_mask(&mut self.force, keep);
-        retain_by_mask(&mut self.torque, keep);
+        each_array!(self, retain_by_mask, keep);
     }
 
     /// Reorders the particles: new index k holds the particle that was at `order[k]`.
     pub fn permute(&mut self, order: &[u32]) {
-        fn p<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
-            *v = order.iter().map(|&o| v[o as usize]).collect();
-        }
-        p(&mut self.position, order);
-        p(&mut self.velocity, order);
-        p(&mut self.angular_velocity, order);
-        p(&mut self.radius, order);
-        p(&mut self.mass, order);
-        p(&mut self.inertia, order);
-        p(&mut self.material, order);
-        p(&mut self.id, order);
-        p(&mut self.force, order);
-        p(&mut self.torque, order);
+        each_array!(self, permute_by, order);
+    }
+
+    /// True when every per-particle array has the same length.
+    pub fn lengths_agree(&self) -> bool {
+        let n = self.len();
+        let mut agree = true;
+        let mut check = |l: usize| agree &= l == n;
+        each_array!(len self, check);
+        agree
     }
 
     /// Total mass, kg.

@@ -22,22 +22,14 @@ pub struct Built {
     pub name: String,
     /// The world at t = 0.
     pub world: World,
-    /// Simulated time to run, s.
-    pub duration: f64,
-    /// Particle frames per simulated second.
-    pub frame_rate: f64,
-    /// Statistics samples per simulated second.
-    pub stats_rate: f64,
+    /// How long to run and what to record when.
+    pub plan: crate::simulation::RunPlan,
     /// Output file from the scenario (relative to the current folder).
     pub output: PathBuf,
     /// The derived time-step numbers.
     pub report: TimeStepReport,
     /// Warnings to print before running.
     pub warnings: Vec<String>,
-    /// Load sensors: topic and surface index.
-    pub loads: Vec<(String, usize)>,
-    /// Simulated seconds between checkpoints.
-    pub checkpoint_every: Option<f64>,
     /// Estimated peak particle count (placed + what the factories insert over the run).
     pub peak_particles: f64,
     /// Estimated peak memory, bytes.
@@ -739,14 +731,17 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
     Ok(Built {
         name: s.name.clone(),
         world,
-        duration: s.duration,
-        frame_rate: s.output.frame_rate,
-        stats_rate: s.output.stats_rate,
+        plan: crate::simulation::RunPlan {
+            duration: s.duration,
+            frame_rate: s.output.frame_rate,
+            stats_rate: s.output.stats_rate,
+            loads,
+            checkpoint_every: s.output.checkpoint_every,
+            contacts: s.output.contacts,
+        },
         output: PathBuf::from(s.output.file.clone().unwrap_or_else(|| format!("{}.mcap", s.name))),
         report,
         warnings,
-        loads,
-        checkpoint_every: s.output.checkpoint_every,
         peak_particles: peak,
         memory_bytes: memory,
         style,

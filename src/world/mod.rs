@@ -320,9 +320,8 @@ impl World {
             return Err(format!("the checkpoint's time step {} s differs from the scenario's {} s", c.dt, self.dt));
         }
         let q = &c.particles;
-        let n = q.position.len();
-        let lens = [q.velocity.len(), q.angular_velocity.len(), q.radius.len(), q.mass.len(), q.inertia.len(), q.material.len(), q.id.len(), q.force.len(), q.torque.len()];
-        if lens.iter().any(|&l| l != n) {
+        let n = q.len();
+        if !q.lengths_agree() {
             return Err("the checkpoint is inconsistent: particle arrays of different lengths".into());
         }
         let mut index_of: Vec<(u32, u32)> = q.id.iter().enumerate().map(|(i, &id)| (id, i as u32)).collect();
@@ -627,8 +626,7 @@ impl World {
             new_index[o as usize] = k as u32;
         }
         self.particles.permute(&order);
-        let mut old = std::mem::take(&mut self.surface_history);
-        self.surface_history = order.iter().map(|&o| std::mem::take(&mut old[o as usize])).collect();
+        crate::particles::permute_by(&mut self.surface_history, &order);
         self.renumber_pairs(&new_index);
     }
 }

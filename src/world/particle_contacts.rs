@@ -11,6 +11,7 @@
 use super::World;
 use crate::contact::{Body, ContactForces, ContactGeometry, ContactHistory, ContactLaw, PairTable};
 use crate::math::DVec3;
+use crate::neighbours::row_starts;
 use rayon::prelude::*;
 
 /// Rows per block of the parallel force pass.
@@ -255,14 +256,7 @@ impl World {
         }
         let list = &self.neighbours;
         let n = self.particles.len();
-        h.as_partner_start.clear();
-        h.as_partner_start.resize(n + 1, 0);
-        for &j in &list.partner {
-            h.as_partner_start[j as usize + 1] += 1;
-        }
-        for q in 0..n {
-            h.as_partner_start[q + 1] += h.as_partner_start[q];
-        }
+        h.as_partner_start = row_starts(n, list.partner.iter().map(|&j| j as usize));
         let mut fill: Vec<u32> = h.as_partner_start[..n].to_vec();
         h.as_partner.clear();
         h.as_partner.resize(list.len(), 0);
@@ -330,13 +324,7 @@ impl World {
         }
         entries.sort_unstable_by_key(|e| (e.0, e.1));
         entries.dedup_by_key(|e| (e.0, e.1));
-        let mut start = vec![0u32; n + 1];
-        for e in &entries {
-            start[e.0 as usize + 1] += 1;
-        }
-        for i in 0..n {
-            start[i + 1] += start[i];
-        }
+        let start = row_starts(n, entries.iter().map(|e| e.0 as usize));
         let partner = entries.iter().map(|e| e.1).collect();
         self.pair_history.state = entries.into_iter().map(|e| e.2).collect();
         self.neighbours.set_entries(start, partner);
