@@ -482,14 +482,16 @@ impl World {
     /// the first particle whose state is no longer finite and the first one faster than
     /// the speed limit (`usize::MAX` for none).
     fn kick(&mut self, h: f64, drift: f64) -> (usize, usize) {
-        const BLOCK: usize = 4096;
+        const BLOCK: usize = 1024;
         let lim2 = self.speed_limit * self.speed_limit;
         let p = &mut self.particles;
+        let per_thread = p.len().div_ceil(BLOCK).div_ceil(rayon::current_num_threads()).max(1);
         let (m, inertia, f, t) = (&p.mass, &p.inertia, &p.force, &p.torque);
         p.position
             .par_chunks_mut(BLOCK)
             .zip(p.velocity.par_chunks_mut(BLOCK))
             .zip(p.angular_velocity.par_chunks_mut(BLOCK))
+            .with_min_len(per_thread)
             .enumerate()
             .map(|(b, ((x, v), w))| {
                 let (mut bad, mut fast) = (usize::MAX, usize::MAX);
@@ -497,14 +499,17 @@ impl World {
                 let n = x.len();
                 let (m, inertia, f, t) = (&m[o..o + n], &inertia[o..o + n], &f[o..o + n], &t[o..o + n]);
                 for k in 0..n {
-                    v[k] += f[k] * (h / m[k]);
-                    w[k] += t[k] * (h / inertia[k]);
-                    x[k] += v[k] * drift;
+                    // Values kept in registers: reading back what was just stored would
+                    // straddle two stores and stall the store forwarding.
+                    let vk = v[k] + f[k] * (h / m[k]);
+                    let wk = w[k] + t[k] * (h / inertia[k]);
+                    let xk = x[k] + vk * drift;
+                    (v[k], w[k], x[k]) = (vk, wk, xk);
                     // A NaN or an infinity anywhere makes the sum non-finite.
-                    if !(x[k] + v[k] + w[k]).element_sum().is_finite() {
+                    if !(xk + vk + wk).element_sum().is_finite() {
                         bad = bad.min(o + k);
                     }
-                    if v[k].length_squared() > lim2 {
+                    if vk.length_squared() > lim2 {
                         fast = fast.min(o + k);
                     }
                 }

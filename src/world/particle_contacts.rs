@@ -202,8 +202,10 @@ impl World {
                 blocks.push((rows, f0, t0, s0, o0));
             }
         }
+        let per_thread = blocks.len().div_ceil(rayon::current_num_threads()).max(1);
         let stats: Vec<RowStats> = blocks
             .into_par_iter()
+            .with_min_len(per_thread)
             .map(|(rows, f, t, s, o)| {
                 let (mut count, mut worst) = (0usize, (0.0f64, usize::MAX));
                 let base = list.start[rows.start] as usize;
@@ -231,7 +233,7 @@ impl World {
             })
             .collect();
         let (start, entries, out) = (&hist.as_partner_start, &hist.as_partner, &hist.partner_out);
-        force.par_iter_mut().zip(torque.par_iter_mut()).enumerate().with_min_len(ROW_BLOCK).for_each(|(q, (f, t))| {
+        force.par_iter_mut().zip(torque.par_iter_mut()).enumerate().with_min_len(n.div_ceil(rayon::current_num_threads())).for_each(|(q, (f, t))| {
             // As the one-thread pass: the partner sums start from +0. Entries apart hold +0,
             // which changes nothing: a sum started from +0 never becomes −0.
             let (mut fs, mut ts) = (DVec3::ZERO, DVec3::ZERO);

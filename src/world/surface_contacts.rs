@@ -51,9 +51,11 @@ impl World {
     fn surface_pass<const LAW: usize>(&self, history: &mut [Vec<SurfaceHistory>], force: &mut [DVec3], torque: &mut [DVec3]) -> Vec<SurfaceChunk> {
         let ns = self.surfaces.len();
         let this = self;
+        let per_thread = force.len().div_ceil(SURFACE_CHUNK).div_ceil(rayon::current_num_threads()).max(1);
         history
             .par_chunks_mut(SURFACE_CHUNK)
             .zip(force.par_chunks_mut(SURFACE_CHUNK).zip(torque.par_chunks_mut(SURFACE_CHUNK)))
+            .with_min_len(per_thread)
             .enumerate()
             .map(|(c, (hist, (f, t)))| {
                 let mut out = SurfaceChunk { loads: vec![SurfaceLoad::default(); ns], ..Default::default() };
