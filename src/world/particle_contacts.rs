@@ -78,30 +78,72 @@ impl<'a> View<'a> {
         }
     }
 
-    /// One entry: what the contact exerts, its overlap (m) and the smaller radius (m), or
-    /// `None` (and the history reset) when the pair is apart.
+    /// Row i (entries `a..b`, `state` their histories): evaluates the touching entries in
+    /// ascending order and calls `each(k, j, forces)` for each (k the entry, j the
+    /// partner); resets the histories of entries that came apart. Returns the row sums
+    /// (force from `f0`, torque from 0) and adds to `stats`.
+    ///
+    /// The entries are first filtered 16 at a time by distance without a branch per
+    /// entry (a third of them are apart, at random), then the touching ones evaluated.
     #[inline(always)]
-    fn contact<const LAW: usize>(&self, i: usize, bi: &Body, j: usize, h: &mut ContactHistory, dt: f64) -> Option<(ContactForces, f64, f64)> {
-        let d_vec = self.x[j] - self.x[i];
-        let s = bi.radius + self.r[j];
-        let d2 = d_vec.length_squared();
-        let d = d2.sqrt();
-        let pair = match (d2 < s * s && d2 > 0.0 && d < s).then(|| self.pairs.get(self.material[i] as usize, self.material[j] as usize)).flatten() {
-            Some(pair) => pair,
-            None => {
-                if h.is_active() {
-                    *h = ContactHistory::default();
+    fn row<const LAW: usize>(
+        &self,
+        i: usize,
+        (a, b): (usize, usize),
+        partner: &[u32],
+        state: &mut [ContactHistory],
+        dt: f64,
+        f0: DVec3,
+        stats: &mut RowStats,
+        mut each: impl FnMut(usize, usize, &ContactForces),
+    ) -> (DVec3, DVec3) {
+        let bi = self.body(i, true);
+        let (xi, mi) = (self.x[i], self.material[i] as usize);
+        let (mut f_i, mut t_i) = (f0, DVec3::ZERO);
+        let partner = &partner[a..b];
+        for first in (0..partner.len()).step_by(FILTER) {
+            let (mut touch, mut count) = ([0u8; FILTER], 0);
+            let last = (first + FILTER).min(partner.len());
+            for (e, &j) in partner[first..last].iter().enumerate() {
+                let j = j as usize;
+                let s = bi.radius + self.r[j];
+                let d2 = (self.x[j] - xi).length_squared();
+                let touching = (d2 < s * s) & (d2 > 0.0);
+                touch[count] = e as u8;
+                count += touching as usize;
+                // Almost never true, so the branch is predicted.
+                if !touching & state[first + e].is_active() {
+                    state[first + e] = ContactHistory::default();
                 }
-                return None;
             }
-        };
-        let delta = s - d;
-        let law = ContactLaw::for_kernel::<LAW>(pair.law);
-        let bj = self.body(j, law.patch_shift);
-        let g = ContactGeometry::new(d_vec * (1.0 / d), delta, bi, &bj);
-        Some((law.evaluate(&g, pair, h, dt), delta, bi.radius.min(bj.radius)))
+            for &e in &touch[..count] {
+                let k = first + e as usize;
+                let j = partner[k] as usize;
+                let h = &mut state[k];
+                let Some(pair) = self.pairs.get(mi, self.material[j] as usize) else {
+                    *h = ContactHistory::default();
+                    continue;
+                };
+                let d_vec = self.x[j] - xi;
+                let d = d_vec.length();
+                let delta = bi.radius + self.r[j] - d;
+                let law = ContactLaw::for_kernel::<LAW>(pair.law);
+                let bj = self.body(j, law.patch_shift);
+                let g = ContactGeometry::new(d_vec * (1.0 / d), delta, &bi, &bj);
+                let c = law.evaluate(&g, pair, h, dt);
+                f_i += c.force;
+                t_i += c.torque_i;
+                stats.0 += 1;
+                note_overlap(&mut stats.1, delta, bi.radius.min(bj.radius), i);
+                each(a + k, j, &c);
+            }
+        }
+        (f_i, t_i)
     }
 }
+
+/// Entries filtered by distance at a time (at most 256: a `u8` indexes them).
+const FILTER: usize = 16;
 
 /// Count of touching entries and the largest overlap ratio with its particle.
 type RowStats = (usize, (f64, usize));
@@ -150,29 +192,20 @@ impl World {
         force.iter_mut().for_each(|f| *f = DVec3::ZERO);
         torque.iter_mut().for_each(|t| *t = DVec3::ZERO);
         let (view, list) = (View::of(self), &self.neighbours);
-        let (mut count, mut worst) = (0usize, (0.0f64, usize::MAX));
+        let mut stats: RowStats = (0, (0.0, usize::MAX));
         for i in 0..view.x.len() {
-            let bi = view.body(i, true);
-            let (mut f_i, mut t_i) = (g * bi.mass, DVec3::ZERO);
             let (a, b) = (list.start[i] as usize, list.start[i + 1] as usize);
-            for (&j, h) in list.partner[a..b].iter().zip(&mut state[a..b]) {
-                let j = j as usize;
-                if let Some((c, delta, r_min)) = view.contact::<LAW>(i, &bi, j, h, dt) {
-                    f_i += c.force;
-                    t_i += c.torque_i;
-                    force[j] -= c.force;
-                    torque[j] += c.torque_j;
-                    count += 1;
-                    note_overlap(&mut worst, delta, r_min, i);
-                }
-            }
+            let (f_i, t_i) = view.row::<LAW>(i, (a, b), &list.partner, &mut state[a..b], dt, g * view.m[i], &mut stats, |_, j, c| {
+                force[j] -= c.force;
+                torque[j] += c.torque_j;
+            });
             force[i] += f_i;
             torque[i] += t_i;
         }
         self.particles.force = force;
         self.particles.torque = torque;
         self.pair_history.state = state;
-        (count, worst)
+        stats
     }
 
     /// Several threads: blocks of rows in parallel (each writes its own particles' row sums
@@ -207,29 +240,16 @@ impl World {
             .into_par_iter()
             .with_min_len(per_thread)
             .map(|(rows, f, t, s, o)| {
-                let (mut count, mut worst) = (0usize, (0.0f64, usize::MAX));
+                let mut stats: RowStats = (0, (0.0, usize::MAX));
                 let base = list.start[rows.start] as usize;
+                o.fill([DVec3::ZERO; 2]);
                 for (r, i) in rows.enumerate() {
-                    let bi = view.body(i, true);
-                    let (mut f_i, mut t_i) = (g * bi.mass, DVec3::ZERO);
                     let (a, b) = (list.start[i] as usize, list.start[i + 1] as usize);
-                    for k in a..b {
-                        let j = list.partner[k] as usize;
-                        o[k - base] = match view.contact::<LAW>(i, &bi, j, &mut s[k - base], dt) {
-                            Some((c, delta, r_min)) => {
-                                f_i += c.force;
-                                t_i += c.torque_i;
-                                count += 1;
-                                note_overlap(&mut worst, delta, r_min, i);
-                                [c.force, c.torque_j]
-                            }
-                            None => [DVec3::ZERO; 2],
-                        };
-                    }
-                    f[r] = f_i;
-                    t[r] = t_i;
+                    (f[r], t[r]) = view.row::<LAW>(i, (a, b), &list.partner, &mut s[a - base..b - base], dt, g * view.m[i], &mut stats, |k, _, c| {
+                        o[k - base] = [c.force, c.torque_j];
+                    });
                 }
-                (count, worst)
+                stats
             })
             .collect();
         let (start, entries, out) = (&hist.as_partner_start, &hist.as_partner, &hist.partner_out);
