@@ -36,6 +36,7 @@ pub mod contact;
 pub mod error;
 pub mod insertion;
 pub mod integrate;
+pub mod lanes;
 pub mod materials;
 pub mod math;
 pub mod neighbours;

@@ -30,28 +30,3 @@ pub fn vec3(t: (Real, Real, Real)) -> DVec3 {
 pub fn tangential(v: DVec3, n: DVec3) -> DVec3 {
     v - n * v.dot(n)
 }
-
-/// Rotates a tangential history vector into the plane orthogonal to `n`, keeping its
-/// length (step 1 of the Mindlin spring update, `PHYSICS.md` §3).
-///
-/// # Example
-/// ```
-/// use sypka::math::{rotate_into_plane, DVec3};
-/// let x = rotate_into_plane(DVec3::new(3.0, 0.0, 4.0), DVec3::Z);
-/// assert!((x.length() - 5.0).abs() < 1e-12 && x.z == 0.0);
-/// ```
-#[inline]
-pub fn rotate_into_plane(xi: DVec3, n: DVec3) -> DVec3 {
-    let len2 = xi.length_squared();
-    if len2 == 0.0 {
-        return xi;
-    }
-    let c = xi.dot(n);
-    let t = xi - n * c;
-    let t2 = len2 - c * c;
-    if t2 <= 1e-30 * len2 {
-        DVec3::ZERO
-    } else {
-        t * (len2 / t2).sqrt()
-    }
-}

@@ -3,10 +3,11 @@
 
 use super::{
     cdt_moment, damping::damping_force, epsd_moment, mindlin_force, patch_shift_moment, twisting_moment,
-    ContactGeometry, ContactHistory, DampingModel, NormalModel, PairProperties, RollingModel, TangentialModel,
-    TwistingModel,
+    ContactGeometry, ContactHistory, DampingModel, Geometry, NormalModel, PairProperties, RollingModel,
+    TangentialModel, TwistingModel,
 };
-use crate::math::{tangential, DVec3};
+use crate::lanes::{Real, V3};
+use crate::math::DVec3;
 use serde::{Deserialize, Serialize};
 
 /// A contact law composed of slots; every slot always holds a model (possibly `None`).
@@ -86,6 +87,68 @@ pub struct ContactForces {
     pub tangential: f64,
 }
 
+/// [`ContactForces`] as lanes.
+#[derive(Clone, Copy, Debug)]
+pub struct ForcesLanes<T> {
+    /// Force on i, N.
+    pub force: V3<T>,
+    /// Torque on i, N·m.
+    pub torque_i: V3<T>,
+    /// Torque on j, N·m.
+    pub torque_j: V3<T>,
+    /// Normal force P, N.
+    pub normal: T,
+    /// Tangential force magnitude, N.
+    pub tangential: T,
+}
+
+/// [`ContactHistory`] as lanes (same fields, same units).
+#[derive(Clone, Copy, Debug)]
+pub struct HistoryLanes<T> {
+    /// Tangential spring ξ, m.
+    pub spring: V3<T>,
+    /// Twist angle θ_tw, rad.
+    pub twist: T,
+    /// Rolling spring moment M_k, N·m.
+    pub rolling: V3<T>,
+    /// Contact radius a of the last step, m.
+    pub contact_radius: T,
+}
+
+/// The run-time parameters of [`PairProperties`] the law reads, as lanes.
+#[derive(Clone, Copy, Debug)]
+pub struct PairLanes<T> {
+    /// μ, −.
+    pub friction: T,
+    /// μ_r, −.
+    pub rolling_friction: T,
+    /// E*, Pa.
+    pub e_star: T,
+    /// G*, Pa.
+    pub g_star: T,
+    /// α, −.
+    pub alpha: T,
+    /// c_t, −.
+    pub tangential_damping: T,
+    /// η_r, −.
+    pub rolling_damping: T,
+}
+
+impl From<&PairProperties> for PairLanes<f64> {
+    #[inline(always)]
+    fn from(p: &PairProperties) -> Self {
+        PairLanes {
+            friction: p.friction,
+            rolling_friction: p.rolling_friction,
+            e_star: p.e_star,
+            g_star: p.g_star,
+            alpha: p.alpha,
+            tangential_damping: p.tangential_damping,
+            rolling_damping: p.rolling_damping,
+        }
+    }
+}
+
 impl ContactLaw {
     /// Evaluates one contact for one time step `dt` (s); only `history` is mutated.
     ///
@@ -102,32 +165,42 @@ impl ContactLaw {
     /// ```
     #[inline(always)]
     pub fn evaluate(&self, g: &ContactGeometry, pair: &PairProperties, h: &mut ContactHistory, dt: f64) -> ContactForces {
+        let mut hl = HistoryLanes { spring: h.spring.into(), twist: h.twist, rolling: h.rolling.into(), contact_radius: h.contact_radius };
+        let f = self.evaluate_lanes(g, &PairLanes::from(pair), &mut hl, dt);
+        *h = ContactHistory { spring: hl.spring.to_array(), twist: hl.twist, rolling: hl.rolling.to_array(), contact_radius: hl.contact_radius };
+        ContactForces { force: f.force.into(), torque_i: f.torque_i.into(), torque_j: f.torque_j.into(), normal: f.normal, tangential: f.tangential }
+    }
+
+    /// Evaluates one contact per lane (the physics of [`ContactLaw::evaluate`], written once).
+    #[inline(always)]
+    pub fn evaluate_lanes<T: Real>(&self, g: &Geometry<T>, pair: &PairLanes<T>, h: &mut HistoryLanes<T>, dt: f64) -> ForcesLanes<T> {
+        let (zero, dt) = (T::splat(0.0), T::splat(dt));
         // Hertz: P = (4/3) E* √R* δ^1.5 = k_n δ with the secant stiffness k_n = (4/3) E* a.
-        let k_n = 4.0 / 3.0 * pair.e_star * g.a;
+        let k_n = T::splat(4.0 / 3.0) * pair.e_star * g.a;
         let p_el = match self.normal {
             NormalModel::Hertz => k_n * g.delta,
-            NormalModel::None => 0.0,
+            NormalModel::None => zero,
         };
         // √(m* k_n) scales both the normal and the tangential damper.
         let root_mk = (g.m_star * k_n).sqrt();
         let p = match self.damping {
             DampingModel::None => p_el,
-            DampingModel::Calibrated => (p_el + damping_force(pair.alpha, root_mk, g.v_n)).max(0.0),
+            DampingModel::Calibrated => (p_el + damping_force(pair.alpha, root_mk, g.v_n)).max(zero),
             DampingModel::Unclamped => p_el + damping_force(pair.alpha, root_mk, g.v_n),
         };
-        let f_cap = pair.friction * p.max(0.0);
-        let k_t = 8.0 * pair.g_star * g.a;
+        let f_cap = pair.friction * p.max(zero);
+        let k_t = T::splat(8.0) * pair.g_star * g.a;
         let gamma_t = pair.tangential_damping * root_mk;
 
         let f_t = match self.tangential {
-            TangentialModel::None => DVec3::ZERO,
+            TangentialModel::None => V3::zero(),
             model => {
-                let mut xi = h.spring();
-                if model == TangentialModel::MindlinRescaled && g.a < h.contact_radius {
-                    xi *= g.a / h.contact_radius;
+                let mut xi = h.spring;
+                if model == TangentialModel::MindlinRescaled {
+                    xi = V3::select(g.a.lt(h.contact_radius), xi * (g.a / h.contact_radius), xi);
                 }
                 let f = mindlin_force(&mut xi, g.n, g.v_t, dt, k_t, gamma_t, f_cap);
-                h.spring = xi.to_array();
+                h.spring = xi;
                 f
             }
         };
@@ -140,39 +213,40 @@ impl ContactLaw {
 
         if self.twisting != TwistingModel::None {
             let w_tw = -g.w_rel.dot(g.n);
-            let a2 = 0.5 * g.a * g.a;
-            let t = twisting_moment(&mut h.twist, w_tw, dt, k_t * a2, gamma_t * a2, self.twisting.cap_factor() * f_cap * g.a);
+            let a2 = T::splat(0.5) * g.a * g.a;
+            let cap = T::splat(self.twisting.cap_factor()) * f_cap * g.a;
+            let t = twisting_moment(&mut h.twist, w_tw, dt, k_t * a2, gamma_t * a2, cap);
             torque_i += g.n * t;
             torque_j -= g.n * t;
         }
 
-        let w_r = tangential(g.w_rel, g.n);
+        let w_r = g.w_rel.tangential(g.n);
         let m_roll = match self.rolling {
-            RollingModel::None => DVec3::ZERO,
-            RollingModel::Cdt => cdt_moment(pair.rolling_friction, g.r_star, p.max(0.0), w_r),
+            RollingModel::None => None,
+            RollingModel::Cdt => Some(cdt_moment(pair.rolling_friction, g.r_star, p.max(zero), w_r)),
             RollingModel::Epsd => {
-                let k_r = 2.25 * k_n * (pair.rolling_friction * g.r_star).powi(2);
-                let c_r = pair.rolling_damping * 2.0 * (g.rolling_inertia() * k_r).sqrt();
-                let mut mk = h.rolling();
-                let m = epsd_moment(&mut mk, g.n, w_r, dt, k_r, c_r, pair.rolling_friction * g.r_star * p.max(0.0));
-                h.rolling = mk.to_array();
-                m
+                let mu_r = pair.rolling_friction * g.r_star;
+                let k_r = T::splat(2.25) * k_n * (mu_r * mu_r);
+                let c_r = pair.rolling_damping * T::splat(2.0) * (g.rolling_inertia * k_r).sqrt();
+                Some(epsd_moment(&mut h.rolling, g.n, w_r, dt, k_r, c_r, mu_r * p.max(zero)))
             }
         };
-        torque_i += m_roll;
-        torque_j -= m_roll;
-
-        if self.patch_shift && f_t_len > 0.0 {
-            // One shift per contact patch, so that the pair's moments cancel and the power
-            // −c ‖ω_r‖ is never positive: i's own ν/G against a surface (rigid, ν/G = 0) or
-            // a rigid particle, the mean of both bodies' for two deformable particles.
-            let (pi, pj) = (g.i.patch_shift, g.j.patch_shift);
-            let factor = if pj > 0.0 { 0.5 * (pi + pj) } else { pi };
-            let m = patch_shift_moment(factor, f_t_len, p, g.a, w_r);
+        if let Some(m) = m_roll {
             torque_i += m;
             torque_j -= m;
         }
 
-        ContactForces { force: -g.n * p + f_t, torque_i, torque_j, normal: p, tangential: f_t_len }
+        if self.patch_shift {
+            // One shift per contact patch, so that the pair's moments cancel and the power
+            // −c ‖ω_r‖ is never positive: i's own ν/G against a surface (rigid, ν/G = 0) or
+            // a rigid particle, the mean of both bodies' for two deformable particles.
+            let (pi, pj) = (g.patch_i, g.patch_j);
+            let factor = T::select(pj.gt(zero), T::splat(0.5) * (pi + pj), pi);
+            let m = V3::select(f_t_len.gt(zero), patch_shift_moment(factor, f_t_len, p, g.a, w_r), V3::zero());
+            torque_i += m;
+            torque_j -= m;
+        }
+
+        ForcesLanes { force: -g.n * p + f_t, torque_i, torque_j, normal: p, tangential: f_t_len }
     }
 }

@@ -17,9 +17,9 @@ mod tangential;
 mod twisting;
 
 pub use damping::{alpha_for_restitution, restitution_for_alpha, unclamped_alpha, DampingModel};
-pub use geometry::{Body, ContactGeometry};
+pub use geometry::{Body, BodyLanes, ContactGeometry, Geometry};
 pub use history::{ContactHistory, SurfaceHistory};
-pub use law::{ContactForces, ContactLaw};
+pub use law::{ContactForces, ContactLaw, ForcesLanes, HistoryLanes, PairLanes};
 pub use normal::{hertz_contact_time, hertz_force, hertz_peak_overlap, NormalModel};
 pub use pair::{PairProperties, PairTable};
 pub use patch_shift::patch_shift_moment;

@@ -90,6 +90,11 @@ impl PairTable {
         self.pairs[a * self.n + b].as_ref()
     }
 
+    /// The first pair given, if any.
+    pub fn first(&self) -> Option<&PairProperties> {
+        self.pairs.iter().flatten().next()
+    }
+
     /// The `LAW` parameter of the kernels for this table: k + 1 when every given pair uses
     /// `ContactLaw::COMPILED[k]`, else 0 (each pair's law read at run time).
     pub fn kernel_law(&self) -> usize {

@@ -1,6 +1,6 @@
 //! The contact-patch shift (the paper's δ_ij = F_ij ν_i / (4 a_ij G_i), `PHYSICS.md` §4).
 
-use crate::math::DVec3;
+use crate::lanes::{Real, V3};
 
 /// Moment on a body from the shift of its normal-force centre, N·m:
 /// `−(ν ‖F_t‖ P / (4 a G)) ω_r/‖ω_r‖`.
@@ -16,15 +16,14 @@ use crate::math::DVec3;
 ///
 /// # Example
 /// ```
-/// use sypka::{contact::patch_shift_moment, math::DVec3};
-/// let m = patch_shift_moment(1e-9, 2.0, 100.0, 1e-3, DVec3::new(0.0, 5.0, 0.0));
+/// use sypka::{contact::patch_shift_moment, lanes::V3};
+/// let m = patch_shift_moment(1e-9, 2.0, 100.0, 1e-3, V3::new(0.0, 5.0, 0.0));
 /// assert!(m.y < 0.0 && (m.y + 1e-9 * 2.0 * 100.0 / 4e-3).abs() < 1e-18);
 /// ```
-#[inline]
-pub fn patch_shift_moment(nu_over_g: f64, f_t: f64, p: f64, a: f64, w_r: DVec3) -> DVec3 {
+#[inline(always)]
+pub fn patch_shift_moment<T: Real>(nu_over_g: T, f_t: T, p: T, a: T, w_r: V3<T>) -> V3<T> {
     let w = w_r.length();
-    if w == 0.0 || a <= 0.0 || nu_over_g == 0.0 {
-        return DVec3::ZERO;
-    }
-    w_r * (-(nu_over_g * f_t * p / (4.0 * a)) / w)
+    let zero = T::splat(0.0);
+    let none = w.eq(zero) | a.le(zero) | nu_over_g.eq(zero);
+    V3::select(none, V3::zero(), w_r * (-(nu_over_g * f_t * p / (T::splat(4.0) * a)) / w))
 }

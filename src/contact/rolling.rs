@@ -1,6 +1,6 @@
 //! Rolling-resistance slot (`PHYSICS.md` §4).
 
-use crate::math::{rotate_into_plane, DVec3};
+use crate::lanes::{Real, V3};
 use serde::{Deserialize, Serialize};
 
 /// Rolling-resistance model.
@@ -24,18 +24,14 @@ pub const CDT_MIN_RATE: f64 = 1e-6;
 ///
 /// # Example
 /// ```
-/// use sypka::{contact::cdt_moment, math::DVec3};
-/// let m = cdt_moment(0.1, 0.01, 100.0, DVec3::new(0.0, 3.0, 0.0));
+/// use sypka::{contact::cdt_moment, lanes::V3};
+/// let m = cdt_moment(0.1, 0.01, 100.0, V3::new(0.0, 3.0, 0.0));
 /// assert!((m.y + 0.1).abs() < 1e-15);
 /// ```
-#[inline]
-pub fn cdt_moment(mu_r: f64, r_star: f64, p: f64, w_r: DVec3) -> DVec3 {
+#[inline(always)]
+pub fn cdt_moment<T: Real>(mu_r: T, r_star: T, p: T, w_r: V3<T>) -> V3<T> {
     let w = w_r.length();
-    if w < CDT_MIN_RATE {
-        DVec3::ZERO
-    } else {
-        w_r * (-mu_r * r_star * p / w)
-    }
+    V3::select(w.lt(T::splat(CDT_MIN_RATE)), V3::zero(), w_r * (-mu_r * r_star * p / w))
 }
 
 /// EPSD rolling moment on i, N·m; updates the spring moment `m_k` (N·m).
@@ -45,19 +41,16 @@ pub fn cdt_moment(mu_r: f64, r_star: f64, p: f64, w_r: DVec3) -> DVec3 {
 ///
 /// # Example
 /// ```
-/// use sypka::{contact::epsd_moment, math::DVec3};
-/// let mut mk = DVec3::ZERO;
-/// let m = epsd_moment(&mut mk, DVec3::Z, DVec3::new(1.0, 0.0, 0.0), 1e-3, 10.0, 0.0, 1.0);
+/// use sypka::{contact::epsd_moment, lanes::V3};
+/// let mut mk = V3::zero();
+/// let m = epsd_moment(&mut mk, V3::new(0.0, 0.0, 1.0), V3::new(1.0, 0.0, 0.0), 1e-3, 10.0, 0.0, 1.0);
 /// assert!((m.x + 0.01).abs() < 1e-15);
 /// ```
-#[inline]
-pub fn epsd_moment(m_k: &mut DVec3, n: DVec3, w_r: DVec3, dt: f64, k_r: f64, c_r: f64, m_max: f64) -> DVec3 {
-    *m_k = rotate_into_plane(*m_k, n) - w_r * (k_r * dt);
+#[inline(always)]
+pub fn epsd_moment<T: Real>(m_k: &mut V3<T>, n: V3<T>, w_r: V3<T>, dt: T, k_r: T, c_r: T, m_max: T) -> V3<T> {
+    *m_k = m_k.rotated_into_plane(n) - w_r * (k_r * dt);
     let l2 = m_k.length_squared();
-    if l2 > m_max * m_max {
-        *m_k *= m_max / l2.sqrt();
-        *m_k
-    } else {
-        *m_k - w_r * c_r
-    }
+    let capped = l2.gt(m_max * m_max);
+    *m_k = V3::select(capped, *m_k * (m_max / l2.sqrt()), *m_k);
+    V3::select(capped, *m_k, *m_k - w_r * c_r)
 }

@@ -1,7 +1,7 @@
 //! Tangential slot: the simplified Mindlin–Deresiewicz spring with history and a Coulomb
 //! cap (`PHYSICS.md` §3).
 
-use crate::math::{rotate_into_plane, DVec3};
+use crate::lanes::{Real, V3};
 use serde::{Deserialize, Serialize};
 
 /// Tangential-force model.
@@ -26,23 +26,24 @@ pub enum TangentialModel {
 ///
 /// # Example
 /// ```
-/// use sypka::{contact::mindlin_force, math::DVec3};
-/// let mut xi = DVec3::ZERO;
-/// let f = mindlin_force(&mut xi, DVec3::Z, DVec3::new(1.0, 0.0, 0.0), 1e-3, 1e5, 0.0, 1e9);
+/// use sypka::{contact::mindlin_force, lanes::V3};
+/// let (mut xi, z, v) = (V3::zero(), V3::new(0.0, 0.0, 1.0), V3::new(1.0, 0.0, 0.0));
+/// let f = mindlin_force(&mut xi, z, v, 1e-3, 1e5, 0.0, 1e9);
 /// assert!((f.x - 100.0).abs() < 1e-9); // stick: k_t v_t Δt
-/// let f = mindlin_force(&mut xi, DVec3::Z, DVec3::new(1.0, 0.0, 0.0), 1e-3, 1e5, 0.0, 150.0);
+/// let f = mindlin_force(&mut xi, z, v, 1e-3, 1e5, 0.0, 150.0);
 /// assert!((f.x - 150.0).abs() < 1e-9 && (xi.x - 1.5e-3).abs() < 1e-15); // slip at μP
 /// ```
-#[inline]
-pub fn mindlin_force(xi: &mut DVec3, n: DVec3, v_t: DVec3, dt: f64, k_t: f64, gamma_t: f64, f_max: f64) -> DVec3 {
-    *xi = rotate_into_plane(*xi, n) + v_t * dt;
+#[inline(always)]
+pub fn mindlin_force<T: Real>(xi: &mut V3<T>, n: V3<T>, v_t: V3<T>, dt: T, k_t: T, gamma_t: T, f_max: T) -> V3<T> {
+    *xi = xi.rotated_into_plane(n) + v_t * dt;
     let trial = *xi * k_t + v_t * gamma_t;
     let t2 = trial.length_squared();
-    if t2 > f_max * f_max {
-        let f = if t2 > 0.0 { trial * (f_max / t2.sqrt()) } else { DVec3::ZERO };
-        *xi = if k_t > 0.0 { (f - v_t * gamma_t) / k_t } else { DVec3::ZERO };
-        f
-    } else {
-        trial
+    let slip = t2.gt(f_max * f_max);
+    if !T::any(slip) {
+        return trial;
     }
+    let zero = T::splat(0.0);
+    let f = V3::select(t2.gt(zero), trial * (f_max / t2.sqrt()), V3::zero());
+    *xi = V3::select(slip, V3::select(k_t.gt(zero), (f - v_t * gamma_t).div(k_t), V3::zero()), *xi);
+    V3::select(slip, f, trial)
 }

@@ -1,6 +1,7 @@
 //! Twisting slot: the spin moment T_ij about the normal (`PHYSICS.md` §4; Marshall 2009
 //! stiffness, Lubkin / Deresiewicz 1954 full-slip cap).
 
+use crate::lanes::Real;
 use serde::{Deserialize, Serialize};
 
 /// Twisting-moment model.
@@ -38,15 +39,16 @@ impl TwistingModel {
 /// let t = sypka::contact::twisting_moment(&mut th, 2.0, 1.0, 10.0, 0.0, 1.0);
 /// assert_eq!(t, 1.0); assert!((th - 0.1).abs() < 1e-15);
 /// ```
-#[inline]
-pub fn twisting_moment(theta: &mut f64, w_tw: f64, dt: f64, k_tw: f64, gamma_tw: f64, t_max: f64) -> f64 {
-    *theta += w_tw * dt;
+#[inline(always)]
+pub fn twisting_moment<T: Real>(theta: &mut T, w_tw: T, dt: T, k_tw: T, gamma_tw: T, t_max: T) -> T {
+    *theta = *theta + w_tw * dt;
     let t = k_tw * *theta + gamma_tw * w_tw;
-    if t.abs() > t_max {
-        let capped = t_max.copysign(t);
-        *theta = if k_tw > 0.0 { (capped - gamma_tw * w_tw) / k_tw } else { 0.0 };
-        capped
-    } else {
-        t
+    let slip = t.abs().gt(t_max);
+    if !T::any(slip) {
+        return t;
     }
+    let capped = t_max.copysign(t);
+    let zero = T::splat(0.0);
+    *theta = T::select(slip, T::select(k_tw.gt(zero), (capped - gamma_tw * w_tw) / k_tw, zero), *theta);
+    T::select(slip, capped, t)
 }

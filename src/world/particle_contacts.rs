@@ -9,7 +9,15 @@
 //! on its partner, and then let every particle gather those in row order.
 
 use super::World;
-use crate::contact::{Body, ContactForces, ContactGeometry, ContactHistory, ContactLaw, PairTable};
+use crate::contact::{
+    Body, BodyLanes, ContactHistory, ContactLaw, Geometry, HistoryLanes, PairLanes, PairProperties, PairTable, RollingModel,
+    TangentialModel, TwistingModel,
+};
+use crate::lanes::{Real, F2, V3};
+
+/// The lanes the compiled laws evaluate contacts in.
+type Lanes = F2;
+use crate::neighbours::VerletList;
 use crate::math::DVec3;
 use crate::neighbours::row_starts;
 use rayon::prelude::*;
@@ -78,72 +86,233 @@ impl<'a> View<'a> {
         }
     }
 
-    /// Row i (entries `a..b`, `state` their histories): evaluates the touching entries in
-    /// ascending order and calls `each(k, j, forces)` for each (k the entry, j the
-    /// partner); resets the histories of entries that came apart. Returns the row sums
-    /// (force from `f0`, torque from 0) and adds to `stats`.
+    /// Evaluates the touching entries of `rows` in row order, entries ascending, and calls
+    /// `sink.add(i, k, j, forces)` for each (i the row, k the entry, j the partner); resets the
+    /// histories of entries that came apart. `state` holds the histories of the rows'
+    /// entries (entry k at `k - base`). Adds to `stats`.
     ///
-    /// The entries are first filtered 16 at a time by distance without a branch per
-    /// entry (a third of them are apart, at random), then the touching ones evaluated.
+    /// The entries are filtered by distance without a branch per entry (a third of them
+    /// are apart, at random) into a queue; the queue is evaluated `T::LANES` contacts at a
+    /// time, the last group padded with copies of its last contact.
     #[inline(always)]
-    fn row<const LAW: usize>(
+    fn rows<const LAW: usize, T: Real>(
         &self,
-        i: usize,
-        (a, b): (usize, usize),
-        partner: &[u32],
-        state: &mut [ContactHistory],
+        rows: std::ops::Range<usize>,
+        list: &VerletList,
+        (state, base): (&mut [ContactHistory], usize),
         dt: f64,
-        f0: DVec3,
         stats: &mut RowStats,
-        mut each: impl FnMut(usize, usize, &ContactForces),
-    ) -> (DVec3, DVec3) {
-        let bi = self.body(i, true);
-        let (xi, mi) = (self.x[i], self.material[i] as usize);
-        let (mut f_i, mut t_i) = (f0, DVec3::ZERO);
-        let partner = &partner[a..b];
-        for first in (0..partner.len()).step_by(FILTER) {
-            let (mut touch, mut count) = ([0u8; FILTER], 0);
-            let last = (first + FILTER).min(partner.len());
-            for (e, &j) in partner[first..last].iter().enumerate() {
-                let j = j as usize;
-                let s = bi.radius + self.r[j];
-                let d2 = (self.x[j] - xi).length_squared();
-                let touching = (d2 < s * s) & (d2 > 0.0);
-                touch[count] = e as u8;
-                count += touching as usize;
-                // Almost never true, so the branch is predicted.
-                if !touching & state[first + e].is_active() {
-                    state[first + e] = ContactHistory::default();
+        sink: &mut impl Sink,
+    ) {
+        let Some(first_pair) = self.pairs.first() else { return };
+        let mut queue = [Queued { i: 0, k: 0, pair: first_pair }; QUEUE];
+        let mut len = 0;
+        for i in rows {
+            let (xi, ri, mi) = (self.x[i], self.r[i], self.material[i] as usize);
+            let (a, b) = (list.start[i] as usize, list.start[i + 1] as usize);
+            for first in (a..b).step_by(FILTER) {
+                for k in first..(first + FILTER).min(b) {
+                    let j = list.partner[k] as usize;
+                    let s = ri + self.r[j];
+                    let d2 = (self.x[j] - xi).length_squared();
+                    let pair = self.pairs.get(mi, self.material[j] as usize);
+                    let touching = (d2 < s * s) & (d2 > 0.0) & pair.is_some();
+                    queue[len] = Queued { i: i as u32, k: k as u32, pair: pair.unwrap_or(first_pair) };
+                    len += touching as usize;
+                    // Almost never true, so the branch is predicted.
+                    if !touching & state[k - base].is_active() {
+                        state[k - base] = ContactHistory::default();
+                    }
+                }
+                if len >= FILTER {
+                    let done = len - len % T::LANES;
+                    for g in (0..done).step_by(T::LANES) {
+                        self.group::<LAW, T>(&queue[g..g + T::LANES], list, (state, base), dt, stats, sink);
+                    }
+                    queue.copy_within(done..len, 0);
+                    len -= done;
                 }
             }
-            for &e in &touch[..count] {
-                let k = first + e as usize;
-                let j = partner[k] as usize;
-                let h = &mut state[k];
-                let Some(pair) = self.pairs.get(mi, self.material[j] as usize) else {
-                    *h = ContactHistory::default();
-                    continue;
-                };
-                let d_vec = self.x[j] - xi;
-                let d = d_vec.length();
-                let delta = bi.radius + self.r[j] - d;
-                let law = ContactLaw::for_kernel::<LAW>(pair.law);
-                let bj = self.body(j, law.patch_shift);
-                let g = ContactGeometry::new(d_vec * (1.0 / d), delta, &bi, &bj);
-                let c = law.evaluate(&g, pair, h, dt);
-                f_i += c.force;
-                t_i += c.torque_i;
-                stats.0 += 1;
-                note_overlap(&mut stats.1, delta, bi.radius.min(bj.radius), i);
-                each(a + k, j, &c);
-            }
         }
-        (f_i, t_i)
+        for g in (0..len).step_by(T::LANES) {
+            self.group::<LAW, T>(&queue[g..len.min(g + T::LANES)], list, (state, base), dt, stats, sink);
+        }
+    }
+
+    /// Particles `idx` as lanes; ν/G only when `patch`, the inertia only when `rolling`.
+    #[inline(always)]
+    fn bodies<T: Real>(&self, idx: &[usize; 4], patch: bool, rolling: bool) -> BodyLanes<T> {
+        let zero = T::splat(0.0);
+        BodyLanes {
+            velocity: V3::gather_from(self.v, idx),
+            angular_velocity: V3::gather_from(self.w, idx),
+            radius: T::gather(|l| self.r[idx[l]]),
+            curvature: zero,
+            mass: T::gather(|l| self.m[idx[l]]),
+            inertia: if rolling { T::gather(|l| self.inertia[idx[l]]) } else { zero },
+            patch_shift: if patch { T::gather(|l| self.patch[self.material[idx[l]] as usize]) } else { zero },
+        }
+    }
+
+    /// Evaluates the contacts `q` (at most `T::LANES`) together and reports each, in order.
+    #[inline(always)]
+    fn group<const LAW: usize, T: Real>(
+        &self,
+        q: &[Queued],
+        list: &VerletList,
+        (state, base): (&mut [ContactHistory], usize),
+        dt: f64,
+        stats: &mut RowStats,
+        sink: &mut impl Sink,
+    ) {
+        // Lane l holds q[l], the missing lanes copies of the last one.
+        let last = q.len() - 1;
+        let e: [Queued; 4] = [q[0], q[1.min(last)], q[2.min(last)], q[3.min(last)]];
+        let ii: [usize; 4] = e.map(|e| e.i as usize);
+        let kk: [usize; 4] = e.map(|e| e.k as usize);
+        let jj: [usize; 4] = kk.map(|k| list.partner[k] as usize);
+        let law = ContactLaw::for_kernel::<LAW>(e[0].pair.law);
+        let (rolling, zero) = (law.rolling == RollingModel::Epsd, T::splat(0.0));
+        let (bi, bj) = (self.bodies::<T>(&ii, law.patch_shift, rolling), self.bodies::<T>(&jj, law.patch_shift, rolling));
+        let d_vec = V3::<T>::gather_from(self.x, &jj) - V3::gather_from(self.x, &ii);
+        let d = d_vec.length();
+        let delta = bi.radius + bj.radius - d;
+        let g = Geometry::between_spheres(d_vec * (T::splat(1.0) / d), delta, &bi, &bj, rolling);
+        // Most scenes have one or two materials: the lanes usually share their pair.
+        let same = e.iter().all(|c| std::ptr::eq(c.pair, e[0].pair));
+        let pair = if same {
+            let p = e[0].pair;
+            PairLanes {
+                friction: T::splat(p.friction),
+                rolling_friction: T::splat(p.rolling_friction),
+                e_star: T::splat(p.e_star),
+                g_star: T::splat(p.g_star),
+                alpha: T::splat(p.alpha),
+                tangential_damping: T::splat(p.tangential_damping),
+                rolling_damping: T::splat(p.rolling_damping),
+            }
+        } else {
+            PairLanes {
+                friction: T::gather(|l| e[l].pair.friction),
+                rolling_friction: T::gather(|l| e[l].pair.rolling_friction),
+                e_star: T::gather(|l| e[l].pair.e_star),
+                g_star: T::gather(|l| e[l].pair.g_star),
+                alpha: T::gather(|l| e[l].pair.alpha),
+                tangential_damping: T::gather(|l| e[l].pair.tangential_damping),
+                rolling_damping: T::gather(|l| e[l].pair.rolling_damping),
+            }
+        };
+        // Only the history slots the law reads and writes are moved.
+        let spring = law.tangential != TangentialModel::None;
+        let twist = law.twisting != TwistingModel::None;
+        let hist = |l: usize| &state[kk[l] - base];
+        let arr = |v: fn(&ContactHistory) -> [f64; 3]| V3 {
+            x: T::gather(|l| v(hist(l))[0]),
+            y: T::gather(|l| v(hist(l))[1]),
+            z: T::gather(|l| v(hist(l))[2]),
+        };
+        let mut h = HistoryLanes {
+            spring: if spring { arr(|h| h.spring) } else { V3::zero() },
+            twist: if twist { T::gather(|l| hist(l).twist) } else { zero },
+            rolling: if rolling { arr(|h| h.rolling) } else { V3::zero() },
+            contact_radius: if law.tangential == TangentialModel::MindlinRescaled { T::gather(|l| hist(l).contact_radius) } else { zero },
+        };
+        let f = law.evaluate_lanes(&g, &pair, &mut h, dt);
+        let r_min = bi.radius.min(bj.radius);
+        for (l, c) in q.iter().enumerate() {
+            let k = c.k as usize;
+            let s = &mut state[k - base];
+            if spring {
+                s.spring = h.spring.lane_array(l);
+            }
+            if twist {
+                s.twist = h.twist.lane(l);
+            }
+            if rolling {
+                s.rolling = h.rolling.lane_array(l);
+            }
+            s.contact_radius = h.contact_radius.lane(l);
+            stats.0 += 1;
+            note_overlap(&mut stats.1, delta.lane(l), r_min.lane(l), ii[l]);
+            sink.add(ii[l], k, jj[l], [f.force.lane(l), f.torque_i.lane(l), f.torque_j.lane(l)]);
+        }
     }
 }
 
-/// Entries filtered by distance at a time (at most 256: a `u8` indexes them).
+/// One touching entry waiting in the queue: its row, its entry and the pair's properties.
+#[derive(Clone, Copy)]
+struct Queued<'p> {
+    i: u32,
+    k: u32,
+    pair: &'p PairProperties,
+}
+
+/// Where the evaluated contacts go, in row order, entries ascending.
+trait Sink {
+    /// Entry k of row i, partner j, exerts the force on i and the torques on i and j.
+    fn add(&mut self, i: usize, k: usize, j: usize, c: [DVec3; 3]);
+}
+
+/// One thread: partner sums added into (force, torque) as they come; row `row`'s own sum
+/// (from m g and 0) is kept until the row is finished, the rows before it are.
+struct RowSums<'a> {
+    force: &'a mut [DVec3],
+    torque: &'a mut [DVec3],
+    m: &'a [f64],
+    g: DVec3,
+    row: usize,
+    f: DVec3,
+    t: DVec3,
+}
+
+impl RowSums<'_> {
+    /// Finishes the rows before `i`: adds each one's own sum to its partner sums.
+    #[inline(always)]
+    fn finish_to(&mut self, i: usize) {
+        while self.row < i {
+            self.force[self.row] += self.f;
+            self.torque[self.row] += self.t;
+            self.row += 1;
+            self.f = self.g * self.m.get(self.row).copied().unwrap_or(0.0);
+            self.t = DVec3::ZERO;
+        }
+    }
+}
+
+impl Sink for RowSums<'_> {
+    #[inline(always)]
+    fn add(&mut self, i: usize, _: usize, j: usize, [f, t_i, t_j]: [DVec3; 3]) {
+        self.finish_to(i);
+        self.f += f;
+        self.t += t_i;
+        self.force[j] -= f;
+        self.torque[j] += t_j;
+    }
+}
+
+/// A block of rows on one of several threads: its rows' own sums (f, t, from m g and 0,
+/// row r0 first) and what each entry exerts on its partner (o, entry `base` first).
+struct BlockSums<'a> {
+    f: &'a mut [DVec3],
+    t: &'a mut [DVec3],
+    o: &'a mut [[DVec3; 2]],
+    r0: usize,
+    base: usize,
+}
+
+impl Sink for BlockSums<'_> {
+    #[inline(always)]
+    fn add(&mut self, i: usize, k: usize, _: usize, [f, t_i, t_j]: [DVec3; 3]) {
+        self.f[i - self.r0] += f;
+        self.t[i - self.r0] += t_i;
+        self.o[k - self.base] = [f, t_j];
+    }
+}
+
+/// Entries filtered by distance between evaluations of the queue.
 const FILTER: usize = 16;
+/// Queue length: what a filter round can leave plus one round.
+const QUEUE: usize = 2 * FILTER;
 
 /// Count of touching entries and the largest overlap ratio with its particle.
 type RowStats = (usize, (f64, usize));
@@ -192,16 +361,15 @@ impl World {
         force.iter_mut().for_each(|f| *f = DVec3::ZERO);
         torque.iter_mut().for_each(|t| *t = DVec3::ZERO);
         let (view, list) = (View::of(self), &self.neighbours);
+        let n = view.x.len();
         let mut stats: RowStats = (0, (0.0, usize::MAX));
-        for i in 0..view.x.len() {
-            let (a, b) = (list.start[i] as usize, list.start[i + 1] as usize);
-            let (f_i, t_i) = view.row::<LAW>(i, (a, b), &list.partner, &mut state[a..b], dt, g * view.m[i], &mut stats, |_, j, c| {
-                force[j] -= c.force;
-                torque[j] += c.torque_j;
-            });
-            force[i] += f_i;
-            torque[i] += t_i;
+        let mut sink = RowSums { force: &mut force, torque: &mut torque, m: view.m, g, row: 0, f: g * view.m.first().copied().unwrap_or(0.0), t: DVec3::ZERO };
+        if LAW == 0 {
+            view.rows::<LAW, f64>(0..n, list, (&mut state, 0), dt, &mut stats, &mut sink);
+        } else {
+            view.rows::<LAW, Lanes>(0..n, list, (&mut state, 0), dt, &mut stats, &mut sink);
         }
+        sink.finish_to(n);
         self.particles.force = force;
         self.particles.torque = torque;
         self.pair_history.state = state;
@@ -241,13 +409,16 @@ impl World {
             .with_min_len(per_thread)
             .map(|(rows, f, t, s, o)| {
                 let mut stats: RowStats = (0, (0.0, usize::MAX));
-                let base = list.start[rows.start] as usize;
+                let (r0, base) = (rows.start, list.start[rows.start] as usize);
                 o.fill([DVec3::ZERO; 2]);
-                for (r, i) in rows.enumerate() {
-                    let (a, b) = (list.start[i] as usize, list.start[i + 1] as usize);
-                    (f[r], t[r]) = view.row::<LAW>(i, (a, b), &list.partner, &mut s[a - base..b - base], dt, g * view.m[i], &mut stats, |k, _, c| {
-                        o[k - base] = [c.force, c.torque_j];
-                    });
+                for (r, i) in rows.clone().enumerate() {
+                    (f[r], t[r]) = (g * view.m[i], DVec3::ZERO);
+                }
+                let mut sink = BlockSums { f, t, o, r0, base };
+                if LAW == 0 {
+                    view.rows::<LAW, f64>(rows, list, (s, base), dt, &mut stats, &mut sink);
+                } else {
+                    view.rows::<LAW, Lanes>(rows, list, (s, base), dt, &mut stats, &mut sink);
                 }
                 stats
             })

@@ -3,7 +3,7 @@
 //! and wear of each surface.
 
 use super::{particle_contacts::View, SurfaceLoad, World};
-use crate::contact::{Body, ContactGeometry, ContactHistory, ContactLaw, SurfaceHistory};
+use crate::contact::{Body, ContactHistory, ContactLaw, Geometry, RollingModel, SurfaceHistory};
 use crate::math::{tangential, DVec3};
 use crate::surfaces::{MeshScratch, SurfaceContact};
 use parry3d_f64::either::Either;
@@ -203,15 +203,16 @@ impl World {
                     inertia: f64::INFINITY,
                     patch_shift: 0.0,
                 };
-                let g = ContactGeometry::new(k.normal, k.delta, &bi, &bj);
                 let law = ContactLaw::for_kernel::<LAW>(pair.law);
+                let rolling = law.rolling == RollingModel::Epsd;
+                let g = Geometry::with_surface(k.normal.into(), k.delta, &(&bi).into(), &(&bj).into(), rolling);
                 let f = law.evaluate(&g, pair, &mut h, dt);
                 force += f.force;
                 torque += f.torque_i;
                 let load = &mut out.loads[s];
                 load.normal_force += f.normal;
                 load.tangential_force += f.tangential;
-                let shear = tangential(f.force, g.n).dot(g.v_t).abs() * dt;
+                let shear = tangential(f.force, g.n.into()).dot(g.v_t.into()).abs() * dt;
                 let impact = if is_new && g.v_n < 0.0 { 0.5 * self.particles.mass[i] * g.v_n * g.v_n } else { 0.0 };
                 load.shear_work += shear;
                 load.impact_energy += impact;
