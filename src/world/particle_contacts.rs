@@ -5,8 +5,12 @@
 //! particle q's force is (m_q g + the entries of q's own row, partners ascending) +
 //! (0 + the entries naming q as partner, rows ascending), each sum taken left to right
 //! (torques alike, from 0). One thread adds the partner sums as it goes (into arrays zeroed
-//! first); several threads evaluate blocks of rows in parallel, keep what each entry exerts
-//! on its partner, and then let every particle gather those in row order.
+//! first). Several threads each own a range of rows [lo, hi) and the particles in it: first
+//! every thread evaluates its *cross* entries (partner ≥ hi) and keeps what they exert;
+//! then every thread sums, for its particles, the cross entries of lower ranges naming them
+//! (rows ascending: they all come before its own rows) and runs the one-thread pass on its
+//! rows' other entries, adding each row's cross entries (its last partners) at the row's
+//! end. Both give the one-thread order, whatever the ranges.
 
 use super::World;
 use crate::contact::{
@@ -14,30 +18,37 @@ use crate::contact::{
     TangentialModel, TwistingModel,
 };
 use crate::lanes::{Real, F2, V3};
+use crate::math::DVec3;
+use crate::neighbours::{row_starts, VerletList};
+use rayon::prelude::*;
+use std::sync::OnceLock;
 
 /// The lanes the compiled laws evaluate contacts in.
 type Lanes = F2;
-use crate::neighbours::VerletList;
-use crate::math::DVec3;
-use crate::neighbours::row_starts;
-use rayon::prelude::*;
 
-/// Rows per block of the parallel force pass.
-const ROW_BLOCK: usize = 512;
+/// Fewest rows per thread worth a parallel pass.
+const MIN_ROWS_PER_THREAD: usize = 1024;
 
-/// The particle–particle contact histories, one per Verlet-list entry, and the buffers of
-/// the parallel pass.
+/// The particle–particle contact histories, one per Verlet-list entry, and what the
+/// threads' cross entries exerted this step.
 #[derive(Clone, Debug, Default)]
 pub(super) struct PairHistories {
     /// History of each list entry (default when the pair is apart).
     pub state: Vec<ContactHistory>,
-    /// Threads only: each entry's force on its row particle and torque on its partner (0 when apart).
-    partner_out: Vec<[DVec3; 2]>,
-    /// Threads only: per particle, the entries naming it as partner, ascending (CSR).
-    as_partner_start: Vec<u32>,
-    as_partner: Vec<u32>,
-    /// The list build `as_partner` was made for.
-    as_partner_build: u64,
+    /// Threads only: per range of rows, its touching cross entries in row order.
+    cross: Vec<Vec<Cross>>,
+    /// Threads only: the rows' split into one range per thread (boundaries, first 0, last
+    /// n), moved from step to step towards equal busy times. It changes no result.
+    split: Vec<usize>,
+}
+
+/// A touching entry whose partner lies beyond its thread's range: row i, partner j, the
+/// force on i and the torques on i and j.
+#[derive(Clone, Copy, Debug)]
+struct Cross {
+    i: u32,
+    j: u32,
+    c: [DVec3; 3],
 }
 
 /// The particles as the contact kernel reads them: every slice cut to the same length,
@@ -86,7 +97,9 @@ impl<'a> View<'a> {
         }
     }
 
-    /// Evaluates the touching entries of `rows` in row order, entries ascending, and calls
+    /// Evaluates the touching entries of `rows` whose partner is in `partners` (all when
+    /// not `BOUNDED`), in row
+    /// order, entries ascending, and calls
     /// `sink.add(i, k, j, forces)` for each (i the row, k the entry, j the partner); resets the
     /// histories of entries that came apart. `state` holds the histories of the rows'
     /// entries (entry k at `k - base`). Adds to `stats`.
@@ -95,9 +108,10 @@ impl<'a> View<'a> {
     /// are apart, at random) into a queue; the queue is evaluated `T::LANES` contacts at a
     /// time, the last group padded with copies of its last contact.
     #[inline(always)]
-    fn rows<const LAW: usize, T: Real>(
+    fn rows<const LAW: usize, T: Real, const BOUNDED: bool>(
         &self,
         rows: std::ops::Range<usize>,
+        partners: std::ops::Range<u32>,
         list: &VerletList,
         (state, base): (&mut [ContactHistory], usize),
         dt: f64,
@@ -108,8 +122,23 @@ impl<'a> View<'a> {
         let mut queue = [Queued { i: 0, k: 0, pair: first_pair }; QUEUE];
         let mut len = 0;
         for i in rows {
+            let (mut a, mut b) = (list.start[i] as usize, list.start[i + 1] as usize);
+            if BOUNDED && a < b {
+                // Partners ascend: the bounded ones are a slice of the row (most rows lie
+                // wholly inside or outside the bounds).
+                let row = &list.partner[a..b];
+                let (first, last) = (row[0], row[row.len() - 1]);
+                if first >= partners.end || last < partners.start {
+                    continue;
+                }
+                if last >= partners.end {
+                    b = a + row.partition_point(|&j| j < partners.end);
+                }
+                if first < partners.start {
+                    a += row.partition_point(|&j| j < partners.start);
+                }
+            }
             let (xi, ri, mi) = (self.x[i], self.r[i], self.material[i] as usize);
-            let (a, b) = (list.start[i] as usize, list.start[i + 1] as usize);
             for first in (a..b).step_by(FILTER) {
                 for k in first..(first + FILTER).min(b) {
                     let j = list.partner[k] as usize;
@@ -137,6 +166,62 @@ impl<'a> View<'a> {
         for g in (0..len).step_by(T::LANES) {
             self.group::<LAW, T>(&queue[g..len.min(g + T::LANES)], list, (state, base), dt, stats, sink);
         }
+    }
+
+    /// The cross entries of rows lo..hi (partner ≥ hi) into `cross`, in row order; `state`
+    /// holds the rows' histories.
+    #[inline(never)]
+    fn cross_rows<const LAW: usize>(&self, list: &VerletList, (lo, hi): (usize, usize), state: &mut [ContactHistory], cross: &mut Vec<Cross>, dt: f64) -> RowStats {
+        let mut stats: RowStats = (0, (0.0, usize::MAX));
+        cross.clear();
+        let n = self.x.len();
+        if hi < n {
+            let (rows, partners, s) = (lo..hi, hi as u32..n as u32, (state, list.start[lo] as usize));
+            if LAW == 0 {
+                self.rows::<LAW, f64, true>(rows, partners, list, s, dt, &mut stats, cross);
+            } else {
+                self.rows::<LAW, Lanes, true>(rows, partners, list, s, dt, &mut stats, cross);
+            }
+        }
+        stats
+    }
+
+    /// Rows lo..hi without their cross entries, writing (force, torque) of particles lo..hi:
+    /// first the cross entries of lower ranges naming them (`cross.0`, rows ascending), then
+    /// the rows in order, each row's own cross entries (`cross.1`) added at its end.
+    #[inline(never)]
+    #[allow(clippy::too_many_arguments)]
+    fn own_rows<const LAW: usize>(
+        &self,
+        list: &VerletList,
+        (lo, hi): (usize, usize),
+        (f, t): (&mut [DVec3], &mut [DVec3]),
+        state: &mut [ContactHistory],
+        cross: (&[OnceLock<Vec<Cross>>], &[Cross]),
+        dt: f64,
+        g: DVec3,
+    ) -> RowStats {
+        let mut stats: RowStats = (0, (0.0, usize::MAX));
+        f.fill(DVec3::ZERO);
+        t.fill(DVec3::ZERO);
+        for c in cross.0.iter().filter_map(OnceLock::get).flatten() {
+            let j = c.j as usize;
+            if (lo..hi).contains(&j) {
+                f[j - lo] -= c.c[0];
+                t[j - lo] += c.c[2];
+            }
+        }
+        let s = (state, list.start[lo] as usize);
+        let mut sink = RowSums::new(lo, (f, t), self.m, g, cross.1);
+        // The last range has no cross entries: its rows are not bounded.
+        match (LAW == 0, hi == self.x.len()) {
+            (true, true) => self.rows::<LAW, f64, false>(lo..hi, 0..hi as u32, list, s, dt, &mut stats, &mut sink),
+            (true, false) => self.rows::<LAW, f64, true>(lo..hi, 0..hi as u32, list, s, dt, &mut stats, &mut sink),
+            (false, true) => self.rows::<LAW, Lanes, false>(lo..hi, 0..hi as u32, list, s, dt, &mut stats, &mut sink),
+            (false, false) => self.rows::<LAW, Lanes, true>(lo..hi, 0..hi as u32, list, s, dt, &mut stats, &mut sink),
+        }
+        sink.finish_to(hi);
+        stats
     }
 
     /// Particles `idx` as lanes; ν/G only when `patch`, the inertia only when `rolling`.
@@ -253,25 +338,41 @@ trait Sink {
     fn add(&mut self, i: usize, k: usize, j: usize, c: [DVec3; 3]);
 }
 
-/// One thread: partner sums added into (force, torque) as they come; row `row`'s own sum
-/// (from m g and 0) is kept until the row is finished, the rows before it are.
+/// Rows `row..` of a range starting at `lo`: partner sums added into (force, torque)
+/// (indexed from `lo`) as they come; row `row`'s own sum (from m g and 0) is kept until the
+/// row is finished, with its cross entries (`cross`, row order) added last.
 struct RowSums<'a> {
     force: &'a mut [DVec3],
     torque: &'a mut [DVec3],
+    lo: usize,
     m: &'a [f64],
     g: DVec3,
     row: usize,
     f: DVec3,
     t: DVec3,
+    cross: &'a [Cross],
 }
 
-impl RowSums<'_> {
+impl<'a> RowSums<'a> {
+    fn new(lo: usize, (force, torque): (&'a mut [DVec3], &'a mut [DVec3]), m: &'a [f64], g: DVec3, cross: &'a [Cross]) -> Self {
+        let f = g * m.get(lo).copied().unwrap_or(0.0);
+        RowSums { force, torque, lo, m, g, row: lo, f, t: DVec3::ZERO, cross }
+    }
+
     /// Finishes the rows before `i`: adds each one's own sum to its partner sums.
     #[inline(always)]
     fn finish_to(&mut self, i: usize) {
         while self.row < i {
-            self.force[self.row] += self.f;
-            self.torque[self.row] += self.t;
+            while let Some((c, rest)) = self.cross.split_first() {
+                if c.i as usize != self.row {
+                    break;
+                }
+                self.f += c.c[0];
+                self.t += c.c[1];
+                self.cross = rest;
+            }
+            self.force[self.row - self.lo] += self.f;
+            self.torque[self.row - self.lo] += self.t;
             self.row += 1;
             self.f = self.g * self.m.get(self.row).copied().unwrap_or(0.0);
             self.t = DVec3::ZERO;
@@ -285,27 +386,15 @@ impl Sink for RowSums<'_> {
         self.finish_to(i);
         self.f += f;
         self.t += t_i;
-        self.force[j] -= f;
-        self.torque[j] += t_j;
+        self.force[j - self.lo] -= f;
+        self.torque[j - self.lo] += t_j;
     }
 }
 
-/// A block of rows on one of several threads: its rows' own sums (f, t, from m g and 0,
-/// row r0 first) and what each entry exerts on its partner (o, entry `base` first).
-struct BlockSums<'a> {
-    f: &'a mut [DVec3],
-    t: &'a mut [DVec3],
-    o: &'a mut [[DVec3; 2]],
-    r0: usize,
-    base: usize,
-}
-
-impl Sink for BlockSums<'_> {
+impl Sink for Vec<Cross> {
     #[inline(always)]
-    fn add(&mut self, i: usize, k: usize, _: usize, [f, t_i, t_j]: [DVec3; 3]) {
-        self.f[i - self.r0] += f;
-        self.t[i - self.r0] += t_i;
-        self.o[k - self.base] = [f, t_j];
+    fn add(&mut self, i: usize, _: usize, j: usize, c: [DVec3; 3]) {
+        self.push(Cross { i: i as u32, j: j as u32, c });
     }
 }
 
@@ -334,16 +423,11 @@ impl World {
     /// Particle–particle contacts: writes every particle's force (starting from m g) and
     /// torque; the surface stage adds to them.
     pub(super) fn particle_contacts(&mut self) {
-        let n = self.particles.len();
         self.refresh_neighbours();
-        let serial = rayon::current_num_threads() == 1 || n < 2 * ROW_BLOCK;
-        let (count, worst) = match (self.pairs.kernel_law(), serial) {
-            (1, true) => self.pair_pass_serial::<1>(),
-            (1, false) => self.pair_pass_parallel::<1>(),
-            (2, true) => self.pair_pass_serial::<2>(),
-            (2, false) => self.pair_pass_parallel::<2>(),
-            (_, true) => self.pair_pass_serial::<0>(),
-            (_, false) => self.pair_pass_parallel::<0>(),
+        let (count, worst) = match self.pairs.kernel_law() {
+            1 => self.pair_pass::<1>(),
+            2 => self.pair_pass::<2>(),
+            _ => self.pair_pass::<0>(),
         };
         self.stats.particle_contacts = count;
         if worst.0 > self.stats.max_overlap_ratio {
@@ -352,112 +436,105 @@ impl World {
         }
     }
 
-    /// One thread: partner sums are added as they come, into arrays zeroed first.
-    fn pair_pass_serial<const LAW: usize>(&mut self) -> RowStats {
-        let (dt, g) = (self.dt, self.gravity);
-        let mut force = std::mem::take(&mut self.particles.force);
-        let mut torque = std::mem::take(&mut self.particles.torque);
-        let mut state = std::mem::take(&mut self.pair_history.state);
-        force.iter_mut().for_each(|f| *f = DVec3::ZERO);
-        torque.iter_mut().for_each(|t| *t = DVec3::ZERO);
-        let (view, list) = (View::of(self), &self.neighbours);
-        let n = view.x.len();
-        let mut stats: RowStats = (0, (0.0, usize::MAX));
-        let mut sink = RowSums { force: &mut force, torque: &mut torque, m: view.m, g, row: 0, f: g * view.m.first().copied().unwrap_or(0.0), t: DVec3::ZERO };
-        if LAW == 0 {
-            view.rows::<LAW, f64>(0..n, list, (&mut state, 0), dt, &mut stats, &mut sink);
-        } else {
-            view.rows::<LAW, Lanes>(0..n, list, (&mut state, 0), dt, &mut stats, &mut sink);
+    /// The rows' split into one range per thread: last step's, or equal numbers of entries
+    /// when the thread count or the particle count changed.
+    fn thread_ranges(&mut self) -> Vec<(usize, usize)> {
+        let n = self.particles.len();
+        let threads = rayon::current_num_threads().min(n / MIN_ROWS_PER_THREAD).max(1);
+        let split = &mut self.pair_history.split;
+        if split.len() != threads + 1 || split.last() != Some(&n) {
+            let (start, total) = (&self.neighbours.start, self.neighbours.len() as u64);
+            *split = (0..=threads)
+                .map(|t| match t {
+                    0 => 0,
+                    t if t == threads => n,
+                    t => start.partition_point(|&s| (s as u64) * (threads as u64) < total * t as u64).min(n),
+                })
+                .collect();
         }
-        sink.finish_to(n);
-        self.particles.force = force;
-        self.particles.torque = torque;
-        self.pair_history.state = state;
-        stats
+        split.windows(2).map(|w| (w[0], w[1])).collect()
     }
 
-    /// Several threads: blocks of rows in parallel (each writes its own particles' row sums
-    /// and what its entries exert on their partners), then every particle adds the entries
-    /// naming it, in row order.
-    fn pair_pass_parallel<const LAW: usize>(&mut self) -> RowStats {
+    /// Moves the split halfway towards equal busy times (`busy[r]` s for range r, assumed
+    /// spread evenly over its list entries).
+    fn rebalance(&mut self, ranges: &[(usize, usize)], busy: &[f64]) {
+        let (start, split) = (&self.neighbours.start, &mut self.pair_history.split);
+        let total: f64 = busy.iter().sum();
+        if ranges.len() < 2 || total <= 0.0 {
+            return;
+        }
+        let (mut r, mut before) = (0, 0.0);
+        for t in 1..ranges.len() {
+            let target = total * t as f64 / ranges.len() as f64;
+            while r + 1 < ranges.len() && before + busy[r] < target {
+                before += busy[r];
+                r += 1;
+            }
+            let (lo, hi) = ranges[r];
+            let share = if busy[r] > 0.0 { ((target - before) / busy[r]).clamp(0.0, 1.0) } else { 0.0 };
+            let entry = start[lo] as f64 + share * (start[hi] - start[lo]) as f64;
+            let row = start.partition_point(|&s| (s as f64) < entry).min(ranges[ranges.len() - 1].1);
+            split[t] = (split[t] + row) / 2;
+        }
+        for t in 1..split.len() {
+            split[t] = split[t].max(split[t - 1]);
+        }
+    }
+
+    /// The force pass over the thread ranges (one range: the one-thread pass). Each range
+    /// publishes its cross entries, waits for the lower ranges' (running other work
+    /// meanwhile), then sums its particles.
+    fn pair_pass<const LAW: usize>(&mut self) -> RowStats {
         let (dt, g) = (self.dt, self.gravity);
-        self.index_partners();
-        let n = self.particles.len();
+        let ranges = self.thread_ranges();
         let mut force = std::mem::take(&mut self.particles.force);
         let mut torque = std::mem::take(&mut self.particles.torque);
         let mut hist = std::mem::take(&mut self.pair_history);
-        hist.partner_out.resize(self.neighbours.len(), [DVec3::ZERO; 2]);
         let (view, list) = (View::of(self), &self.neighbours);
-        // Split the per-particle and per-entry arrays into blocks of rows.
-        let mut blocks = Vec::with_capacity(n.div_ceil(ROW_BLOCK));
+        // Each range's particles, its rows' entries' histories and its cross buffer.
+        hist.cross.resize_with(ranges.len(), Vec::new);
+        let mut parts = Vec::with_capacity(ranges.len());
         {
-            let (mut f, mut t, mut s, mut o) = (&mut force[..], &mut torque[..], &mut hist.state[..], &mut hist.partner_out[..]);
-            for b in 0..n.div_ceil(ROW_BLOCK) {
-                let rows = b * ROW_BLOCK..((b + 1) * ROW_BLOCK).min(n);
-                let entries = (list.start[rows.end] - list.start[rows.start]) as usize;
-                let (f0, f1) = std::mem::take(&mut f).split_at_mut(rows.len());
-                let (t0, t1) = std::mem::take(&mut t).split_at_mut(rows.len());
+            let (mut f, mut t, mut s) = (&mut force[..], &mut torque[..], &mut hist.state[..]);
+            for (&(lo, hi), buf) in ranges.iter().zip(hist.cross.drain(..)) {
+                let entries = (list.start[hi] - list.start[lo]) as usize;
+                let (f0, f1) = std::mem::take(&mut f).split_at_mut(hi - lo);
+                let (t0, t1) = std::mem::take(&mut t).split_at_mut(hi - lo);
                 let (s0, s1) = std::mem::take(&mut s).split_at_mut(entries);
-                let (o0, o1) = std::mem::take(&mut o).split_at_mut(entries);
-                (f, t, s, o) = (f1, t1, s1, o1);
-                blocks.push((rows, f0, t0, s0, o0));
+                (f, t, s) = (f1, t1, s1);
+                parts.push(((lo, hi), f0, t0, s0, buf));
             }
         }
-        let per_thread = blocks.len().div_ceil(rayon::current_num_threads()).max(1);
-        let stats: Vec<RowStats> = blocks
+        let published: Vec<OnceLock<Vec<Cross>>> = ranges.iter().map(|_| OnceLock::new()).collect();
+        let done: Vec<(RowStats, f64)> = parts
             .into_par_iter()
-            .with_min_len(per_thread)
-            .map(|(rows, f, t, s, o)| {
-                let mut stats: RowStats = (0, (0.0, usize::MAX));
-                let (r0, base) = (rows.start, list.start[rows.start] as usize);
-                o.fill([DVec3::ZERO; 2]);
-                for (r, i) in rows.clone().enumerate() {
-                    (f[r], t[r]) = (g * view.m[i], DVec3::ZERO);
+            .enumerate()
+            .map(|(r, (range, f, t, s, mut buf))| {
+                let clock = std::time::Instant::now();
+                let first = view.cross_rows::<LAW>(list, range, s, &mut buf, dt);
+                let mut busy = clock.elapsed().as_secs_f64();
+                let _ = published[r].set(buf);
+                // Only the lower ranges' cross entries are awaited, and each range
+                // publishes before it waits: no cycle.
+                while published[..r].iter().any(|p| p.get().is_none()) {
+                    if rayon::yield_now() != Some(rayon::Yield::Executed) {
+                        std::hint::spin_loop();
+                    }
                 }
-                let mut sink = BlockSums { f, t, o, r0, base };
-                if LAW == 0 {
-                    view.rows::<LAW, f64>(rows, list, (s, base), dt, &mut stats, &mut sink);
-                } else {
-                    view.rows::<LAW, Lanes>(rows, list, (s, base), dt, &mut stats, &mut sink);
-                }
-                stats
+                let clock = std::time::Instant::now();
+                let own = published[r].get().map_or(&[][..], |v| &v[..]);
+                let second = view.own_rows::<LAW>(list, range, (f, t), s, (&published[..r], own), dt, g);
+                busy += clock.elapsed().as_secs_f64();
+                ((first.0 + second.0, worse(first.1, second.1)), busy)
             })
             .collect();
-        let (start, entries, out) = (&hist.as_partner_start, &hist.as_partner, &hist.partner_out);
-        force.par_iter_mut().zip(torque.par_iter_mut()).enumerate().with_min_len(n.div_ceil(rayon::current_num_threads())).for_each(|(q, (f, t))| {
-            // As the one-thread pass: the partner sums start from +0. Entries apart hold +0,
-            // which changes nothing: a sum started from +0 never becomes −0.
-            let (mut fs, mut ts) = (DVec3::ZERO, DVec3::ZERO);
-            for &k in &entries[start[q] as usize..start[q + 1] as usize] {
-                fs -= out[k as usize][0];
-                ts += out[k as usize][1];
-            }
-            *f += fs;
-            *t += ts;
-        });
+        hist.cross = published.into_iter().map(|p| p.into_inner().unwrap_or_default()).collect();
         self.particles.force = force;
         self.particles.torque = torque;
         self.pair_history = hist;
-        stats.into_iter().fold((0, (0.0, usize::MAX)), |a, b| (a.0 + b.0, worse(a.1, b.1)))
-    }
-
-    /// Builds, once per list build, the per-particle index of entries naming it as partner.
-    fn index_partners(&mut self) {
-        let h = &mut self.pair_history;
-        if h.as_partner_build == self.neighbours.builds && h.as_partner_start.len() == self.particles.len() + 1 {
-            return;
-        }
-        let list = &self.neighbours;
-        let n = self.particles.len();
-        h.as_partner_start = row_starts(n, list.partner.iter().map(|&j| j as usize));
-        let mut fill: Vec<u32> = h.as_partner_start[..n].to_vec();
-        h.as_partner.clear();
-        h.as_partner.resize(list.len(), 0);
-        for (k, &j) in list.partner.iter().enumerate() {
-            h.as_partner[fill[j as usize] as usize] = k as u32;
-            fill[j as usize] += 1;
-        }
-        h.as_partner_build = list.builds;
+        let busy: Vec<f64> = done.iter().map(|d| d.1).collect();
+        self.rebalance(&ranges, &busy);
+        done.into_iter().map(|d| d.0).fold((0, (0.0, usize::MAX)), |a, b| (a.0 + b.0, worse(a.1, b.1)))
     }
 
     /// Rebuilds the Verlet list when stale and carries the contact histories over to the
