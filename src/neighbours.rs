@@ -173,14 +173,16 @@ impl VerletList {
         self.start.windows(2).enumerate().flat_map(move |(i, w)| self.partner[w[0] as usize..w[1] as usize].iter().map(move |&j| (i, j as usize)))
     }
 
-    /// True when the list must be rebuilt for these positions.
-    pub fn stale(&self, pos: &[DVec3]) -> bool {
+    /// True when the list must be rebuilt for these positions; checked in parallel over
+    /// `ranges` (contiguous, covering the particles: those of the other passes, so that each
+    /// thread reads the positions it keeps in cache).
+    pub fn stale(&self, pos: &[DVec3], ranges: &[(usize, usize)]) -> bool {
         if pos.len() != self.reference.len() || pos.is_empty() {
             return true;
         }
         let lim = 0.25 * self.skin * self.skin;
         use rayon::prelude::*;
-        pos.par_iter().zip(self.reference.par_iter()).with_min_len(4096).any(|(a, b)| a.distance_squared(*b) > lim)
+        ranges.par_iter().any(|&(lo, hi)| pos[lo..hi].iter().zip(&self.reference[lo..hi]).any(|(a, b)| a.distance_squared(*b) > lim))
     }
 
     /// Rebuilds the list for positions `pos` and radii `radius` (m), rows in parallel blocks.

@@ -1,14 +1,18 @@
-//! Determinism: the same world gives bit-identical particle state for 1 and 2 worker
+//! Determinism: the same world gives bit-identical particle state for 1, 2 and 3 worker
 //! threads, and however often the Verlet list is rebuilt (a bigger skin rebuilds less).
 
 use sypka::bench::{bed_world, fill_lattice};
 use sypka::world::World;
 
 fn settle(threads: usize, skin: f64, steps: usize) -> World {
+    settle_n(3000, threads, skin, steps)
+}
+
+fn settle_n(n: usize, threads: usize, skin: f64, steps: usize) -> World {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     pool.install(|| {
-        let mut w = bed_world(3000);
-        fill_lattice(&mut w, 3000);
+        let mut w = bed_world(n);
+        fill_lattice(&mut w, n);
         w.neighbours.skin = skin;
         for _ in 0..steps {
             w.step().unwrap();
@@ -31,6 +35,14 @@ fn identical_for_one_and_two_threads() {
     let a = settle(1, 0.001, 2500);
     let b = settle(2, 0.001, 2500);
     assert!(a.contact_count() > 500, "the bed must be in contact: {}", a.contact_count());
+    assert_eq!(bits(&a), bits(&b));
+}
+
+/// Three ranges on two cores: a range waits for two lower ones, some of them not running.
+#[test]
+fn identical_for_three_threads_on_any_cores() {
+    let a = settle_n(3200, 1, 0.001, 1500);
+    let b = settle_n(3200, 3, 0.001, 1500);
     assert_eq!(bits(&a), bits(&b));
 }
 

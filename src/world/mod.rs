@@ -58,6 +58,18 @@ pub enum Stage {
 /// Worlds smaller than this are not re-sorted (see [`World::sort_interval`]).
 const SORT_MIN_PARTICLES: usize = 2048;
 
+/// `v` cut at the ranges' boundaries (ranges contiguous from 0 to `v.len()`).
+fn split_mut<'a, T>(mut v: &'a mut [T], ranges: &[(usize, usize)]) -> Vec<&'a mut [T]> {
+    ranges
+        .iter()
+        .map(|&(lo, hi)| {
+            let (a, b) = std::mem::take(&mut v).split_at_mut(hi - lo);
+            v = b;
+            a
+        })
+        .collect()
+}
+
 /// Why a run had to stop: the particle, the time (s) and a sentence.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Instability {
@@ -482,20 +494,18 @@ impl World {
     /// the first particle whose state is no longer finite and the first one faster than
     /// the speed limit (`usize::MAX` for none).
     fn kick(&mut self, h: f64, drift: f64) -> (usize, usize) {
-        const BLOCK: usize = 1024;
         let lim2 = self.speed_limit * self.speed_limit;
+        // The contact pass's ranges, so that each thread keeps its particles in cache.
+        let ranges = self.thread_split();
         let p = &mut self.particles;
-        let per_thread = p.len().div_ceil(BLOCK).div_ceil(rayon::current_num_threads()).max(1);
         let (m, inertia, f, t) = (&p.mass, &p.inertia, &p.force, &p.torque);
-        p.position
-            .par_chunks_mut(BLOCK)
-            .zip(p.velocity.par_chunks_mut(BLOCK))
-            .zip(p.angular_velocity.par_chunks_mut(BLOCK))
-            .with_min_len(per_thread)
-            .enumerate()
-            .map(|(b, ((x, v), w))| {
+        let (x, v, w) = (split_mut(&mut p.position, &ranges), split_mut(&mut p.velocity, &ranges), split_mut(&mut p.angular_velocity, &ranges));
+        x.into_par_iter()
+            .zip(v)
+            .zip(w)
+            .zip(ranges)
+            .map(|(((x, v), w), (o, _))| {
                 let (mut bad, mut fast) = (usize::MAX, usize::MAX);
-                let o = b * BLOCK;
                 let n = x.len();
                 let (m, inertia, f, t) = (&m[o..o + n], &inertia[o..o + n], &f[o..o + n], &t[o..o + n]);
                 for k in 0..n {
@@ -590,8 +600,7 @@ impl World {
             self.sort_particles();
         }
         self.stats = ContactStats::default();
-        self.particle_contacts();
-        self.surface_contacts();
+        self.contacts();
     }
 
     /// Re-sorts the particles along a Z-order (Morton) curve through cells of the largest

@@ -12,7 +12,9 @@
 //! rows' other entries, adding each row's cross entries (its last partners) at the row's
 //! end. Both give the one-thread order, whatever the ranges.
 
+use super::surface_contacts::{SurfaceChunk, SURFACE_CHUNK};
 use super::World;
+use crate::contact::SurfaceHistory;
 use crate::contact::{
     Body, BodyLanes, ContactHistory, ContactLaw, Geometry, HistoryLanes, PairLanes, PairProperties, PairTable, RollingModel,
     TangentialModel, TwistingModel,
@@ -29,6 +31,11 @@ type Lanes = F2;
 /// Fewest rows per thread worth a parallel pass.
 const MIN_ROWS_PER_THREAD: usize = 1024;
 
+/// A range boundary: on a surface chunk's boundary (each chunk then lies in one range) or n.
+fn round_chunk(row: usize, n: usize) -> usize {
+    (row.div_ceil(SURFACE_CHUNK) * SURFACE_CHUNK).min(n)
+}
+
 /// The particle–particle contact histories, one per Verlet-list entry, and what the
 /// threads' cross entries exerted this step.
 #[derive(Clone, Debug, Default)]
@@ -41,6 +48,10 @@ pub(super) struct PairHistories {
     /// n), moved from step to step towards equal busy times. It changes no result.
     split: Vec<usize>,
 }
+
+/// One range's share of the contact pass: its rows, forces, torques, pair and surface
+/// histories, and its cross buffer.
+type Part<'a> = ((usize, usize), &'a mut [DVec3], &'a mut [DVec3], &'a mut [ContactHistory], &'a mut [Vec<SurfaceHistory>], Vec<Cross>);
 
 /// A touching entry whose partner lies beyond its thread's range: row i, partner j, the
 /// force on i and the torques on i and j.
@@ -420,20 +431,22 @@ fn note_overlap(worst: &mut (f64, usize), delta: f64, r_min: f64, i: usize) {
 }
 
 impl World {
-    /// Particle–particle contacts: writes every particle's force (starting from m g) and
-    /// torque; the surface stage adds to them.
-    pub(super) fn particle_contacts(&mut self) {
+    /// All contacts: writes every particle's force (starting from m g) and torque, and the
+    /// surfaces' loads and wear.
+    pub(super) fn contacts(&mut self) {
         self.refresh_neighbours();
-        let (count, worst) = match self.pairs.kernel_law() {
-            1 => self.pair_pass::<1>(),
-            2 => self.pair_pass::<2>(),
-            _ => self.pair_pass::<0>(),
+        self.prepare_surfaces();
+        let (count, worst, chunks) = match self.pairs.kernel_law() {
+            1 => self.contact_pass::<1>(),
+            2 => self.contact_pass::<2>(),
+            _ => self.contact_pass::<0>(),
         };
         self.stats.particle_contacts = count;
         if worst.0 > self.stats.max_overlap_ratio {
             self.stats.max_overlap_ratio = worst.0;
             self.stats.worst_particle = worst.1;
         }
+        self.merge_surface_chunks(chunks);
     }
 
     /// The rows' split into one range per thread: last step's, or equal numbers of entries
@@ -448,11 +461,22 @@ impl World {
                 .map(|t| match t {
                     0 => 0,
                     t if t == threads => n,
-                    t => start.partition_point(|&s| (s as u64) * (threads as u64) < total * t as u64).min(n),
+                    t => round_chunk(start.partition_point(|&s| (s as u64) * (threads as u64) < total * t as u64), n),
                 })
                 .collect();
         }
         split.windows(2).map(|w| (w[0], w[1])).collect()
+    }
+
+    /// The current split into thread ranges if it fits the particles, else one range per
+    /// thread of about equal size (for passes that follow the contact pass's split).
+    pub(super) fn thread_split(&self) -> Vec<(usize, usize)> {
+        let (n, split) = (self.particles.len(), &self.pair_history.split);
+        if split.first() == Some(&0) && split.last() == Some(&n) {
+            return split.windows(2).map(|w| (w[0], w[1])).collect();
+        }
+        let threads = rayon::current_num_threads().min(n / MIN_ROWS_PER_THREAD).max(1);
+        (0..threads).map(|t| (t * n / threads, (t + 1) * n / threads)).collect()
     }
 
     /// Moves the split halfway towards equal busy times (`busy[r]` s for range r, assumed
@@ -474,7 +498,7 @@ impl World {
             let share = if busy[r] > 0.0 { ((target - before) / busy[r]).clamp(0.0, 1.0) } else { 0.0 };
             let entry = start[lo] as f64 + share * (start[hi] - start[lo]) as f64;
             let row = start.partition_point(|&s| (s as f64) < entry).min(ranges[ranges.len() - 1].1);
-            split[t] = (split[t] + row) / 2;
+            split[t] = round_chunk((split[t] + row) / 2, ranges[ranges.len() - 1].1);
         }
         for t in 1..split.len() {
             split[t] = split[t].max(split[t - 1]);
@@ -482,38 +506,45 @@ impl World {
     }
 
     /// The force pass over the thread ranges (one range: the one-thread pass). Each range
-    /// publishes its cross entries, waits for the lower ranges' (running other work
-    /// meanwhile), then sums its particles.
-    fn pair_pass<const LAW: usize>(&mut self) -> RowStats {
+    /// evaluates and publishes its cross entries, computes its particles' surface contacts,
+    /// waits for the lower ranges' cross entries (running other work meanwhile), sums its
+    /// particles' pair forces and adds the surface ones. Returns the pair statistics and
+    /// the surface chunks in order.
+    fn contact_pass<const LAW: usize>(&mut self) -> (usize, (f64, usize), Vec<SurfaceChunk>) {
         let (dt, g) = (self.dt, self.gravity);
         let ranges = self.thread_ranges();
         let mut force = std::mem::take(&mut self.particles.force);
         let mut torque = std::mem::take(&mut self.particles.torque);
         let mut hist = std::mem::take(&mut self.pair_history);
+        let mut surface_history = std::mem::take(&mut self.surface_history);
         let (view, list) = (View::of(self), &self.neighbours);
-        // Each range's particles, its rows' entries' histories and its cross buffer.
+        // Each range's particles, its rows' entries' histories, its particles' surface
+        // histories and its cross buffer.
         hist.cross.resize_with(ranges.len(), Vec::new);
         let mut parts = Vec::with_capacity(ranges.len());
         {
-            let (mut f, mut t, mut s) = (&mut force[..], &mut torque[..], &mut hist.state[..]);
+            let (mut f, mut t, mut s, mut sh) = (&mut force[..], &mut torque[..], &mut hist.state[..], &mut surface_history[..]);
             for (&(lo, hi), buf) in ranges.iter().zip(hist.cross.drain(..)) {
                 let entries = (list.start[hi] - list.start[lo]) as usize;
                 let (f0, f1) = std::mem::take(&mut f).split_at_mut(hi - lo);
                 let (t0, t1) = std::mem::take(&mut t).split_at_mut(hi - lo);
                 let (s0, s1) = std::mem::take(&mut s).split_at_mut(entries);
-                (f, t, s) = (f1, t1, s1);
-                parts.push(((lo, hi), f0, t0, s0, buf));
+                let (h0, h1) = std::mem::take(&mut sh).split_at_mut(hi - lo);
+                (f, t, s, sh) = (f1, t1, s1, h1);
+                parts.push(((lo, hi), f0, t0, s0, h0, buf));
             }
         }
         let published: Vec<OnceLock<Vec<Cross>>> = ranges.iter().map(|_| OnceLock::new()).collect();
-        let done: Vec<(RowStats, f64)> = parts
+        let this = &*self;
+        let done: Vec<(RowStats, Vec<SurfaceChunk>, f64)> = parts
             .into_par_iter()
             .enumerate()
-            .map(|(r, (range, f, t, s, mut buf))| {
+            .map(|(r, (range, f, t, s, sh, mut buf)): (usize, Part)| {
                 let clock = std::time::Instant::now();
                 let first = view.cross_rows::<LAW>(list, range, s, &mut buf, dt);
-                let mut busy = clock.elapsed().as_secs_f64();
                 let _ = published[r].set(buf);
+                let (chunks, surface_forces) = this.surface_range::<LAW>(range.0, sh);
+                let mut busy = clock.elapsed().as_secs_f64();
                 // Only the lower ranges' cross entries are awaited, and each range
                 // publishes before it waits: no cycle.
                 while published[..r].iter().any(|p| p.get().is_none()) {
@@ -524,17 +555,27 @@ impl World {
                 let clock = std::time::Instant::now();
                 let own = published[r].get().map_or(&[][..], |v| &v[..]);
                 let second = view.own_rows::<LAW>(list, range, (f, t), s, (&published[..r], own), dt, g);
+                for (i, fi, ti) in surface_forces {
+                    f[i as usize - range.0] += fi;
+                    t[i as usize - range.0] += ti;
+                }
                 busy += clock.elapsed().as_secs_f64();
-                ((first.0 + second.0, worse(first.1, second.1)), busy)
+                ((first.0 + second.0, worse(first.1, second.1)), chunks, busy)
             })
             .collect();
         hist.cross = published.into_iter().map(|p| p.into_inner().unwrap_or_default()).collect();
         self.particles.force = force;
         self.particles.torque = torque;
         self.pair_history = hist;
-        let busy: Vec<f64> = done.iter().map(|d| d.1).collect();
+        self.surface_history = surface_history;
+        let busy: Vec<f64> = done.iter().map(|d| d.2).collect();
         self.rebalance(&ranges, &busy);
-        done.into_iter().map(|d| d.0).fold((0, (0.0, usize::MAX)), |a, b| (a.0 + b.0, worse(a.1, b.1)))
+        let (mut stats, mut chunks): (RowStats, Vec<SurfaceChunk>) = ((0, (0.0, usize::MAX)), Vec::new());
+        for (st, ch, _) in done {
+            stats = (stats.0 + st.0, worse(stats.1, st.1));
+            chunks.extend(ch);
+        }
+        (stats.0, stats.1, chunks)
     }
 
     /// Rebuilds the Verlet list when stale and carries the contact histories over to the
@@ -544,7 +585,7 @@ impl World {
             let r_min = self.particles.radius.iter().cloned().fold(f64::INFINITY, f64::min);
             self.neighbours.skin = 0.4 * r_min;
         }
-        if !self.neighbours.stale(&self.particles.position) {
+        if !self.neighbours.stale(&self.particles.position, &self.thread_split()) {
             return;
         }
         let (old_start, old_partner) = (std::mem::take(&mut self.neighbours.start), std::mem::take(&mut self.neighbours.partner));

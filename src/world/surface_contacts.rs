@@ -7,18 +7,13 @@ use crate::contact::{Body, ContactHistory, ContactLaw, Geometry, RollingModel, S
 use crate::math::{tangential, DVec3};
 use crate::surfaces::{MeshScratch, SurfaceContact};
 use parry3d_f64::either::Either;
-use rayon::prelude::*;
 
 /// cos 30°: the widest normal turn over which a surface contact keeps its history.
 const COS_MATCH: f64 = 0.866_025_403_784_438_6;
 
 impl World {
-    /// Particle–surface contacts, in parallel over fixed chunks of particles; loads are
-    /// summed per chunk and the chunks in order, so results do not depend on threads.
-    pub(super) fn surface_contacts(&mut self) {
-        if self.surfaces.is_empty() {
-            return;
-        }
+    /// Readies the surface stage for this step: load and wear slots, candidate lists.
+    pub(super) fn prepare_surfaces(&mut self) {
         let ns = self.surfaces.len();
         self.surface_loads.resize(ns, SurfaceLoad::default());
         self.refresh_surface_candidates();
@@ -33,50 +28,37 @@ impl World {
                 })
                 .collect();
         }
-        let mut history = std::mem::take(&mut self.surface_history);
-        let mut force = std::mem::take(&mut self.particles.force);
-        let mut torque = std::mem::take(&mut self.particles.torque);
-        let chunks = match self.pairs.kernel_law() {
-            1 => self.surface_pass::<1>(&mut history, &mut force, &mut torque),
-            2 => self.surface_pass::<2>(&mut history, &mut force, &mut torque),
-            _ => self.surface_pass::<0>(&mut history, &mut force, &mut torque),
-        };
-        self.surface_history = history;
-        self.particles.force = force;
-        self.particles.torque = torque;
-        self.merge_surface_chunks(chunks);
     }
 
-    /// The contacts of every particle, in fixed chunks; forces and torques added in place.
-    fn surface_pass<const LAW: usize>(&self, history: &mut [Vec<SurfaceHistory>], force: &mut [DVec3], torque: &mut [DVec3]) -> Vec<SurfaceChunk> {
+    /// The surface contacts of particles `first..` (one history list each in `history`), in
+    /// fixed chunks of [`SURFACE_CHUNK`] counted from particle 0 (`first` starts one), so
+    /// that loads sum alike for any split: each chunk's loads and statistics, and the force
+    /// and torque of every particle that has contacts.
+    pub(super) fn surface_range<const LAW: usize>(&self, first: usize, history: &mut [Vec<SurfaceHistory>]) -> (Vec<SurfaceChunk>, Vec<(u32, DVec3, DVec3)>) {
         let ns = self.surfaces.len();
-        let this = self;
-        let per_thread = force.len().div_ceil(SURFACE_CHUNK).div_ceil(rayon::current_num_threads()).max(1);
-        history
-            .par_chunks_mut(SURFACE_CHUNK)
-            .zip(force.par_chunks_mut(SURFACE_CHUNK).zip(torque.par_chunks_mut(SURFACE_CHUNK)))
-            .with_min_len(per_thread)
-            .enumerate()
-            .map(|(c, (hist, (f, t)))| {
-                let mut out = SurfaceChunk { loads: vec![SurfaceLoad::default(); ns], ..Default::default() };
-                let mut scratch = (Vec::new(), MeshScratch::default(), Vec::new());
-                for (k, h) in hist.iter_mut().enumerate() {
-                    let i = c * SURFACE_CHUNK + k;
-                    if h.is_empty() && this.surely_clear(i) {
-                        continue;
-                    }
-                    if let Some((fi, ti)) = this.surface_contacts_of::<LAW>(i, h, &mut scratch, &mut out) {
-                        f[k] += fi;
-                        t[k] += ti;
-                    }
+        let (mut chunks, mut forces) = (Vec::new(), Vec::new());
+        if ns == 0 {
+            return (chunks, forces);
+        }
+        let mut scratch = (Vec::new(), MeshScratch::default(), Vec::new());
+        for (c, hist) in history.chunks_mut(SURFACE_CHUNK).enumerate() {
+            let mut out = SurfaceChunk { loads: vec![SurfaceLoad::default(); ns], ..Default::default() };
+            for (k, h) in hist.iter_mut().enumerate() {
+                let i = first + c * SURFACE_CHUNK + k;
+                if h.is_empty() && self.surely_clear(i) {
+                    continue;
                 }
-                out
-            })
-            .collect()
+                if let Some((fi, ti)) = self.surface_contacts_of::<LAW>(i, h, &mut scratch, &mut out) {
+                    forces.push((i as u32, fi, ti));
+                }
+            }
+            chunks.push(out);
+        }
+        (chunks, forces)
     }
 
     /// Adds the chunks' loads, wear and statistics, in chunk order.
-    fn merge_surface_chunks(&mut self, chunks: Vec<SurfaceChunk>) {
+    pub(super) fn merge_surface_chunks(&mut self, chunks: Vec<SurfaceChunk>) {
         for l in &mut self.surface_loads {
             l.normal_force = 0.0;
             l.tangential_force = 0.0;
@@ -234,10 +216,10 @@ impl World {
 
 /// Particles per chunk of the surface-contact stage (fixed, so that sums do not depend on
 /// the number of threads).
-const SURFACE_CHUNK: usize = 256;
+pub(super) const SURFACE_CHUNK: usize = 256;
 
 #[derive(Default)]
-struct SurfaceChunk {
+pub(super) struct SurfaceChunk {
     loads: Vec<SurfaceLoad>,
     wear: Vec<(u16, u32, f64, f64)>,
     count: usize,
