@@ -181,7 +181,7 @@ impl<'a> View<'a> {
 
     /// The cross entries of rows lo..hi (partner ≥ hi) into `cross`, in row order; `state`
     /// holds the rows' histories.
-    #[inline(never)]
+    #[inline(always)]
     fn cross_rows<const LAW: usize>(&self, list: &VerletList, (lo, hi): (usize, usize), state: &mut [ContactHistory], cross: &mut Vec<Cross>, dt: f64) -> RowStats {
         let mut stats: RowStats = (0, (0.0, usize::MAX));
         cross.clear();
@@ -200,7 +200,7 @@ impl<'a> View<'a> {
     /// Rows lo..hi without their cross entries, writing (force, torque) of particles lo..hi:
     /// first the cross entries of lower ranges naming them (`cross.0`, rows ascending), then
     /// the rows in order, each row's own cross entries (`cross.1`) added at its end.
-    #[inline(never)]
+    #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     fn own_rows<const LAW: usize>(
         &self,
@@ -233,6 +233,63 @@ impl<'a> View<'a> {
         }
         sink.finish_to(hi);
         stats
+    }
+
+    /// Both parts of a range's pair work compiled for the CPU at hand: with AVX (VEX
+    /// encoding, three-operand instructions: about 5 % fewer on this stage) where it has
+    /// it, else for the x86-64 baseline. The arithmetic is the same IEEE f64 either way, and
+    /// so are the results.
+    #[inline(always)]
+    fn cross_rows_best<const LAW: usize>(&self, list: &VerletList, range: (usize, usize), state: &mut [ContactHistory], cross: &mut Vec<Cross>, dt: f64) -> RowStats {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU has AVX (checked just above).
+            return unsafe { self.cross_rows_avx::<LAW>(list, range, state, cross, dt) };
+        }
+        self.cross_rows::<LAW>(list, range, state, cross, dt)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    fn cross_rows_avx<const LAW: usize>(&self, list: &VerletList, range: (usize, usize), state: &mut [ContactHistory], cross: &mut Vec<Cross>, dt: f64) -> RowStats {
+        self.cross_rows::<LAW>(list, range, state, cross, dt)
+    }
+
+    /// [`View::own_rows`] compiled for the CPU at hand (see [`View::cross_rows_best`]).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn own_rows_best<const LAW: usize>(
+        &self,
+        list: &VerletList,
+        range: (usize, usize),
+        ft: (&mut [DVec3], &mut [DVec3]),
+        state: &mut [ContactHistory],
+        cross: (&[OnceLock<Vec<Cross>>], &[Cross]),
+        dt: f64,
+        g: DVec3,
+    ) -> RowStats {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU has AVX (checked just above).
+            return unsafe { self.own_rows_avx::<LAW>(list, range, ft, state, cross, dt, g) };
+        }
+        self.own_rows::<LAW>(list, range, ft, state, cross, dt, g)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    #[allow(clippy::too_many_arguments)]
+    fn own_rows_avx<const LAW: usize>(
+        &self,
+        list: &VerletList,
+        range: (usize, usize),
+        ft: (&mut [DVec3], &mut [DVec3]),
+        state: &mut [ContactHistory],
+        cross: (&[OnceLock<Vec<Cross>>], &[Cross]),
+        dt: f64,
+        g: DVec3,
+    ) -> RowStats {
+        self.own_rows::<LAW>(list, range, ft, state, cross, dt, g)
     }
 
     /// Particles `idx` as lanes; ν/G only when `patch`, the inertia only when `rolling`.
@@ -541,7 +598,7 @@ impl World {
             .enumerate()
             .map(|(r, (range, f, t, s, sh, mut buf)): (usize, Part)| {
                 let clock = std::time::Instant::now();
-                let first = view.cross_rows::<LAW>(list, range, s, &mut buf, dt);
+                let first = view.cross_rows_best::<LAW>(list, range, s, &mut buf, dt);
                 let _ = published[r].set(buf);
                 let (chunks, surface_forces) = this.surface_range::<LAW>(range.0, sh);
                 let mut busy = clock.elapsed().as_secs_f64();
@@ -554,7 +611,7 @@ impl World {
                 }
                 let clock = std::time::Instant::now();
                 let own = published[r].get().map_or(&[][..], |v| &v[..]);
-                let second = view.own_rows::<LAW>(list, range, (f, t), s, (&published[..r], own), dt, g);
+                let second = view.own_rows_best::<LAW>(list, range, (f, t), s, (&published[..r], own), dt, g);
                 for (i, fi, ti) in surface_forces {
                     f[i as usize - range.0] += fi;
                     t[i as usize - range.0] += ti;
