@@ -1,6 +1,6 @@
-//! Lanes: the contact law is written once over [`Real`] and runs on one contact at a time
-//! (`f64`) or on four at a time ([`F4`], four f64 lanes that the compiler maps onto SIMD
-//! registers).
+//! SIMD lanes: the contact law is written once over [`Lanes`] and runs on one contact at
+//! a time (`f64`) or on several ([`F2`]: two f64 lanes in one SSE2/AVX register, what the
+//! particle stage uses; [`F4`] measured slower, its vectors spill registers).
 //!
 //! Every lane operation is the IEEE operation of `f64` (add, subtract, multiply, divide,
 //! square root, comparisons, selections; no fused multiply–add), so a contact gives the
@@ -10,7 +10,7 @@ use crate::math::DVec3;
 use std::ops::{Add, AddAssign, BitAnd, BitOr, Div, Mul, Neg, Not, Sub, SubAssign};
 
 /// A floating-point value of one or more lanes.
-pub trait Real:
+pub trait Lanes:
     Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self> + Neg<Output = Self>
 {
     /// Per-lane truth values.
@@ -62,7 +62,7 @@ pub trait Real:
     }
 }
 
-impl Real for f64 {
+impl Lanes for f64 {
     type Mask = bool;
     const LANES: usize = 1;
     #[inline(always)]
@@ -180,7 +180,7 @@ impl<const N: usize> Not for M<N> {
     }
 }
 
-impl<const N: usize> Real for F<N> {
+impl<const N: usize> Lanes for F<N> {
     type Mask = M<N>;
     const LANES: usize = N;
     #[inline(always)]
@@ -240,7 +240,7 @@ pub struct V3<T> {
     pub z: T,
 }
 
-impl<T: Real> V3<T> {
+impl<T: Lanes> V3<T> {
     /// (x, y, z).
     #[inline(always)]
     pub fn new(x: T, y: T, z: T) -> Self {
@@ -313,41 +313,41 @@ impl<T: Real> V3<T> {
     }
 }
 
-impl<T: Real> Add for V3<T> {
+impl<T: Lanes> Add for V3<T> {
     type Output = Self;
     #[inline(always)]
     fn add(self, o: Self) -> Self {
         V3 { x: self.x + o.x, y: self.y + o.y, z: self.z + o.z }
     }
 }
-impl<T: Real> Sub for V3<T> {
+impl<T: Lanes> Sub for V3<T> {
     type Output = Self;
     #[inline(always)]
     fn sub(self, o: Self) -> Self {
         V3 { x: self.x - o.x, y: self.y - o.y, z: self.z - o.z }
     }
 }
-impl<T: Real> Mul<T> for V3<T> {
+impl<T: Lanes> Mul<T> for V3<T> {
     type Output = Self;
     #[inline(always)]
     fn mul(self, s: T) -> Self {
         V3 { x: self.x * s, y: self.y * s, z: self.z * s }
     }
 }
-impl<T: Real> Neg for V3<T> {
+impl<T: Lanes> Neg for V3<T> {
     type Output = Self;
     #[inline(always)]
     fn neg(self) -> Self {
         V3 { x: -self.x, y: -self.y, z: -self.z }
     }
 }
-impl<T: Real> AddAssign for V3<T> {
+impl<T: Lanes> AddAssign for V3<T> {
     #[inline(always)]
     fn add_assign(&mut self, o: Self) {
         *self = *self + o;
     }
 }
-impl<T: Real> SubAssign for V3<T> {
+impl<T: Lanes> SubAssign for V3<T> {
     #[inline(always)]
     fn sub_assign(&mut self, o: Self) {
         *self = *self - o;
@@ -380,7 +380,7 @@ impl V3<f64> {
     }
 }
 
-impl<T: Real> V3<T> {
+impl<T: Lanes> V3<T> {
     /// Lane k set to `v[k]` (the first `T::LANES` are read).
     #[inline(always)]
     pub fn gather(v: &[DVec3; 4]) -> Self {
@@ -426,11 +426,11 @@ mod tests {
                     same(fa - fb, x - y);
                     same(fa * fb, x * y);
                     same(fa / fb, x / y);
-                    same(fa.sqrt(), Real::sqrt(x));
-                    same(fa.max(fb), Real::max(x, y));
-                    same(fa.min(fb), Real::min(x, y));
-                    same(fa.abs(), Real::abs(x));
-                    same(fa.copysign(fb), Real::copysign(x, y));
+                    same(fa.sqrt(), Lanes::sqrt(x));
+                    same(fa.max(fb), Lanes::max(x, y));
+                    same(fa.min(fb), Lanes::min(x, y));
+                    same(fa.abs(), Lanes::abs(x));
+                    same(fa.copysign(fb), Lanes::copysign(x, y));
                     same(F4::select(fa.lt(fb), fa, fb), f64::select(x < y, x, y));
                     assert_eq!(fa.le(fb).0[k] != 0, x <= y);
                     assert_eq!(fa.eq(fb).0[k] != 0, x == y);

@@ -2,7 +2,7 @@
 //! `P = P_el − α √(m* k_H) δ^(1/4) v_n` with `k_H = (4/3) E* √R*`
 //! (Antypov & Elliott, EPL 94 (2011) 50004), and the calibration of α (`PHYSICS.md` §2).
 
-use crate::lanes::Real;
+use crate::lanes::Lanes;
 use serde::{Deserialize, Serialize};
 use std::sync::Mutex;
 
@@ -25,7 +25,7 @@ pub enum DampingModel {
 /// `root_mk` = √(m* k_n) in kg/s, with k_n = k_H √δ = (4/3) E* a the Hertz secant
 /// stiffness (N/m) and m* the effective mass (kg); `v_n` m/s (negative while approaching).
 #[inline(always)]
-pub fn damping_force<T: Real>(alpha: T, root_mk: T, v_n: T) -> T {
+pub fn damping_force<T: Lanes>(alpha: T, root_mk: T, v_n: T) -> T {
     -alpha * root_mk * v_n
 }
 

@@ -1,6 +1,6 @@
 //! Contact geometry and kinematics, computed once per contact (`PHYSICS.md` §0–1).
 
-use crate::lanes::{Real, V3};
+use crate::lanes::{Lanes, V3};
 use crate::math::DVec3;
 
 /// What the contact law needs to know of one body at a contact.
@@ -133,7 +133,7 @@ impl Geometry<f64> {
     }
 }
 
-impl<T: Real> Geometry<T> {
+impl<T: Lanes> Geometry<T> {
     /// Two spheres: R* = R_i R_j/(R_i + R_j), m* = m_i m_j/(m_i + m_j) (one division for
     /// both). `rolling` whether to compute I_r.
     #[inline(always)]
@@ -177,7 +177,7 @@ impl<T: Real> Geometry<T> {
 
 /// Rolling inertia I_r, kg·m²: 1/I_r = Σ 1/(I + m R²) over the bodies (a surface adds 0).
 #[inline(always)]
-fn rolling_inertia<T: Real>(i: &BodyLanes<T>, j: &BodyLanes<T>) -> T {
+fn rolling_inertia<T: Lanes>(i: &BodyLanes<T>, j: &BodyLanes<T>) -> T {
     let inv = |b: &BodyLanes<T>| {
         let v = b.inertia + b.mass * b.radius * b.radius;
         T::select(v.is_finite(), T::splat(1.0) / v, T::splat(0.0))

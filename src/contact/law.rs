@@ -6,7 +6,7 @@ use super::{
     ContactGeometry, ContactHistory, DampingModel, Geometry, NormalModel, PairProperties, RollingModel,
     TangentialModel, TwistingModel,
 };
-use crate::lanes::{Real, V3};
+use crate::lanes::{Lanes, V3};
 use crate::math::DVec3;
 use serde::{Deserialize, Serialize};
 
@@ -173,7 +173,7 @@ impl ContactLaw {
 
     /// Evaluates one contact per lane (the physics of [`ContactLaw::evaluate`], written once).
     #[inline(always)]
-    pub fn evaluate_lanes<T: Real>(&self, g: &Geometry<T>, pair: &PairLanes<T>, h: &mut HistoryLanes<T>, dt: f64) -> ForcesLanes<T> {
+    pub fn evaluate_lanes<T: Lanes>(&self, g: &Geometry<T>, pair: &PairLanes<T>, h: &mut HistoryLanes<T>, dt: f64) -> ForcesLanes<T> {
         let (zero, dt) = (T::splat(0.0), T::splat(dt));
         // Hertz: P = (4/3) E* √R* δ^1.5 = k_n δ with the secant stiffness k_n = (4/3) E* a.
         let k_n = T::splat(4.0 / 3.0) * pair.e_star * g.a;

@@ -1,6 +1,6 @@
 //! The contact-patch shift (the paper's δ_ij = F_ij ν_i / (4 a_ij G_i), `PHYSICS.md` §4).
 
-use crate::lanes::{Real, V3};
+use crate::lanes::{Lanes, V3};
 
 /// Moment on a body from the shift of its normal-force centre, N·m:
 /// `−(ν ‖F_t‖ P / (4 a G)) ω_r/‖ω_r‖`.
@@ -21,7 +21,7 @@ use crate::lanes::{Real, V3};
 /// assert!(m.y < 0.0 && (m.y + 1e-9 * 2.0 * 100.0 / 4e-3).abs() < 1e-18);
 /// ```
 #[inline(always)]
-pub fn patch_shift_moment<T: Real>(nu_over_g: T, f_t: T, p: T, a: T, w_r: V3<T>) -> V3<T> {
+pub fn patch_shift_moment<T: Lanes>(nu_over_g: T, f_t: T, p: T, a: T, w_r: V3<T>) -> V3<T> {
     let w = w_r.length();
     let zero = T::splat(0.0);
     let none = w.eq(zero) | a.le(zero) | nu_over_g.eq(zero);

@@ -1,6 +1,6 @@
 //! Rolling-resistance slot (`PHYSICS.md` §4).
 
-use crate::lanes::{Real, V3};
+use crate::lanes::{Lanes, V3};
 use serde::{Deserialize, Serialize};
 
 /// Rolling-resistance model.
@@ -29,7 +29,7 @@ pub const CDT_MIN_RATE: f64 = 1e-6;
 /// assert!((m.y + 0.1).abs() < 1e-15);
 /// ```
 #[inline(always)]
-pub fn cdt_moment<T: Real>(mu_r: T, r_star: T, p: T, w_r: V3<T>) -> V3<T> {
+pub fn cdt_moment<T: Lanes>(mu_r: T, r_star: T, p: T, w_r: V3<T>) -> V3<T> {
     let w = w_r.length();
     V3::select(w.lt(T::splat(CDT_MIN_RATE)), V3::zero(), w_r * (-mu_r * r_star * p / w))
 }
@@ -47,7 +47,7 @@ pub fn cdt_moment<T: Real>(mu_r: T, r_star: T, p: T, w_r: V3<T>) -> V3<T> {
 /// assert!((m.x + 0.01).abs() < 1e-15);
 /// ```
 #[inline(always)]
-pub fn epsd_moment<T: Real>(m_k: &mut V3<T>, n: V3<T>, w_r: V3<T>, dt: T, k_r: T, c_r: T, m_max: T) -> V3<T> {
+pub fn epsd_moment<T: Lanes>(m_k: &mut V3<T>, n: V3<T>, w_r: V3<T>, dt: T, k_r: T, c_r: T, m_max: T) -> V3<T> {
     *m_k = m_k.rotated_into_plane(n) - w_r * (k_r * dt);
     let l2 = m_k.length_squared();
     let capped = l2.gt(m_max * m_max);

@@ -1,7 +1,7 @@
 //! Tangential slot: the simplified Mindlin–Deresiewicz spring with history and a Coulomb
 //! cap (`PHYSICS.md` §3).
 
-use crate::lanes::{Real, V3};
+use crate::lanes::{Lanes, V3};
 use serde::{Deserialize, Serialize};
 
 /// Tangential-force model.
@@ -34,7 +34,7 @@ pub enum TangentialModel {
 /// assert!((f.x - 150.0).abs() < 1e-9 && (xi.x - 1.5e-3).abs() < 1e-15); // slip at μP
 /// ```
 #[inline(always)]
-pub fn mindlin_force<T: Real>(xi: &mut V3<T>, n: V3<T>, v_t: V3<T>, dt: T, k_t: T, gamma_t: T, f_max: T) -> V3<T> {
+pub fn mindlin_force<T: Lanes>(xi: &mut V3<T>, n: V3<T>, v_t: V3<T>, dt: T, k_t: T, gamma_t: T, f_max: T) -> V3<T> {
     *xi = xi.rotated_into_plane(n) + v_t * dt;
     let trial = *xi * k_t + v_t * gamma_t;
     let t2 = trial.length_squared();

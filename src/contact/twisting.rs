@@ -1,7 +1,7 @@
 //! Twisting slot: the spin moment T_ij about the normal (`PHYSICS.md` §4; Marshall 2009
 //! stiffness, Lubkin / Deresiewicz 1954 full-slip cap).
 
-use crate::lanes::Real;
+use crate::lanes::Lanes;
 use serde::{Deserialize, Serialize};
 
 /// Twisting-moment model.
@@ -40,7 +40,7 @@ impl TwistingModel {
 /// assert_eq!(t, 1.0); assert!((th - 0.1).abs() < 1e-15);
 /// ```
 #[inline(always)]
-pub fn twisting_moment<T: Real>(theta: &mut T, w_tw: T, dt: T, k_tw: T, gamma_tw: T, t_max: T) -> T {
+pub fn twisting_moment<T: Lanes>(theta: &mut T, w_tw: T, dt: T, k_tw: T, gamma_tw: T, t_max: T) -> T {
     *theta = *theta + w_tw * dt;
     let t = k_tw * *theta + gamma_tw * w_tw;
     let slip = t.abs().gt(t_max);

@@ -19,14 +19,14 @@ use crate::contact::{
     Body, BodyLanes, ContactHistory, ContactLaw, Geometry, HistoryLanes, PairLanes, PairProperties, PairTable, RollingModel,
     TangentialModel, TwistingModel,
 };
-use crate::lanes::{Real, F2, V3};
+use crate::lanes::{Lanes, F2, V3};
 use crate::math::DVec3;
 use crate::neighbours::{row_starts, VerletList};
 use rayon::prelude::*;
 use std::sync::OnceLock;
 
 /// The lanes the compiled laws evaluate contacts in.
-type Lanes = F2;
+type Simd = F2;
 
 /// Fewest rows per thread worth a parallel pass.
 const MIN_ROWS_PER_THREAD: usize = 1024;
@@ -119,7 +119,7 @@ impl<'a> View<'a> {
     /// are apart, at random) into a queue; the queue is evaluated `T::LANES` contacts at a
     /// time, the last group padded with copies of its last contact.
     #[inline(always)]
-    fn rows<const LAW: usize, T: Real, const BOUNDED: bool>(
+    fn rows<const LAW: usize, T: Lanes, const BOUNDED: bool>(
         &self,
         rows: std::ops::Range<usize>,
         partners: std::ops::Range<u32>,
@@ -191,7 +191,7 @@ impl<'a> View<'a> {
             if LAW == 0 {
                 self.rows::<LAW, f64, true>(rows, partners, list, s, dt, &mut stats, cross);
             } else {
-                self.rows::<LAW, Lanes, true>(rows, partners, list, s, dt, &mut stats, cross);
+                self.rows::<LAW, Simd, true>(rows, partners, list, s, dt, &mut stats, cross);
             }
         }
         stats
@@ -228,8 +228,8 @@ impl<'a> View<'a> {
         match (LAW == 0, hi == self.x.len()) {
             (true, true) => self.rows::<LAW, f64, false>(lo..hi, 0..hi as u32, list, s, dt, &mut stats, &mut sink),
             (true, false) => self.rows::<LAW, f64, true>(lo..hi, 0..hi as u32, list, s, dt, &mut stats, &mut sink),
-            (false, true) => self.rows::<LAW, Lanes, false>(lo..hi, 0..hi as u32, list, s, dt, &mut stats, &mut sink),
-            (false, false) => self.rows::<LAW, Lanes, true>(lo..hi, 0..hi as u32, list, s, dt, &mut stats, &mut sink),
+            (false, true) => self.rows::<LAW, Simd, false>(lo..hi, 0..hi as u32, list, s, dt, &mut stats, &mut sink),
+            (false, false) => self.rows::<LAW, Simd, true>(lo..hi, 0..hi as u32, list, s, dt, &mut stats, &mut sink),
         }
         sink.finish_to(hi);
         stats
@@ -294,7 +294,7 @@ impl<'a> View<'a> {
 
     /// Particles `idx` as lanes; ν/G only when `patch`, the inertia only when `rolling`.
     #[inline(always)]
-    fn bodies<T: Real>(&self, idx: &[usize; 4], patch: bool, rolling: bool) -> BodyLanes<T> {
+    fn bodies<T: Lanes>(&self, idx: &[usize; 4], patch: bool, rolling: bool) -> BodyLanes<T> {
         let zero = T::splat(0.0);
         BodyLanes {
             velocity: V3::gather_from(self.v, idx),
@@ -309,7 +309,7 @@ impl<'a> View<'a> {
 
     /// Evaluates the contacts `q` (at most `T::LANES`) together and reports each, in order.
     #[inline(always)]
-    fn group<const LAW: usize, T: Real>(
+    fn group<const LAW: usize, T: Lanes>(
         &self,
         q: &[Queued],
         list: &VerletList,
