@@ -31,9 +31,10 @@ type Simd = F2;
 /// Fewest rows per thread worth a parallel pass.
 const MIN_ROWS_PER_THREAD: usize = 1024;
 
-/// A range boundary: on a surface chunk's boundary (each chunk then lies in one range) or n.
+/// A range boundary: the nearest surface chunk boundary (each chunk then lies in one
+/// range), at most n.
 fn round_chunk(row: usize, n: usize) -> usize {
-    (row.div_ceil(SURFACE_CHUNK) * SURFACE_CHUNK).min(n)
+    ((row + SURFACE_CHUNK / 2) / SURFACE_CHUNK * SURFACE_CHUNK).min(n)
 }
 
 /// The particle–particle contact histories, one per Verlet-list entry, and what the
@@ -709,3 +710,4 @@ impl World {
             .collect()
     }
 }
+
