@@ -395,7 +395,7 @@ impl World {
         if !self.sensors.is_empty() {
             self.previous_position.clone_from(&self.particles.position);
         }
-        self.kick(0.5 * dt, dt);
+        self.kick::<true>(0.5 * dt);
         self.time += dt;
         self.step += 1;
         self.surfaces.update(self.time);
@@ -405,7 +405,7 @@ impl World {
         self.remove_particles();
         self.insert_particles();
         self.compute_forces();
-        let first_bad = self.kick(0.5 * dt, 0.0);
+        let first_bad = self.kick::<false>(0.5 * dt);
         self.guards(first_bad)
     }
 
@@ -490,11 +490,13 @@ impl World {
         }
     }
 
-    /// v += F/m h, ω += T/I h, then x += v `drift` (s; 0 for none), in one pass. Returns
-    /// the first particle whose state is no longer finite and the first one faster than
-    /// the speed limit (`usize::MAX` for none).
-    fn kick(&mut self, h: f64, drift: f64) -> (usize, usize) {
-        let lim2 = self.speed_limit * self.speed_limit;
+    /// v += F/m h, ω += T/I h in one pass; with `DRIFT` also x += v Δt (the first half
+    /// kick), else (the second, which ends the step) returns the first particle whose state
+    /// is no longer finite and the first one faster than the speed limit (`usize::MAX` for
+    /// none). The first half kick needs no check: what it could spoil (v from F, x from v)
+    /// the second checks within the same step.
+    fn kick<const DRIFT: bool>(&mut self, h: f64) -> (usize, usize) {
+        let (lim2, dt) = (self.speed_limit * self.speed_limit, self.dt);
         // The contact pass's ranges, so that each thread keeps its particles in cache.
         let ranges = self.thread_split();
         let p = &mut self.particles;
@@ -513,10 +515,13 @@ impl World {
                     // straddle two stores and stall the store forwarding.
                     let vk = v[k] + f[k] * (h / m[k]);
                     let wk = w[k] + t[k] * (h / inertia[k]);
-                    let xk = x[k] + vk * drift;
-                    (v[k], w[k], x[k]) = (vk, wk, xk);
+                    (v[k], w[k]) = (vk, wk);
+                    if DRIFT {
+                        x[k] += vk * dt;
+                        continue;
+                    }
                     // A NaN or an infinity anywhere makes the sum non-finite.
-                    if !(xk + vk + wk).element_sum().is_finite() {
+                    if !(x[k] + vk + wk).element_sum().is_finite() {
                         bad = bad.min(o + k);
                     }
                     if vk.length_squared() > lim2 {
