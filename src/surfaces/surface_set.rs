@@ -31,14 +31,15 @@ pub struct WorkingSurface {
     pub present: bool,
     /// World bounding box (min, max), m; `None` for planes (unbounded).
     pub aabb: Option<(DVec3, DVec3)>,
+    /// The local z axis in world coordinates (a plane's free-side normal), kept with `pose`.
+    pub up: DVec3,
 }
 
 impl WorkingSurface {
     /// For a plane: the height (m) of `c` above it and its free-side unit normal.
     #[inline]
     pub fn plane_height(&self, c: DVec3) -> (f64, DVec3) {
-        let up = self.pose.rotation * DVec3::Z;
-        ((c - self.pose.translation).dot(up), up)
+        ((c - self.pose.translation).dot(self.up), self.up)
     }
 }
 
@@ -87,6 +88,7 @@ impl SurfaceSet {
             active,
             present: active.contains(0.0),
             aabb: None,
+            up: pose.rotation * DVec3::Z,
         };
         s.aabb = world_aabb(&s);
         self.surfaces.push(s);
@@ -121,6 +123,7 @@ impl SurfaceSet {
                 c.set_position(pose * local);
             }
             s.pose = pose;
+            s.up = pose.rotation * DVec3::Z;
             s.aabb = world_aabb(s);
         }
     }

@@ -16,7 +16,7 @@ use super::surface_contacts::{SurfaceChunk, SURFACE_CHUNK};
 use super::World;
 use crate::contact::SurfaceHistory;
 use crate::contact::{
-    Body, BodyLanes, ContactHistory, ContactLaw, Geometry, HistoryLanes, PairLanes, PairProperties, PairTable, RollingModel,
+    BodyLanes, ContactHistory, ContactLaw, Geometry, HistoryLanes, PairLanes, PairProperties, PairTable, RollingModel,
     TangentialModel, TwistingModel,
 };
 use crate::lanes::{Lanes, F2, V3};
@@ -94,20 +94,6 @@ impl<'a> View<'a> {
         }
     }
 
-    /// Particle i as a contact body (a sphere's curvature is not read: K = 1/R); `patch`
-    /// whether its ν/G is needed.
-    #[inline(always)]
-    pub(super) fn body(&self, i: usize, patch: bool) -> Body {
-        Body {
-            velocity: self.v[i],
-            angular_velocity: self.w[i],
-            radius: self.r[i],
-            curvature: 0.0,
-            mass: self.m[i],
-            inertia: self.inertia[i],
-            patch_shift: if patch { self.patch[self.material[i] as usize] } else { 0.0 },
-        }
-    }
 
     /// Evaluates the touching entries of `rows` whose partner is in `partners` (all when
     /// not `BOUNDED`), in row

@@ -2,7 +2,7 @@
 //! Verlet list), the contacts through parry, histories matched by normal, and the loads
 //! and wear of each surface.
 
-use super::{particle_contacts::View, SurfaceLoad, World};
+use super::{SurfaceLoad, World};
 use crate::contact::{Body, ContactHistory, ContactLaw, Geometry, RollingModel, SurfaceHistory};
 use crate::math::{tangential, DVec3};
 use crate::surfaces::{MeshScratch, SurfaceContact};
@@ -140,7 +140,16 @@ impl World {
         let (mut force, mut torque) = (DVec3::ZERO, DVec3::ZERO);
         fresh.clear();
         let dt = self.dt;
-        let bi = View::of(self).body(i, true);
+        let p = &self.particles;
+        let bi = Body {
+            velocity: p.velocity[i],
+            angular_velocity: p.angular_velocity[i],
+            radius: r,
+            curvature: 0.0,
+            mass: p.mass[i],
+            inertia: p.inertia[i],
+            patch_shift: self.patch_factor[p.material[i] as usize],
+        };
         // This particle's candidate surfaces while the list is valid, else all of them.
         let list = if self.candidates_valid() {
             let k = &self.candidates[self.candidate_start[i] as usize..self.candidate_start[i + 1] as usize];
@@ -201,9 +210,8 @@ impl World {
                 if matches!(surf.shape, crate::surfaces::SurfaceShape::Mesh(_)) {
                     out.wear.push((s as u16, k.feature, shear, impact));
                 }
-                let ratio = k.delta / r;
-                if ratio > out.worst.0 {
-                    out.worst = (ratio, i);
+                if k.delta > out.worst.0 * r {
+                    out.worst = (k.delta / r, i);
                 }
                 out.count += 1;
                 fresh.push(SurfaceHistory { surface: s as u16, normal: k.normal.to_array(), state: h });
