@@ -277,11 +277,6 @@ impl<T: Lanes> V3<T> {
     pub fn length(self) -> T {
         self.length_squared().sqrt()
     }
-    /// Each component divided by `s`.
-    #[inline(always)]
-    pub fn div(self, s: T) -> Self {
-        V3 { x: self.x / s, y: self.y / s, z: self.z / s }
-    }
     /// `a` where `m`, else `b`.
     #[inline(always)]
     pub fn select(m: T::Mask, a: Self, b: Self) -> Self {
@@ -332,6 +327,14 @@ impl<T: Lanes> Mul<T> for V3<T> {
     #[inline(always)]
     fn mul(self, s: T) -> Self {
         V3 { x: self.x * s, y: self.y * s, z: self.z * s }
+    }
+}
+impl<T: Lanes> Div<T> for V3<T> {
+    type Output = Self;
+    /// Each component divided by `s`.
+    #[inline(always)]
+    fn div(self, s: T) -> Self {
+        V3 { x: self.x / s, y: self.y / s, z: self.z / s }
     }
 }
 impl<T: Lanes> Neg for V3<T> {

@@ -44,6 +44,6 @@ pub fn mindlin_force<T: Lanes>(xi: &mut V3<T>, n: V3<T>, v_t: V3<T>, dt: T, k_t:
     }
     let zero = T::splat(0.0);
     let f = V3::select(t2.gt(zero), trial * (f_max / t2.sqrt()), V3::zero());
-    *xi = V3::select(slip, V3::select(k_t.gt(zero), (f - v_t * gamma_t).div(k_t), V3::zero()), *xi);
+    *xi = V3::select(slip, V3::select(k_t.gt(zero), (f - v_t * gamma_t) / k_t, V3::zero()), *xi);
     V3::select(slip, f, trial)
 }

@@ -106,6 +106,7 @@ impl<'a> View<'a> {
     /// are apart, at random) into a queue; the queue is evaluated `T::LANES` contacts at a
     /// time, the last group padded with copies of its last contact.
     #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
     fn rows<const LAW: usize, T: Lanes, const BOUNDED: bool>(
         &self,
         rows: std::ops::Range<usize>,
@@ -544,8 +545,10 @@ impl World {
             let row = start.partition_point(|&s| (s as f64) < entry).min(ranges[ranges.len() - 1].1);
             split[t] = round_chunk((split[t] + row) / 2, ranges[ranges.len() - 1].1);
         }
-        for t in 1..split.len() {
-            split[t] = split[t].max(split[t - 1]);
+        let mut floor = 0;
+        for b in split.iter_mut() {
+            floor = (*b).max(floor);
+            *b = floor;
         }
     }
 
