@@ -134,17 +134,18 @@ pub struct PairLanes<T> {
     pub rolling_damping: T,
 }
 
-impl From<&PairProperties> for PairLanes<f64> {
+impl<T: Lanes> PairLanes<T> {
+    /// Lane l from `pair(l)`.
     #[inline(always)]
-    fn from(p: &PairProperties) -> Self {
+    pub fn gather<'p>(pair: impl Fn(usize) -> &'p PairProperties) -> Self {
         PairLanes {
-            friction: p.friction,
-            rolling_friction: p.rolling_friction,
-            e_star: p.e_star,
-            g_star: p.g_star,
-            alpha: p.alpha,
-            tangential_damping: p.tangential_damping,
-            rolling_damping: p.rolling_damping,
+            friction: T::gather(|l| pair(l).friction),
+            rolling_friction: T::gather(|l| pair(l).rolling_friction),
+            e_star: T::gather(|l| pair(l).e_star),
+            g_star: T::gather(|l| pair(l).g_star),
+            alpha: T::gather(|l| pair(l).alpha),
+            tangential_damping: T::gather(|l| pair(l).tangential_damping),
+            rolling_damping: T::gather(|l| pair(l).rolling_damping),
         }
     }
 }
@@ -166,7 +167,7 @@ impl ContactLaw {
     #[inline(always)]
     pub fn evaluate(&self, g: &ContactGeometry, pair: &PairProperties, h: &mut ContactHistory, dt: f64) -> ContactForces {
         let mut hl = HistoryLanes { spring: h.spring.into(), twist: h.twist, rolling: h.rolling.into(), contact_radius: h.contact_radius };
-        let f = self.evaluate_lanes(g, &PairLanes::from(pair), &mut hl, dt);
+        let f = self.evaluate_lanes(g, &PairLanes::gather(|_| pair), &mut hl, dt);
         *h = ContactHistory { spring: hl.spring.to_array(), twist: hl.twist, rolling: hl.rolling.to_array(), contact_radius: hl.contact_radius };
         ContactForces { force: f.force.into(), torque_i: f.torque_i.into(), torque_j: f.torque_j.into(), normal: f.normal, tangential: f.tangential }
     }

@@ -37,6 +37,11 @@ fn round_chunk(row: usize, n: usize) -> usize {
     ((row + SURFACE_CHUNK / 2) / SURFACE_CHUNK * SURFACE_CHUNK).min(n)
 }
 
+/// True when `split` holds one range per thread over n particles.
+fn split_fits(split: &[usize], threads: usize, n: usize) -> bool {
+    split.len() == threads + 1 && split.first() == Some(&0) && split.last() == Some(&n)
+}
+
 /// The particle–particle contact histories, one per Verlet-list entry, and what the
 /// threads' cross entries exerted this step.
 #[derive(Clone, Debug, Default)]
@@ -53,6 +58,47 @@ pub(super) struct PairHistories {
 /// One range's share of the contact pass: its rows, forces, torques, pair and surface
 /// histories, and its cross buffer.
 type Part<'a> = ((usize, usize), &'a mut [DVec3], &'a mut [DVec3], &'a mut [ContactHistory], &'a mut [Vec<SurfaceHistory>], Vec<Cross>);
+
+/// What the thread ranges of one contact pass share.
+struct Pass<'a> {
+    world: &'a World,
+    view: View<'a>,
+    /// Each range's cross entries, once evaluated.
+    published: Vec<OnceLock<Vec<Cross>>>,
+    dt: f64,
+    g: DVec3,
+}
+
+impl Pass<'_> {
+    /// Range r: its cross entries (published), its particles' surface contacts, the wait
+    /// for the lower ranges' cross entries, its pair sums, then the surface forces added.
+    /// Returns its statistics, surface chunks and busy time (s, the wait left out).
+    #[inline(always)]
+    fn range<const LAW: usize>(&self, r: usize, (range, f, t, s, sh, mut buf): Part) -> (RowStats, Vec<SurfaceChunk>, f64) {
+        let (view, list, published) = (&self.view, &self.world.neighbours, &self.published);
+        let clock = std::time::Instant::now();
+        let first = view.cross_rows_best::<LAW>(list, range, s, &mut buf, self.dt);
+        let _ = published[r].set(buf);
+        let (chunks, surface_forces) = self.world.surface_range::<LAW>(range.0, sh);
+        let mut busy = clock.elapsed().as_secs_f64();
+        // Only the lower ranges' cross entries are awaited, and each range publishes
+        // before it waits: no cycle.
+        while published[..r].iter().any(|p| p.get().is_none()) {
+            if rayon::yield_now() != Some(rayon::Yield::Executed) {
+                std::hint::spin_loop();
+            }
+        }
+        let clock = std::time::Instant::now();
+        let own = published[r].get().map_or(&[][..], |v| &v[..]);
+        let second = view.own_rows_best::<LAW>(list, range, (f, t), s, (&published[..r], own), self.dt, self.g);
+        for (i, fi, ti) in surface_forces {
+            f[i as usize - range.0] += fi;
+            t[i as usize - range.0] += ti;
+        }
+        busy += clock.elapsed().as_secs_f64();
+        ((first.0 + second.0, worse(first.1, second.1)), chunks, busy)
+    }
+}
 
 /// A touching entry whose partner lies beyond its thread's range: row i, partner j, the
 /// force on i and the torques on i and j.
@@ -94,13 +140,11 @@ impl<'a> View<'a> {
         }
     }
 
-
     /// Evaluates the touching entries of `rows` whose partner is in `partners` (all when
-    /// not `BOUNDED`), in row
-    /// order, entries ascending, and calls
-    /// `sink.add(i, k, j, forces)` for each (i the row, k the entry, j the partner); resets the
-    /// histories of entries that came apart. `state` holds the histories of the rows'
-    /// entries (entry k at `k - base`). Adds to `stats`.
+    /// not `BOUNDED`), in row order, entries ascending, and calls `sink.add(i, k, j,
+    /// forces)` for each (i the row, k the entry, j the partner); resets the histories of
+    /// entries that came apart. `state` holds the histories of the rows' entries (entry k
+    /// at `k - base`). Adds to `stats`.
     ///
     /// The entries are filtered by distance without a branch per entry (a third of them
     /// are apart, at random) into a queue; the queue is evaluated `T::LANES` contacts at a
@@ -167,6 +211,27 @@ impl<'a> View<'a> {
         }
     }
 
+    /// [`View::rows`] two contacts at a time for a compiled law, one at a time for a law
+    /// read at run time (lanes may not mix laws).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn rows_in_lanes<const LAW: usize, const BOUNDED: bool>(
+        &self,
+        rows: std::ops::Range<usize>,
+        partners: std::ops::Range<u32>,
+        list: &VerletList,
+        state: (&mut [ContactHistory], usize),
+        dt: f64,
+        stats: &mut RowStats,
+        sink: &mut impl Sink,
+    ) {
+        if LAW == 0 {
+            self.rows::<LAW, f64, BOUNDED>(rows, partners, list, state, dt, stats, sink)
+        } else {
+            self.rows::<LAW, Simd, BOUNDED>(rows, partners, list, state, dt, stats, sink)
+        }
+    }
+
     /// The cross entries of rows lo..hi (partner ≥ hi) into `cross`, in row order; `state`
     /// holds the rows' histories.
     #[inline(always)]
@@ -175,12 +240,8 @@ impl<'a> View<'a> {
         cross.clear();
         let n = self.x.len();
         if hi < n {
-            let (rows, partners, s) = (lo..hi, hi as u32..n as u32, (state, list.start[lo] as usize));
-            if LAW == 0 {
-                self.rows::<LAW, f64, true>(rows, partners, list, s, dt, &mut stats, cross);
-            } else {
-                self.rows::<LAW, Simd, true>(rows, partners, list, s, dt, &mut stats, cross);
-            }
+            let s = (state, list.start[lo] as usize);
+            self.rows_in_lanes::<LAW, true>(lo..hi, hi as u32..n as u32, list, s, dt, &mut stats, cross);
         }
         stats
     }
@@ -213,11 +274,10 @@ impl<'a> View<'a> {
         let s = (state, list.start[lo] as usize);
         let mut sink = RowSums::new(lo, (f, t), self.m, g, cross.1);
         // The last range has no cross entries: its rows are not bounded.
-        match (LAW == 0, hi == self.x.len()) {
-            (true, true) => self.rows::<LAW, f64, false>(lo..hi, 0..hi as u32, list, s, dt, &mut stats, &mut sink),
-            (true, false) => self.rows::<LAW, f64, true>(lo..hi, 0..hi as u32, list, s, dt, &mut stats, &mut sink),
-            (false, true) => self.rows::<LAW, Simd, false>(lo..hi, 0..hi as u32, list, s, dt, &mut stats, &mut sink),
-            (false, false) => self.rows::<LAW, Simd, true>(lo..hi, 0..hi as u32, list, s, dt, &mut stats, &mut sink),
+        if hi == self.x.len() {
+            self.rows_in_lanes::<LAW, false>(lo..hi, 0..hi as u32, list, s, dt, &mut stats, &mut sink);
+        } else {
+            self.rows_in_lanes::<LAW, true>(lo..hi, 0..hi as u32, list, s, dt, &mut stats, &mut sink);
         }
         sink.finish_to(hi);
         stats
@@ -226,7 +286,8 @@ impl<'a> View<'a> {
     /// Both parts of a range's pair work compiled for the CPU at hand: with AVX (VEX
     /// encoding, three-operand instructions: about 5 % fewer on this stage) where it has
     /// it, else for the x86-64 baseline. The arithmetic is the same IEEE f64 either way, and
-    /// so are the results.
+    /// so are the results. Each part is dispatched on its own: one AVX function around the
+    /// whole range task (surface stage and wait included) measured 3 % slower.
     #[inline(always)]
     fn cross_rows_best<const LAW: usize>(&self, list: &VerletList, range: (usize, usize), state: &mut [ContactHistory], cross: &mut Vec<Cross>, dt: f64) -> RowStats {
         #[cfg(target_arch = "x86_64")]
@@ -319,30 +380,7 @@ impl<'a> View<'a> {
         let d = d_vec.length();
         let delta = bi.radius + bj.radius - d;
         let g = Geometry::between_spheres(d_vec * (T::splat(1.0) / d), delta, &bi, &bj, rolling);
-        // Most scenes have one or two materials: the lanes usually share their pair.
-        let same = e.iter().all(|c| std::ptr::eq(c.pair, e[0].pair));
-        let pair = if same {
-            let p = e[0].pair;
-            PairLanes {
-                friction: T::splat(p.friction),
-                rolling_friction: T::splat(p.rolling_friction),
-                e_star: T::splat(p.e_star),
-                g_star: T::splat(p.g_star),
-                alpha: T::splat(p.alpha),
-                tangential_damping: T::splat(p.tangential_damping),
-                rolling_damping: T::splat(p.rolling_damping),
-            }
-        } else {
-            PairLanes {
-                friction: T::gather(|l| e[l].pair.friction),
-                rolling_friction: T::gather(|l| e[l].pair.rolling_friction),
-                e_star: T::gather(|l| e[l].pair.e_star),
-                g_star: T::gather(|l| e[l].pair.g_star),
-                alpha: T::gather(|l| e[l].pair.alpha),
-                tangential_damping: T::gather(|l| e[l].pair.tangential_damping),
-                rolling_damping: T::gather(|l| e[l].pair.rolling_damping),
-            }
-        };
+        let pair = PairLanes::gather(|l| e[l].pair);
         // Only the history slots the law reads and writes are moved.
         let spring = law.tangential != TangentialModel::None;
         let twist = law.twisting != TwistingModel::None;
@@ -469,7 +507,7 @@ fn worse(a: (f64, usize), b: (f64, usize)) -> (f64, usize) {
 
 /// Keeps the largest overlap ratio δ/r_min (dividing only when it may be larger).
 #[inline(always)]
-fn note_overlap(worst: &mut (f64, usize), delta: f64, r_min: f64, i: usize) {
+pub(super) fn note_overlap(worst: &mut (f64, usize), delta: f64, r_min: f64, i: usize) {
     if delta > worst.0 * r_min {
         *worst = worse(*worst, (delta / r_min, i));
     }
@@ -497,10 +535,9 @@ impl World {
     /// The rows' split into one range per thread: last step's, or equal numbers of entries
     /// when the thread count or the particle count changed.
     fn thread_ranges(&mut self) -> Vec<(usize, usize)> {
-        let n = self.particles.len();
-        let threads = rayon::current_num_threads().min(n / MIN_ROWS_PER_THREAD).max(1);
+        let (n, threads) = (self.particles.len(), self.threads_for_particles());
         let split = &mut self.pair_history.split;
-        if split.len() != threads + 1 || split.last() != Some(&n) {
+        if !split_fits(split, threads, n) {
             let (start, total) = (&self.neighbours.start, self.neighbours.len() as u64);
             *split = (0..=threads)
                 .map(|t| match t {
@@ -516,12 +553,16 @@ impl World {
     /// The current split into thread ranges if it fits the particles, else one range per
     /// thread of about equal size (for passes that follow the contact pass's split).
     pub(super) fn thread_split(&self) -> Vec<(usize, usize)> {
-        let (n, split) = (self.particles.len(), &self.pair_history.split);
-        if split.first() == Some(&0) && split.last() == Some(&n) {
+        let (n, threads, split) = (self.particles.len(), self.threads_for_particles(), &self.pair_history.split);
+        if split_fits(split, threads, n) {
             return split.windows(2).map(|w| (w[0], w[1])).collect();
         }
-        let threads = rayon::current_num_threads().min(n / MIN_ROWS_PER_THREAD).max(1);
         (0..threads).map(|t| (t * n / threads, (t + 1) * n / threads)).collect()
+    }
+
+    /// Threads worth using: the pool's, at most one per [`MIN_ROWS_PER_THREAD`] particles.
+    fn threads_for_particles(&self) -> usize {
+        rayon::current_num_threads().min(self.particles.len() / MIN_ROWS_PER_THREAD).max(1)
     }
 
     /// Moves the split halfway towards equal busy times (`busy[r]` s for range r, assumed
@@ -581,35 +622,9 @@ impl World {
                 parts.push(((lo, hi), f0, t0, s0, h0, buf));
             }
         }
-        let published: Vec<OnceLock<Vec<Cross>>> = ranges.iter().map(|_| OnceLock::new()).collect();
-        let this = &*self;
-        let done: Vec<(RowStats, Vec<SurfaceChunk>, f64)> = parts
-            .into_par_iter()
-            .enumerate()
-            .map(|(r, (range, f, t, s, sh, mut buf)): (usize, Part)| {
-                let clock = std::time::Instant::now();
-                let first = view.cross_rows_best::<LAW>(list, range, s, &mut buf, dt);
-                let _ = published[r].set(buf);
-                let (chunks, surface_forces) = this.surface_range::<LAW>(range.0, sh);
-                let mut busy = clock.elapsed().as_secs_f64();
-                // Only the lower ranges' cross entries are awaited, and each range
-                // publishes before it waits: no cycle.
-                while published[..r].iter().any(|p| p.get().is_none()) {
-                    if rayon::yield_now() != Some(rayon::Yield::Executed) {
-                        std::hint::spin_loop();
-                    }
-                }
-                let clock = std::time::Instant::now();
-                let own = published[r].get().map_or(&[][..], |v| &v[..]);
-                let second = view.own_rows_best::<LAW>(list, range, (f, t), s, (&published[..r], own), dt, g);
-                for (i, fi, ti) in surface_forces {
-                    f[i as usize - range.0] += fi;
-                    t[i as usize - range.0] += ti;
-                }
-                busy += clock.elapsed().as_secs_f64();
-                ((first.0 + second.0, worse(first.1, second.1)), chunks, busy)
-            })
-            .collect();
+        let pass = Pass { world: self, view, published: ranges.iter().map(|_| OnceLock::new()).collect(), dt, g };
+        let done: Vec<(RowStats, Vec<SurfaceChunk>, f64)> = parts.into_par_iter().enumerate().map(|(r, part)| pass.range::<LAW>(r, part)).collect();
+        let published = pass.published;
         hist.cross = published.into_iter().map(|p| p.into_inner().unwrap_or_default()).collect();
         self.particles.force = force;
         self.particles.torque = torque;

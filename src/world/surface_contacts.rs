@@ -2,6 +2,7 @@
 //! Verlet list), the contacts through parry, histories matched by normal, and the loads
 //! and wear of each surface.
 
+use super::particle_contacts::note_overlap;
 use super::{SurfaceLoad, World};
 use crate::contact::{Body, ContactHistory, ContactLaw, Geometry, RollingModel, SurfaceHistory};
 use crate::math::{tangential, DVec3};
@@ -210,9 +211,7 @@ impl World {
                 if matches!(surf.shape, crate::surfaces::SurfaceShape::Mesh(_)) {
                     out.wear.push((s as u16, k.feature, shear, impact));
                 }
-                if k.delta > out.worst.0 * r {
-                    out.worst = (k.delta / r, i);
-                }
+                note_overlap(&mut out.worst, k.delta, r, i);
                 out.count += 1;
                 fresh.push(SurfaceHistory { surface: s as u16, normal: k.normal.to_array(), state: h });
             }
