@@ -252,11 +252,6 @@ impl<T: Lanes> V3<T> {
         let z = T::splat(0.0);
         V3 { x: z, y: z, z }
     }
-    /// Every lane `v`.
-    #[inline(always)]
-    pub fn splat(v: DVec3) -> Self {
-        V3 { x: T::splat(v.x), y: T::splat(v.y), z: T::splat(v.z) }
-    }
     /// a·b.
     #[inline(always)]
     pub fn dot(self, o: Self) -> T {
@@ -384,20 +379,10 @@ impl V3<f64> {
 }
 
 impl<T: Lanes> V3<T> {
-    /// Lane k set to `v[k]` (the first `T::LANES` are read).
-    #[inline(always)]
-    pub fn gather(v: &[DVec3; 4]) -> Self {
-        V3 { x: T::gather(|k| v[k].x), y: T::gather(|k| v[k].y), z: T::gather(|k| v[k].z) }
-    }
     /// Lane k set to `v[idx[k]]` (the first `T::LANES` are read).
     #[inline(always)]
     pub fn gather_from(v: &[DVec3], idx: &[usize; 4]) -> Self {
         V3 { x: T::gather(|k| v[idx[k]].x), y: T::gather(|k| v[idx[k]].y), z: T::gather(|k| v[idx[k]].z) }
-    }
-    /// Lane k set to `v[k]` (the first `T::LANES` are read).
-    #[inline(always)]
-    pub fn gather_arrays(v: &[[f64; 3]; 4]) -> Self {
-        V3 { x: T::gather(|k| v[k][0]), y: T::gather(|k| v[k][1]), z: T::gather(|k| v[k][2]) }
     }
     /// Lane `k`.
     #[inline(always)]
