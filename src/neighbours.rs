@@ -7,14 +7,28 @@ use crate::math::DVec3;
 ///
 /// The cell edge is at least the largest particle diameter (m), so touching spheres lie
 /// in the same or adjacent cells. Cells are hashed into a table of ≥ 2N buckets, so the
-/// grid needs no domain bounds and a particle far away costs nothing.
+/// grid needs no domain bounds and a particle far away costs nothing. Each bucket's
+/// particles are also kept as one contiguous run of (centre, radius, cell key, index), so
+/// that a search reads memory in order.
 #[derive(Clone, Debug, Default)]
 pub struct CellGrid {
     cell: f64,
     mask: u64,
     start: Vec<u32>,
-    order: Vec<u32>,
+    /// Per particle: its cell's coordinates.
     coords: Vec<[i64; 3]>,
+    /// In bucket order: centre and radius (m), packed cell key and particle index.
+    sorted: Vec<Entry>,
+    /// Most particles in one bucket.
+    fullest: usize,
+}
+
+/// A particle in a bucket: centre x, y, z and radius (m), its packed cell key, its index.
+#[derive(Clone, Copy, Debug, Default)]
+struct Entry {
+    c: [f64; 4],
+    key: u64,
+    index: u64,
 }
 
 #[inline]
@@ -25,9 +39,17 @@ fn hash(c: [i64; 3], mask: u64) -> usize {
     ((h ^ (h >> 29)) & mask) as usize
 }
 
+/// The cell coordinates packed 21 bits each: equal keys mean the same cell for grids up to
+/// 2^21 cells across (beyond, two cells may share a key: their particles are then found
+/// twice, never missed).
+#[inline]
+fn key(c: [i64; 3]) -> u64 {
+    (c[0] as u64 & 0x1f_ffff) | (c[1] as u64 & 0x1f_ffff) << 21 | (c[2] as u64 & 0x1f_ffff) << 42
+}
+
 impl CellGrid {
-    /// Sorts the particles at `pos` into cells of edge `cell` (m).
-    pub fn build(&mut self, pos: &[DVec3], cell: f64) {
+    /// Sorts the particles at `pos` with radii `radius` (m) into cells of edge `cell` (m).
+    pub fn build(&mut self, pos: &[DVec3], radius: &[f64], cell: f64) {
         let n = pos.len();
         self.cell = cell;
         let buckets = (2 * n).next_power_of_two().max(16);
@@ -42,37 +64,49 @@ impl CellGrid {
         for c in &self.coords {
             self.start[hash(*c, self.mask) + 1] += 1;
         }
+        self.fullest = self.start.iter().copied().max().unwrap_or(0) as usize;
         for b in 0..buckets {
             self.start[b + 1] += self.start[b];
         }
-        self.order.clear();
-        self.order.resize(n, 0);
+        self.sorted.clear();
+        self.sorted.resize(n, Entry::default());
         let mut fill = self.start.clone();
         for (i, c) in self.coords.iter().enumerate() {
             let b = hash(*c, self.mask);
-            self.order[fill[b] as usize] = i as u32;
+            let p = pos[i];
+            self.sorted[fill[b] as usize] = Entry { c: [p.x, p.y, p.z, radius[i]], key: key(*c), index: i as u64 };
             fill[b] += 1;
         }
     }
 
-    /// Calls `f(j)` for every particle j > i in the same or an adjacent cell as particle i.
+    /// Every particle j > i in the same or an adjacent cell as particle i (centre `x`,
+    /// radius `r`, m) whose centre is closer than r + r_j + `reach` (m), in bucket order,
+    /// written at the start of `scratch` (grown to hold every candidate, since each is
+    /// written before it is kept or not). The candidates are tested without a branch each
+    /// (whether j > i is a coin toss).
     #[inline]
-    pub fn for_each_above(&self, i: usize, mut f: impl FnMut(usize)) {
+    pub fn partners_above<'s>(&self, i: usize, (x, r): (DVec3, f64), reach: f64, scratch: &'s mut Vec<u32>) -> &'s [u32] {
         let c = self.coords[i];
+        if scratch.len() < 27 * self.fullest {
+            scratch.resize(27 * self.fullest, 0);
+        }
+        let (out, mut len) = (&mut scratch[..], 0);
         for dx in -1..=1 {
             for dy in -1..=1 {
                 for dz in -1..=1 {
                     let nc = [c[0] + dx, c[1] + dy, c[2] + dz];
-                    let b = hash(nc, self.mask);
-                    for &j in &self.order[self.start[b] as usize..self.start[b + 1] as usize] {
-                        let j = j as usize;
-                        if j > i && self.coords[j] == nc {
-                            f(j);
-                        }
+                    let (b, k) = (hash(nc, self.mask), key(nc));
+                    let bucket = &self.sorted[self.start[b] as usize..self.start[b + 1] as usize];
+                    for e in bucket {
+                        let s = r + e.c[3] + reach;
+                        let d2 = x.distance_squared(DVec3::new(e.c[0], e.c[1], e.c[2]));
+                        out[len] = e.index as u32;
+                        len += ((e.index > i as u64) & (e.key == k) & (d2 < s * s)) as usize;
                     }
                 }
             }
         }
+        &scratch[..len]
     }
 }
 
@@ -80,7 +114,8 @@ impl CellGrid {
 mod tests {
     use super::*;
 
-    /// Every pair closer than the cell edge is found exactly once (brute-force check).
+    /// Every pair closer than the cell edge is found exactly once, and no other (brute-force
+    /// check).
     #[test]
     fn finds_all_close_pairs_once() {
         let mut pos = Vec::new();
@@ -93,14 +128,11 @@ mod tests {
             pos.push(DVec3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5) * 0.3);
         }
         let mut g = CellGrid::default();
-        g.build(&pos, 0.02);
+        g.build(&pos, &vec![0.0; pos.len()], 0.02);
         let mut found = Vec::new();
         for i in 0..pos.len() {
-            g.for_each_above(i, |j| {
-                if pos[i].distance(pos[j]) < 0.02 {
-                    found.push((i, j))
-                }
-            });
+            let mut scratch = Vec::new();
+            found.extend(g.partners_above(i, (pos[i], 0.0), 0.02, &mut scratch).iter().map(|&j| (i, j as usize)));
         }
         found.sort();
         let mut brute = Vec::new();
@@ -189,22 +221,17 @@ impl VerletList {
     pub fn build(&mut self, pos: &[DVec3], radius: &[f64]) {
         use rayon::prelude::*;
         let r_max = radius.iter().cloned().fold(0.0, f64::max);
-        self.grid.build(pos, 2.0 * r_max + self.skin);
+        self.grid.build(pos, radius, 2.0 * r_max + self.skin);
         let (skin, grid) = (self.skin, &self.grid);
         let n = pos.len();
         let blocks: Vec<(Vec<u32>, Vec<u32>)> = (0..n.div_ceil(BUILD_BLOCK))
             .into_par_iter()
             .map(|b| {
                 let rows = b * BUILD_BLOCK..((b + 1) * BUILD_BLOCK).min(n);
-                let (mut counts, mut partners) = (Vec::with_capacity(rows.len()), Vec::new());
+                let (mut counts, mut partners, mut scratch) = (Vec::with_capacity(rows.len()), Vec::new(), Vec::new());
                 for i in rows {
                     let first = partners.len();
-                    grid.for_each_above(i, |j| {
-                        let s = radius[i] + radius[j] + skin;
-                        if pos[i].distance_squared(pos[j]) < s * s {
-                            partners.push(j as u32);
-                        }
-                    });
+                    partners.extend_from_slice(grid.partners_above(i, (pos[i], radius[i]), skin, &mut scratch));
                     partners[first..].sort_unstable();
                     counts.push((partners.len() - first) as u32);
                 }
