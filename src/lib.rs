@@ -47,4 +47,5 @@ pub mod scenario;
 pub mod sensors;
 pub mod simulation;
 pub mod surfaces;
+pub mod threads;
 pub mod world;

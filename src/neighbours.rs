@@ -213,8 +213,8 @@ impl VerletList {
             return true;
         }
         let lim = 0.25 * self.skin * self.skin;
-        use rayon::prelude::*;
-        ranges.par_iter().any(|&(lo, hi)| pos[lo..hi].iter().zip(&self.reference[lo..hi]).any(|(a, b)| a.distance_squared(*b) > lim))
+        let moved = |_, (lo, hi): (usize, usize)| pos[lo..hi].iter().zip(&self.reference[lo..hi]).any(|(a, b)| a.distance_squared(*b) > lim);
+        crate::threads::on_threads(ranges.to_vec(), moved).contains(&true)
     }
 
     /// Rebuilds the list for positions `pos` and radii `radius` (m), rows in parallel blocks.

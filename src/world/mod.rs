@@ -8,7 +8,7 @@ use crate::contact::{PairTable, SurfaceHistory};
 use crate::materials::Material;
 use crate::math::DVec3;
 use crate::neighbours::VerletList;
-use rayon::prelude::*;
+use crate::threads::on_threads;
 use crate::insertion::Factory;
 use crate::particles::Particles;
 use crate::sensors::FlowSensor;
@@ -502,35 +502,33 @@ impl World {
         let p = &mut self.particles;
         let (m, inertia, f, t) = (&p.mass, &p.inertia, &p.force, &p.torque);
         let (x, v, w) = (split_mut(&mut p.position, &ranges), split_mut(&mut p.velocity, &ranges), split_mut(&mut p.angular_velocity, &ranges));
-        x.into_par_iter()
-            .zip(v)
-            .zip(w)
-            .zip(ranges)
-            .map(|(((x, v), w), (o, _))| {
-                let (mut bad, mut fast) = (usize::MAX, usize::MAX);
-                let n = x.len();
-                let (m, inertia, f, t) = (&m[o..o + n], &inertia[o..o + n], &f[o..o + n], &t[o..o + n]);
-                for k in 0..n {
-                    // Values kept in registers: reading back what was just stored would
-                    // straddle two stores and stall the store forwarding.
-                    let vk = v[k] + f[k] * (h / m[k]);
-                    let wk = w[k] + t[k] * (h / inertia[k]);
-                    (v[k], w[k]) = (vk, wk);
-                    if DRIFT {
-                        x[k] += vk * dt;
-                        continue;
-                    }
-                    // A NaN or an infinity anywhere makes the sum non-finite.
-                    if !(x[k] + vk + wk).element_sum().is_finite() {
-                        bad = bad.min(o + k);
-                    }
-                    if vk.length_squared() > lim2 {
-                        fast = fast.min(o + k);
-                    }
+        let parts: Vec<_> = x.into_iter().zip(v).zip(w).zip(ranges).collect();
+        on_threads(parts, |_, (((x, v), w), (o, _))| {
+            let (mut bad, mut fast) = (usize::MAX, usize::MAX);
+            let n = x.len();
+            let (m, inertia, f, t) = (&m[o..o + n], &inertia[o..o + n], &f[o..o + n], &t[o..o + n]);
+            for k in 0..n {
+                // Values kept in registers: reading back what was just stored would
+                // straddle two stores and stall the store forwarding.
+                let vk = v[k] + f[k] * (h / m[k]);
+                let wk = w[k] + t[k] * (h / inertia[k]);
+                (v[k], w[k]) = (vk, wk);
+                if DRIFT {
+                    x[k] += vk * dt;
+                    continue;
                 }
-                (bad, fast)
-            })
-            .reduce(|| (usize::MAX, usize::MAX), |a, b| (a.0.min(b.0), a.1.min(b.1)))
+                // A NaN or an infinity anywhere makes the sum non-finite.
+                if !(x[k] + vk + wk).element_sum().is_finite() {
+                    bad = bad.min(o + k);
+                }
+                if vk.length_squared() > lim2 {
+                    fast = fast.min(o + k);
+                }
+            }
+            (bad, fast)
+        })
+        .into_iter()
+        .fold((usize::MAX, usize::MAX), |a, b| (a.0.min(b.0), a.1.min(b.1)))
     }
 
     /// The time-step advice of an instability message.

@@ -22,7 +22,7 @@ use crate::contact::{
 use crate::lanes::{Lanes, F2, V3};
 use crate::math::DVec3;
 use crate::neighbours::{row_starts, VerletList};
-use rayon::prelude::*;
+use crate::threads::{on_threads, wait_for};
 use std::sync::OnceLock;
 
 /// The lanes the compiled laws evaluate contacts in.
@@ -82,12 +82,8 @@ impl Pass<'_> {
         let (chunks, surface_forces) = self.world.surface_range::<LAW>(range.0, sh);
         let mut busy = clock.elapsed().as_secs_f64();
         // Only the lower ranges' cross entries are awaited, and each range publishes
-        // before it waits: no cycle.
-        while published[..r].iter().any(|p| p.get().is_none()) {
-            if rayon::yield_now() != Some(rayon::Yield::Executed) {
-                std::hint::spin_loop();
-            }
-        }
+        // before it waits: no cycle (each range on a thread of its own: `on_threads`).
+        wait_for(|| published[..r].iter().all(|p| p.get().is_some()));
         let clock = std::time::Instant::now();
         let own = published[r].get().map_or(&[][..], |v| &v[..]);
         let second = view.own_rows_best::<LAW>(list, range, (f, t), s, (&published[..r], own), self.dt, self.g);
@@ -623,7 +619,7 @@ impl World {
             }
         }
         let pass = Pass { world: self, view, published: ranges.iter().map(|_| OnceLock::new()).collect(), dt, g };
-        let done: Vec<(RowStats, Vec<SurfaceChunk>, f64)> = parts.into_par_iter().enumerate().map(|(r, part)| pass.range::<LAW>(r, part)).collect();
+        let done: Vec<(RowStats, Vec<SurfaceChunk>, f64)> = on_threads(parts, |r, part| pass.range::<LAW>(r, part));
         let published = pass.published;
         hist.cross = published.into_iter().map(|p| p.into_inner().unwrap_or_default()).collect();
         self.particles.force = force;
