@@ -24,7 +24,7 @@ use crate::surfaces::SurfaceSet;
 /// | `Sensors` | mass crossing each flow sensor during the drift |
 /// | `Removal` | particles out of the domain or in a sink, counted |
 /// | `Insertion` | factories place what their rate asks for, without overlap |
-/// | `ParticleContacts` | every 1000 steps a Z-order re-sort; Verlet list (rebuilt past half the skin), contact law on each entry, per-particle sums in a fixed order |
+/// | `ParticleContacts` | every 1000 steps a re-sort by recursive bisection (k-d order); Verlet list (rebuilt past half the skin), contact law on each entry, per-particle sums in a fixed order |
 /// | `SurfaceContacts` | particle–surface contacts, history matched by normal, loads and wear per triangle |
 /// | `BodyForces` | gravity: the first term of each particle's force sum |
 /// | `FinalKick` | v += F/m Δt/2, ω += T/I Δt/2 |
@@ -606,38 +606,16 @@ impl World {
         self.contacts();
     }
 
-    /// Re-sorts the particles along a Z-order (Morton) curve through cells of the largest
-    /// diameter, so that particles close in space are close in memory. Histories follow
-    /// their particles; ids do not change. The order depends on the state only (not on the
-    /// skin or the rebuild schedule), so results stay bit-identical.
+    /// Re-sorts the particles in the leaf order of a k-d tree (see [`bisection_order`]), so
+    /// that particles close in space are close in memory and the threads' ranges meet along
+    /// near-planar surfaces. Histories follow their particles; ids do not change. The order
+    /// depends on the state only (not on the skin, the rebuild schedule or the threads), so
+    /// results stay bit-identical.
     fn sort_particles(&mut self) {
-        let p = &self.particles;
-        let cell = 2.0 * p.radius.iter().cloned().fold(0.0, f64::max);
-        let lo = p.position.iter().fold(DVec3::splat(f64::INFINITY), |a, &x| a.min(x));
-        // Spreads the low 21 bits of v so that two zero bits follow each.
-        fn spread(v: u64) -> u64 {
-            let mut x = v & 0x1f_ffff;
-            x = (x | x << 32) & 0x1f_0000_0000_ffff;
-            x = (x | x << 16) & 0x1f_0000_ff00_00ff;
-            x = (x | x << 8) & 0x100f_00f0_0f00_f00f;
-            x = (x | x << 4) & 0x10c3_0c30_c30c_30c3;
-            (x | x << 2) & 0x1249_2492_4924_9249
-        }
-        let mut keys: Vec<(u64, u32)> = p
-            .position
-            .iter()
-            .enumerate()
-            .map(|(i, &x)| {
-                let q = ((x - lo) / cell).floor();
-                let (a, b, c) = (q.x as u64, q.y as u64, q.z as u64);
-                (spread(a) | spread(b) << 1 | spread(c) << 2, i as u32)
-            })
-            .collect();
-        keys.sort_unstable();
-        if keys.iter().enumerate().all(|(k, e)| e.1 as usize == k) {
+        let order = bisection_order(&self.particles.position);
+        if order.iter().enumerate().all(|(k, &o)| o as usize == k) {
             return;
         }
-        let order: Vec<u32> = keys.iter().map(|e| e.1).collect();
         let mut new_index = vec![0u32; order.len()];
         for (k, &o) in order.iter().enumerate() {
             new_index[o as usize] = k as u32;
@@ -648,10 +626,65 @@ impl World {
     }
 }
 
+/// The particles at `x` ordered by recursive bisection: the whole set is halved at the
+/// median along its longest extent, each half likewise, down to single particles (ties
+/// go to the lower index). Every run of the order that the recursion made is a box holding
+/// as many particles as it has index places, and any other run is a few such boxes, so a
+/// thread range borders the next one along a near-planar cut. On the 10k anchor bed two
+/// equal ranges share 548 touching contacts and 320 particles of the upper range are
+/// read by the lower one; a Z-order (Morton) curve gives 1,177 and 706 (its first cuts
+/// halve the cells' bounding cube, not the particles, and leave a staircase between the
+/// ranges). Neighbours lie as near in the order as along a Z curve (median gap 11 places).
+#[inline(never)]
+fn bisection_order(x: &[DVec3]) -> Vec<u32> {
+    fn halve(run: &mut [(DVec3, u32)]) {
+        if run.len() < 2 {
+            return;
+        }
+        let (lo, hi) = run.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), e| (lo.min(e.0), hi.max(e.0)));
+        let axis = (hi - lo).max_position();
+        let mid = run.len() / 2;
+        run.select_nth_unstable_by(mid, |a, b| a.0[axis].total_cmp(&b.0[axis]).then(a.1.cmp(&b.1)));
+        let (a, b) = run.split_at_mut(mid);
+        halve(a);
+        halve(b);
+    }
+    let mut run: Vec<(DVec3, u32)> = x.iter().enumerate().map(|(i, &x)| (x, i as u32)).collect();
+    halve(&mut run);
+    run.into_iter().map(|e| e.1).collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::contact::{ContactLaw, PairProperties, RollingModel};
+
+    /// The bisection order is a k-d tree's: on a cloud in a 4 × 2 × 1 box, the first half
+    /// of the order lies wholly below the second along x (the longest extent), each quarter
+    /// below the next along the longest extent of its half, every particle once; and the
+    /// order does not depend on the order the particles came in.
+    #[test]
+    fn bisection_order_halves_along_the_longest_extent() {
+        let mut rng = crate::rng::Rng::new(7);
+        let x: Vec<DVec3> = (0..1001).map(|_| DVec3::new(4.0 * rng.uniform(), 2.0 * rng.uniform(), rng.uniform())).collect();
+        let order = bisection_order(&x);
+        let mut seen = order.clone();
+        seen.sort_unstable();
+        assert!(seen.iter().enumerate().all(|(k, &i)| i as usize == k));
+        let along = |run: &[u32], axis: usize| run.iter().map(|&i| x[i as usize][axis]).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+        let (a, b) = order.split_at(500);
+        assert!(along(a, 0).1 <= along(b, 0).0, "halves overlap along x");
+        for half in [a, b] {
+            // A 2 × 2 × 1 half: split along x or y, whichever is longer in the sample.
+            let e = (0..3).map(|d| along(half, d).1 - along(half, d).0).collect::<Vec<_>>();
+            let axis = if e[0] >= e[1] { 0 } else { 1 };
+            let (p, q) = half.split_at(half.len() / 2);
+            assert!(along(p, axis).1 <= along(q, axis).0, "quarters overlap along axis {axis}");
+        }
+        let reversed: Vec<DVec3> = x.iter().rev().copied().collect();
+        let back: Vec<u32> = bisection_order(&reversed).iter().map(|&i| 1000 - i).collect();
+        assert_eq!(back, order, "the order must follow the positions, not the input order");
+    }
 
     fn pressed_pair() -> World {
         let m = Material::new("m", 2500.0, 1e7, 0.3);
@@ -661,7 +694,7 @@ mod tests {
         let mut w = World::new(vec![m], pairs, 1e-6, DVec3::ZERO);
         w.add_particle(0, 0.005, DVec3::new(0.0, 0.0, 0.0069), DVec3::new(0.02, 0.0, -0.01), DVec3::new(0.0, 3.0, 1.0));
         w.add_particle(0, 0.005, DVec3::new(0.0, 0.0, -0.003), DVec3::new(-0.02, 0.01, 0.01), DVec3::new(1.0, -2.0, -1.0));
-        // Far away and first in Z-order; the other two straddle a cell boundary in z.
+        // Far away and first in the order; the other two are apart along z.
         w.add_particle(0, 0.005, DVec3::splat(-1.0), DVec3::ZERO, DVec3::ZERO);
         w
     }
@@ -710,7 +743,7 @@ mod tests {
             let mut w = World::new(vec![m], pairs, 2e-6, DVec3::new(0.0, 0.0, -9.81));
             w.sort_interval = sort_interval;
             w.surfaces.add("floor", 0, crate::surfaces::SurfaceShape::Plane, parry3d_f64::math::Pose::IDENTITY);
-            // Reverse Z-order, so that the sort moves everything.
+            // Reverse order, so that the sort moves everything.
             for k in (0..2100).rev() {
                 let (x, y) = ((k % 50) as f64 * 0.02, (k / 50) as f64 * 0.02);
                 w.add_particle(0, 0.005, DVec3::new(x, y, 0.00499), DVec3::new(0.1 * (k % 3) as f64, 0.05, 0.0), DVec3::ZERO);
