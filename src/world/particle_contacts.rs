@@ -48,6 +48,10 @@ fn split_fits(split: &[usize], threads: usize, n: usize) -> bool {
 pub(super) struct PairHistories {
     /// History of each list entry (default when the pair is apart).
     pub state: Vec<ContactHistory>,
+    /// Per entry, 1 while its history is active ([`ContactHistory::is_active`]): what the
+    /// distance filter reads to reset a history that came apart, one byte instead of the
+    /// history's cache line (50k bed, one thread: +4 %).
+    active: Vec<u8>,
     /// Threads only: per range of rows, its touching cross entries in row order.
     cross: Vec<Vec<Cross>>,
     /// Threads only: the rows' split into one range per thread (boundaries, first 0, last
@@ -55,9 +59,12 @@ pub(super) struct PairHistories {
     split: Vec<usize>,
 }
 
+/// The histories of a run of list entries and their active flags (see [`PairHistories`]).
+type Slots<'a> = (&'a mut [ContactHistory], &'a mut [u8]);
+
 /// One range's share of the contact pass: its rows, forces, torques, pair and surface
 /// histories, and its cross buffer.
-type Part<'a> = ((usize, usize), &'a mut [DVec3], &'a mut [DVec3], &'a mut [ContactHistory], &'a mut [Vec<SurfaceHistory>], Vec<Cross>);
+type Part<'a> = ((usize, usize), &'a mut [DVec3], &'a mut [DVec3], Slots<'a>, &'a mut [Vec<SurfaceHistory>], Vec<Cross>);
 
 /// What the thread ranges of one contact pass share.
 struct Pass<'a> {
@@ -74,10 +81,10 @@ impl Pass<'_> {
     /// for the lower ranges' cross entries, its pair sums, then the surface forces added.
     /// Returns its statistics, surface chunks and busy time (s, the wait left out).
     #[inline(always)]
-    fn range<const LAW: usize>(&self, r: usize, (range, f, t, s, sh, mut buf): Part) -> (RowStats, Vec<SurfaceChunk>, f64) {
+    fn range<const LAW: usize>(&self, r: usize, (range, f, t, (s, a), sh, mut buf): Part) -> (RowStats, Vec<SurfaceChunk>, f64) {
         let (view, list, published) = (&self.view, &self.world.neighbours, &self.published);
         let clock = std::time::Instant::now();
-        let first = view.cross_rows_best::<LAW>(list, range, s, &mut buf, self.dt);
+        let first = view.cross_rows_best::<LAW>(list, range, (&mut *s, &mut *a), &mut buf, self.dt);
         let _ = published[r].set(buf);
         let (chunks, surface_forces) = self.world.surface_range::<LAW>(range.0, sh);
         let mut busy = clock.elapsed().as_secs_f64();
@@ -86,7 +93,7 @@ impl Pass<'_> {
         wait_for(|| published[..r].iter().all(|p| p.get().is_some()));
         let clock = std::time::Instant::now();
         let own = published[r].get().map_or(&[][..], |v| &v[..]);
-        let second = view.own_rows_best::<LAW>(list, range, (f, t), s, (&published[..r], own), self.dt, self.g);
+        let second = view.own_rows_best::<LAW>(list, range, (f, t), (s, a), (&published[..r], own), self.dt, self.g);
         for (i, fi, ti) in surface_forces {
             f[i as usize - range.0] += fi;
             t[i as usize - range.0] += ti;
@@ -152,7 +159,7 @@ impl<'a> View<'a> {
         rows: std::ops::Range<usize>,
         partners: std::ops::Range<u32>,
         list: &VerletList,
-        (state, base): (&mut [ContactHistory], usize),
+        ((state, active), base): (Slots, usize),
         dt: f64,
         stats: &mut RowStats,
         sink: &mut impl Sink,
@@ -188,7 +195,8 @@ impl<'a> View<'a> {
                     queue[len] = Queued { i: i as u32, k: k as u32, pair: pair.unwrap_or(first_pair) };
                     len += touching as usize;
                     // Almost never true, so the branch is predicted.
-                    if !touching & state[k - base].is_active() {
+                    let was_active = std::mem::replace(&mut active[k - base], touching as u8) != 0;
+                    if !touching & was_active {
                         state[k - base] = ContactHistory::default();
                     }
                 }
@@ -216,7 +224,7 @@ impl<'a> View<'a> {
         rows: std::ops::Range<usize>,
         partners: std::ops::Range<u32>,
         list: &VerletList,
-        state: (&mut [ContactHistory], usize),
+        state: (Slots, usize),
         dt: f64,
         stats: &mut RowStats,
         sink: &mut impl Sink,
@@ -231,7 +239,7 @@ impl<'a> View<'a> {
     /// The cross entries of rows lo..hi (partner ≥ hi) into `cross`, in row order; `state`
     /// holds the rows' histories.
     #[inline(always)]
-    fn cross_rows<const LAW: usize>(&self, list: &VerletList, (lo, hi): (usize, usize), state: &mut [ContactHistory], cross: &mut Vec<Cross>, dt: f64) -> RowStats {
+    fn cross_rows<const LAW: usize>(&self, list: &VerletList, (lo, hi): (usize, usize), state: Slots, cross: &mut Vec<Cross>, dt: f64) -> RowStats {
         let mut stats: RowStats = (0, (0.0, usize::MAX));
         cross.clear();
         let n = self.x.len();
@@ -252,7 +260,7 @@ impl<'a> View<'a> {
         list: &VerletList,
         (lo, hi): (usize, usize),
         (f, t): (&mut [DVec3], &mut [DVec3]),
-        state: &mut [ContactHistory],
+        state: Slots,
         cross: (&[OnceLock<Vec<Cross>>], &[Cross]),
         dt: f64,
         g: DVec3,
@@ -285,7 +293,7 @@ impl<'a> View<'a> {
     /// so are the results. Each part is dispatched on its own: one AVX function around the
     /// whole range task (surface stage and wait included) measured 3 % slower.
     #[inline(always)]
-    fn cross_rows_best<const LAW: usize>(&self, list: &VerletList, range: (usize, usize), state: &mut [ContactHistory], cross: &mut Vec<Cross>, dt: f64) -> RowStats {
+    fn cross_rows_best<const LAW: usize>(&self, list: &VerletList, range: (usize, usize), state: Slots, cross: &mut Vec<Cross>, dt: f64) -> RowStats {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx") {
             // SAFETY: the CPU has AVX (checked just above).
@@ -296,7 +304,7 @@ impl<'a> View<'a> {
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx")]
-    fn cross_rows_avx<const LAW: usize>(&self, list: &VerletList, range: (usize, usize), state: &mut [ContactHistory], cross: &mut Vec<Cross>, dt: f64) -> RowStats {
+    fn cross_rows_avx<const LAW: usize>(&self, list: &VerletList, range: (usize, usize), state: Slots, cross: &mut Vec<Cross>, dt: f64) -> RowStats {
         self.cross_rows::<LAW>(list, range, state, cross, dt)
     }
 
@@ -308,7 +316,7 @@ impl<'a> View<'a> {
         list: &VerletList,
         range: (usize, usize),
         ft: (&mut [DVec3], &mut [DVec3]),
-        state: &mut [ContactHistory],
+        state: Slots,
         cross: (&[OnceLock<Vec<Cross>>], &[Cross]),
         dt: f64,
         g: DVec3,
@@ -329,7 +337,7 @@ impl<'a> View<'a> {
         list: &VerletList,
         range: (usize, usize),
         ft: (&mut [DVec3], &mut [DVec3]),
-        state: &mut [ContactHistory],
+        state: Slots,
         cross: (&[OnceLock<Vec<Cross>>], &[Cross]),
         dt: f64,
         g: DVec3,
@@ -607,15 +615,16 @@ impl World {
         hist.cross.resize_with(ranges.len(), Vec::new);
         let mut parts = Vec::with_capacity(ranges.len());
         {
-            let (mut f, mut t, mut s, mut sh) = (&mut force[..], &mut torque[..], &mut hist.state[..], &mut surface_history[..]);
+            let (mut f, mut t, mut s, mut a, mut sh) = (&mut force[..], &mut torque[..], &mut hist.state[..], &mut hist.active[..], &mut surface_history[..]);
             for (&(lo, hi), buf) in ranges.iter().zip(hist.cross.drain(..)) {
                 let entries = (list.start[hi] - list.start[lo]) as usize;
                 let (f0, f1) = std::mem::take(&mut f).split_at_mut(hi - lo);
                 let (t0, t1) = std::mem::take(&mut t).split_at_mut(hi - lo);
                 let (s0, s1) = std::mem::take(&mut s).split_at_mut(entries);
+                let (a0, a1) = std::mem::take(&mut a).split_at_mut(entries);
                 let (h0, h1) = std::mem::take(&mut sh).split_at_mut(hi - lo);
-                (f, t, s, sh) = (f1, t1, s1, h1);
-                parts.push(((lo, hi), f0, t0, s0, h0, buf));
+                (f, t, s, a, sh) = (f1, t1, s1, a1, h1);
+                parts.push(((lo, hi), f0, t0, (s0, a0), h0, buf));
             }
         }
         let pass = Pass { world: self, view, published: ranges.iter().map(|_| OnceLock::new()).collect(), dt, g };
@@ -664,6 +673,7 @@ impl World {
                 }
             }
         }
+        self.pair_history.active = state.iter().map(|h| h.is_active() as u8).collect();
         self.pair_history.state = state;
     }
 
@@ -696,6 +706,7 @@ impl World {
         let start = row_starts(n, entries.iter().map(|e| e.0 as usize));
         let partner = entries.iter().map(|e| e.1).collect();
         self.pair_history.state = entries.into_iter().map(|e| e.2).collect();
+        self.pair_history.active = self.pair_history.state.iter().map(|h| h.is_active() as u8).collect();
         self.neighbours.set_entries(start, partner);
     }
 
