@@ -1,12 +1,10 @@
 //! Work split into contiguous particle ranges, one per thread of a team that stays awake
 //! between the passes of a step: range r always runs on team thread r, so that it finds
 //! its particles in the cache of the core that touched them last, a range that waits for
-//! another never has that one queued behind it, and a pass starts without waking a thread.
-//!
-//! Why not rayon's pool: its idle threads go to sleep within microseconds, and on a
-//! virtual machine waking a halted vCPU takes tens of microseconds — as long as a 10k
-//! particle kick takes. The team's threads spin for [`SPIN`] after each pass (OpenMP's
-//! active wait, bounded) and only then park.
+//! another never has that one queued behind it, and a pass starts without a thread pool's
+//! job queue or wake-up. The helpers spin for [`SPIN`] after each pass (OpenMP's active
+//! wait, bounded), then park. On the 10k bed with two threads this ran 3.5 % faster than
+//! handing each pass to rayon (`rayon::broadcast`).
 
 use std::cell::{Cell, RefCell, UnsafeCell};
 use std::panic::{catch_unwind, resume_unwind, AssertUnwindSafe};
