@@ -190,7 +190,7 @@ fn helper(member: usize, s: &Shared) {
                 return;
             }
             spins = spins.wrapping_add(1);
-            if spins % 256 != 0 || idle.elapsed() < SPIN {
+            if !spins.is_multiple_of(256) || idle.elapsed() < SPIN {
                 std::hint::spin_loop();
             } else {
                 std::thread::park();
