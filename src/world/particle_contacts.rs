@@ -722,3 +722,56 @@ impl World {
     }
 }
 
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contact::{ContactLaw, PairProperties};
+    use crate::materials::Material;
+
+    /// Two spheres pressed together and sliding, for `steps` steps, then placed at `x`
+    /// with velocities `v` and no spin.
+    fn sliding_pair(steps: usize, x: [DVec3; 2], v: [DVec3; 2]) -> World {
+        let m = Material::new("m", 2500.0, 1e7, 0.3);
+        let mut pairs = PairTable::new(1);
+        pairs.set(0, 0, PairProperties::new(&m, &m, 0.5, 0.5, 0.0, ContactLaw::COMPLETE));
+        let mut w = World::new(vec![m], pairs, 1e-6, DVec3::ZERO);
+        w.add_particle(0, 0.005, DVec3::new(0.0, 0.0, 0.0099), DVec3::new(0.05, 0.0, 0.0), DVec3::ZERO);
+        w.add_particle(0, 0.005, DVec3::ZERO, DVec3::new(-0.05, 0.0, 0.0), DVec3::ZERO);
+        for _ in 0..steps {
+            w.step().unwrap();
+        }
+        w.particles.position.copy_from_slice(&x);
+        w.particles.velocity.copy_from_slice(&v);
+        w.particles.angular_velocity.fill(DVec3::ZERO);
+        w
+    }
+
+    /// A pair that comes apart while it stays in the Verlet list has its history reset (the
+    /// filter's active byte), so that when it touches again it starts as a fresh contact:
+    /// pressed and sliding for 200 steps (a tangential spring builds up), then 0.2 mm apart
+    /// (the list is not rebuilt: 0.3 mm is less than half the skin), then pressed again —
+    /// its forces must equal, bit for bit, those of the same pair meeting for the first time.
+    /// Without the reset the old spring adds to the new one.
+    #[test]
+    fn a_pair_that_came_apart_starts_afresh() {
+        let v = [DVec3::new(0.05, 0.0, 0.0), DVec3::new(-0.05, 0.0, 0.0)];
+        let mut a = sliding_pair(200, [DVec3::new(0.0, 0.0, 0.0099), DVec3::ZERO], v);
+        assert!(a.pair_history.state[0].spring() != DVec3::ZERO && a.pair_history.active[0] == 1);
+        let builds = a.neighbours.builds;
+        a.particles.position[0] = DVec3::new(0.0, 0.0, 0.0102);
+        a.compute_forces();
+        assert_eq!((a.neighbours.builds, a.neighbours.len(), a.contact_count()), (builds, 1, 0), "apart, still listed");
+        assert_eq!((a.pair_history.state[0], a.pair_history.active[0]), (ContactHistory::default(), 0));
+        let again = [DVec3::new(0.001, 0.0, 0.0099), DVec3::ZERO];
+        a.particles.position.copy_from_slice(&again);
+        a.compute_forces();
+        assert_eq!(a.neighbours.builds, builds);
+        let mut fresh = sliding_pair(0, again, v);
+        fresh.compute_forces();
+        assert!(a.particles.force[0].length() > 0.0);
+        for (p, q) in [(a.particles.force[0], fresh.particles.force[0]), (a.particles.torque[0], fresh.particles.torque[0])] {
+            assert_eq!(p.to_array().map(f64::to_bits), q.to_array().map(f64::to_bits), "{p} vs {q}");
+        }
+    }
+}
