@@ -155,6 +155,8 @@ pub struct World {
     previous_position: Vec<DVec3>,
     /// The particle–particle Verlet list.
     pub neighbours: VerletList,
+    /// Copies of the particles read across thread ranges.
+    ghosts: particle_contacts::Ghosts,
     /// Contact histories aligned with the Verlet list entries.
     pair_history: particle_contacts::PairHistories,
     /// Per particle, the surfaces within its radius plus the skin (CSR), valid for the
@@ -243,6 +245,7 @@ impl World {
             log: Vec::new(),
             previous_position: Vec::new(),
             neighbours: VerletList::default(),
+            ghosts: Default::default(),
             pair_history: Default::default(),
             candidate_start: Vec::new(),
             candidates: Vec::new(),
@@ -502,8 +505,11 @@ impl World {
         let p = &mut self.particles;
         let (m, inertia, f, t) = (&p.mass, &p.inertia, &p.force, &p.torque);
         let (x, v, w) = (split_mut(&mut p.position, &ranges), split_mut(&mut p.velocity, &ranges), split_mut(&mut p.angular_velocity, &ranges));
-        let parts: Vec<_> = x.into_iter().zip(v).zip(w).zip(ranges).collect();
-        on_threads(parts, |_, (((x, v), w), (o, _))| {
+        // The ghost copies, written by their owner range when the set fits the coming pass.
+        let write_ghosts = DRIFT && ranges.len() > 1 && self.ghosts.fits(self.neighbours.builds, &ranges);
+        let ghosts: Vec<Option<_>> = if write_ghosts { self.ghosts.split_mut().into_iter().map(Some).collect() } else { ranges.iter().map(|_| None).collect() };
+        let parts: Vec<_> = x.into_iter().zip(v).zip(w).zip(ranges).zip(ghosts).collect();
+        let done = on_threads(parts, |_, ((((x, v), w), (o, _)), ghost)| {
             let (mut bad, mut fast) = (usize::MAX, usize::MAX);
             let n = x.len();
             let (m, inertia, f, t) = (&m[o..o + n], &inertia[o..o + n], &f[o..o + n], &t[o..o + n]);
@@ -525,10 +531,18 @@ impl World {
                     fast = fast.min(o + k);
                 }
             }
+            if let Some((members, gx, gv, gw)) = ghost {
+                for (s, &j) in members.iter().enumerate() {
+                    let k = j as usize - o;
+                    (gx[s], gv[s], gw[s]) = (x[k], v[k], w[k]);
+                }
+            }
             (bad, fast)
-        })
-        .into_iter()
-        .fold((usize::MAX, usize::MAX), |a, b| (a.0.min(b.0), a.1.min(b.1)))
+        });
+        if write_ghosts {
+            self.ghosts.fresh = true;
+        }
+        done.into_iter().fold((usize::MAX, usize::MAX), |a, b| (a.0.min(b.0), a.1.min(b.1)))
     }
 
     /// The time-step advice of an instability message.
