@@ -199,8 +199,8 @@ pub(super) struct View<'a> {
     material: &'a [u16],
     patch: &'a [f64],
     pairs: &'a PairTable,
-    /// The ghost copies' x, v, ω (by slot) and each particle's slot (see [`Ghosts`]).
-    ghost: (&'a [DVec3], &'a [DVec3], &'a [DVec3], &'a [u32]),
+    /// The ghost copies (read by the cross entries).
+    ghost: &'a Ghosts,
 }
 
 impl<'a> View<'a> {
@@ -217,7 +217,7 @@ impl<'a> View<'a> {
             material: &p.material[..n],
             patch: &world.patch_factor,
             pairs: &world.pairs,
-            ghost: (&world.ghosts.x, &world.ghosts.v, &world.ghosts.w, &world.ghosts.slot),
+            ghost: &world.ghosts,
         }
     }
 
@@ -267,7 +267,7 @@ impl<'a> View<'a> {
                 for k in first..(first + FILTER).min(b) {
                     let j = list.partner[k] as usize;
                     let s = ri + self.r[j];
-                    let xj = if GHOST { self.ghost.0[self.ghost.3[j] as usize] } else { self.x[j] };
+                    let xj = if GHOST { self.ghost.x[self.ghost.slot[j] as usize] } else { self.x[j] };
                     let d2 = (xj - xi).length_squared();
                     let pair = self.pairs.get(mi, self.material[j] as usize);
                     let touching = (d2 < s * s) & (d2 > 0.0) & pair.is_some();
@@ -459,7 +459,7 @@ impl<'a> View<'a> {
         let law = ContactLaw::for_kernel::<LAW>(e[0].pair.law);
         let (rolling, zero) = (law.rolling == RollingModel::Epsd, T::splat(0.0));
         // The partners' moving state from their ghost copies in the cross entries.
-        let (gj, (xj, vj, wj)) = if GHOST { (jj.map(|j| self.ghost.3[j] as usize), (self.ghost.0, self.ghost.1, self.ghost.2)) } else { (jj, (self.x, self.v, self.w)) };
+        let (gj, (xj, vj, wj)) = if GHOST { (jj.map(|j| self.ghost.slot[j] as usize), (&self.ghost.x[..], &self.ghost.v[..], &self.ghost.w[..])) } else { (jj, (self.x, self.v, self.w)) };
         let bi = self.bodies::<T>(&ii, (self.v, self.w, &ii), law.patch_shift, rolling);
         let bj = self.bodies::<T>(&jj, (vj, wj, &gj), law.patch_shift, rolling);
         let d_vec = V3::<T>::gather_from(xj, &gj) - V3::gather_from(self.x, &ii);
