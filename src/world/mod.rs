@@ -531,11 +531,8 @@ impl World {
                     fast = fast.min(o + k);
                 }
             }
-            if let Some((members, gx, gv, gw)) = ghost {
-                for (s, &j) in members.iter().enumerate() {
-                    let k = j as usize - o;
-                    (gx[s], gv[s], gw[s]) = (x[k], v[k], w[k]);
-                }
+            if let Some(run) = ghost {
+                particle_contacts::write_ghosts(run, o, (x, v, w));
             }
             (bad, fast)
         });

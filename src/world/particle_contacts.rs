@@ -21,6 +21,7 @@ use crate::contact::{
 };
 use crate::lanes::{Lanes, F2, V3};
 use crate::math::DVec3;
+use crate::particles::Particles;
 use crate::neighbours::{row_starts, VerletList};
 use crate::threads::{on_threads, wait_for};
 use std::sync::OnceLock;
@@ -83,10 +84,37 @@ pub(super) struct Ghosts {
     pub(super) fresh: bool,
 }
 
+/// The boundaries of contiguous ranges: each start, then the last end.
+fn boundaries(ranges: &[(usize, usize)]) -> impl Iterator<Item = usize> + '_ {
+    ranges.iter().map(|r| r.0).chain(ranges.last().map(|r| r.1))
+}
+
+impl PairHistories {
+    /// Sets the entries' histories (and their active bytes).
+    fn set_state(&mut self, state: Vec<ContactHistory>) {
+        self.active = state.iter().map(|h| h.is_active() as u8).collect();
+        self.state = state;
+    }
+}
+
 impl Ghosts {
     /// True when the set fits the list build and the split.
-    pub(super) fn fits(&self, builds: u64, split: &[(usize, usize)]) -> bool {
-        self.key.0 == builds && self.key.1.len() == split.len() + 1 && split.iter().zip(&self.key.1).all(|(r, &b)| r.0 == b) && split.last().map(|r| r.1) == self.key.1.last().copied()
+    pub(super) fn fits(&self, builds: u64, ranges: &[(usize, usize)]) -> bool {
+        self.key.0 == builds && self.key.1.iter().copied().eq(boundaries(ranges))
+    }
+
+    /// Makes the copies ready for a pass over `ranges`: the set chosen again if it does not
+    /// fit, the copies taken from `p` unless the drift kick wrote them since the last pass.
+    fn ready(&mut self, list: &VerletList, ranges: &[(usize, usize)], p: &Particles) {
+        if !self.fits(list.builds, ranges) {
+            self.choose(list, ranges, p.len());
+        }
+        if !self.fresh {
+            for run in self.split_mut() {
+                write_ghosts(run, 0, (&p.position, &p.velocity, &p.angular_velocity));
+            }
+        }
+        self.fresh = false;
     }
 
     /// Chooses the set: every partner of a cross entry (in a higher range than its row).
@@ -113,7 +141,8 @@ impl Ghosts {
         self.x.resize(k, DVec3::ZERO);
         self.v.resize(k, DVec3::ZERO);
         self.w.resize(k, DVec3::ZERO);
-        self.key = (list.builds, ranges.iter().map(|r| r.0).chain(ranges.last().map(|r| r.1)).collect());
+        self.key = (list.builds, boundaries(ranges).collect());
+        self.fresh = false;
     }
 
     /// Each range's members and their copies, to write.
@@ -133,6 +162,15 @@ impl Ghosts {
 
 /// One range's ghost particles and their copies (x, v, ω) to write.
 pub(super) type GhostRun<'a> = (&'a [u32], &'a mut [DVec3], &'a mut [DVec3], &'a mut [DVec3]);
+
+/// Copies the run's particles from (x, v, ω), arrays that start at particle `o`.
+#[inline]
+pub(super) fn write_ghosts((members, gx, gv, gw): GhostRun, o: usize, (x, v, w): (&[DVec3], &[DVec3], &[DVec3])) {
+    for (s, &j) in members.iter().enumerate() {
+        let k = j as usize - o;
+        (gx[s], gv[s], gw[s]) = (x[k], v[k], w[k]);
+    }
+}
 
 /// The histories of a run of list entries and their active flags (see [`PairHistories`]).
 type Slots<'a> = (&'a mut [ContactHistory], &'a mut [u8]);
@@ -688,20 +726,7 @@ impl World {
         let (dt, g) = (self.dt, self.gravity);
         let ranges = self.thread_ranges();
         if ranges.len() > 1 {
-            let n = self.particles.len();
-            if !self.ghosts.fits(self.neighbours.builds, &ranges) {
-                self.ghosts.choose(&self.neighbours, &ranges, n);
-                self.ghosts.fresh = false;
-            }
-            if !self.ghosts.fresh {
-                let p = &self.particles;
-                for (m, x, v, w) in self.ghosts.split_mut() {
-                    for (s, &j) in m.iter().enumerate() {
-                        (x[s], v[s], w[s]) = (p.position[j as usize], p.velocity[j as usize], p.angular_velocity[j as usize]);
-                    }
-                }
-            }
-            self.ghosts.fresh = false;
+            self.ghosts.ready(&self.neighbours, &ranges, &self.particles);
         }
         let mut force = std::mem::take(&mut self.particles.force);
         let mut torque = std::mem::take(&mut self.particles.torque);
@@ -771,8 +796,7 @@ impl World {
                 }
             }
         }
-        self.pair_history.active = state.iter().map(|h| h.is_active() as u8).collect();
-        self.pair_history.state = state;
+        self.pair_history.set_state(state);
     }
 
     /// Re-expresses the contact histories after the particles were renumbered:
@@ -803,8 +827,7 @@ impl World {
         entries.dedup_by_key(|e| (e.0, e.1));
         let start = row_starts(n, entries.iter().map(|e| e.0 as usize));
         let partner = entries.iter().map(|e| e.1).collect();
-        self.pair_history.state = entries.into_iter().map(|e| e.2).collect();
-        self.pair_history.active = self.pair_history.state.iter().map(|h| h.is_active() as u8).collect();
+        self.pair_history.set_state(entries.into_iter().map(|e| e.2).collect());
         self.neighbours.set_entries(start, partner);
     }
 
@@ -819,7 +842,6 @@ impl World {
             .collect()
     }
 }
-
 
 #[cfg(test)]
 mod tests {
