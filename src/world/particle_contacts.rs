@@ -270,7 +270,7 @@ impl<'a> View<'a> {
     /// time, the last group padded with copies of its last contact.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    fn rows<const LAW: usize, T: Lanes, const BOUNDED: bool, const GHOST: bool>(
+    fn rows<const LAW: usize, T: Lanes, const BOUNDED: bool, const GHOST: bool, const PREFETCH: bool>(
         &self,
         rows: std::ops::Range<usize>,
         partners: std::ops::Range<u32>,
@@ -303,6 +303,9 @@ impl<'a> View<'a> {
             let (xi, ri, mi) = (self.x[i], self.r[i], self.material[i] as usize);
             for first in (a..b).step_by(FILTER) {
                 for k in first..(first + FILTER).min(b) {
+                    if PREFETCH {
+                        self.prefetch(list, k + PREFETCH_AHEAD);
+                    }
                     let j = list.partner[k] as usize;
                     let s = ri + self.r[j];
                     let xj = if GHOST { self.ghost.x[self.ghost.slot[j] as usize] } else { self.x[j] };
@@ -336,7 +339,7 @@ impl<'a> View<'a> {
     /// read at run time (lanes may not mix laws).
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    fn rows_in_lanes<const LAW: usize, const BOUNDED: bool, const GHOST: bool>(
+    fn rows_in_lanes<const LAW: usize, const BOUNDED: bool, const GHOST: bool, const PREFETCH: bool>(
         &self,
         rows: std::ops::Range<usize>,
         partners: std::ops::Range<u32>,
@@ -347,9 +350,9 @@ impl<'a> View<'a> {
         sink: &mut impl Sink,
     ) {
         if LAW == 0 {
-            self.rows::<LAW, f64, BOUNDED, GHOST>(rows, partners, list, state, dt, stats, sink)
+            self.rows::<LAW, f64, BOUNDED, GHOST, PREFETCH>(rows, partners, list, state, dt, stats, sink)
         } else {
-            self.rows::<LAW, Simd, BOUNDED, GHOST>(rows, partners, list, state, dt, stats, sink)
+            self.rows::<LAW, Simd, BOUNDED, GHOST, PREFETCH>(rows, partners, list, state, dt, stats, sink)
         }
     }
 
@@ -362,7 +365,7 @@ impl<'a> View<'a> {
         let n = self.x.len();
         if hi < n {
             let s = (state, list.start[lo] as usize);
-            self.rows_in_lanes::<LAW, true, true>(lo..hi, hi as u32..n as u32, list, s, dt, &mut stats, cross);
+            self.rows_in_lanes::<LAW, true, true, false>(lo..hi, hi as u32..n as u32, list, s, dt, &mut stats, cross);
         }
         stats
     }
@@ -395,10 +398,11 @@ impl<'a> View<'a> {
         let s = (state, list.start[lo] as usize);
         let mut sink = RowSums::new(lo, (f, t), self.m, g, cross.1);
         // The last range has no cross entries: its rows are not bounded.
-        if hi == self.x.len() {
-            self.rows_in_lanes::<LAW, false, false>(lo..hi, 0..hi as u32, list, s, dt, &mut stats, &mut sink);
-        } else {
-            self.rows_in_lanes::<LAW, true, false>(lo..hi, 0..hi as u32, list, s, dt, &mut stats, &mut sink);
+        match (hi == self.x.len(), hi - lo >= PREFETCH_MIN) {
+            (true, false) => self.rows_in_lanes::<LAW, false, false, false>(lo..hi, 0..hi as u32, list, s, dt, &mut stats, &mut sink),
+            (true, true) => self.rows_in_lanes::<LAW, false, false, true>(lo..hi, 0..hi as u32, list, s, dt, &mut stats, &mut sink),
+            (false, false) => self.rows_in_lanes::<LAW, true, false, false>(lo..hi, 0..hi as u32, list, s, dt, &mut stats, &mut sink),
+            (false, true) => self.rows_in_lanes::<LAW, true, false, true>(lo..hi, 0..hi as u32, list, s, dt, &mut stats, &mut sink),
         }
         sink.finish_to(hi);
         stats
@@ -460,6 +464,27 @@ impl<'a> View<'a> {
         g: DVec3,
     ) -> RowStats {
         self.own_rows::<LAW>(list, range, ft, state, cross, dt, g)
+    }
+
+    /// Prefetches the x, v and ω of entry k's partner (when there is one): the filter reads
+    /// x a few entries later, the law v and ω. It pays where a range's particles no longer
+    /// fit in its core's caches: one thread, 50k bed +2.0 to 2.5 %, 200k +2.8 % (16, 32 and
+    /// 64 entries ahead alike); it costs where they nearly do or where two cores share the
+    /// memory: 10k bed −1.4 % (six instructions per entry), 50k bed on two threads (25k per
+    /// range) −3 %. Hence [`PREFETCH_MIN`] rows per range.
+    #[inline(always)]
+    fn prefetch(&self, list: &VerletList, k: usize) {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(&j) = list.partner.get(k) {
+            let j = (j as usize).min(self.x.len() - 1);
+            // SAFETY: the addresses lie inside the slices, and a prefetch reads nothing.
+            unsafe {
+                use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+                _mm_prefetch(self.x.as_ptr().add(j) as *const i8, _MM_HINT_T0);
+                _mm_prefetch(self.v.as_ptr().add(j) as *const i8, _MM_HINT_T0);
+                _mm_prefetch(self.w.as_ptr().add(j) as *const i8, _MM_HINT_T0);
+            }
+        }
     }
 
     /// Particles `idx` as lanes; ν/G only when `patch`, the inertia only when `rolling`.
@@ -615,6 +640,11 @@ impl Sink for Vec<Cross> {
         self.push(Cross { i: i as u32, j: j as u32, c });
     }
 }
+
+/// List entries ahead of the filter whose partner's x, v and ω are prefetched.
+const PREFETCH_AHEAD: usize = 16;
+/// Fewest rows in a range for which the pair stage prefetches partners ([`View::prefetch`]).
+const PREFETCH_MIN: usize = 30_000;
 
 /// Entries filtered by distance between evaluations of the queue.
 const FILTER: usize = 16;
