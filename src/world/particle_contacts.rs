@@ -145,15 +145,14 @@ impl Ghosts {
         self.fresh = false;
     }
 
-    /// Prefetches the copies, which the streaming stores of [`write_ghosts`] left in memory,
-    /// not in a cache.
-    fn prefetch(&self) {
-        #[cfg(target_arch = "x86_64")]
-        for a in [&self.x, &self.v, &self.w] {
-            let bytes = a.len() * std::mem::size_of::<DVec3>();
+    /// Prefetches the copies of the particles above range r (what its cross entries read),
+    /// which the streaming stores of [`write_ghosts`] left in memory, not in a cache.
+    fn prefetch_above(&self, r: usize) {
+        let slots = self.first[r + 1]..self.first[self.first.len() - 1];
+        for a in [&self.x[slots.clone()], &self.v[slots.clone()], &self.w[slots]] {
+            let bytes = std::mem::size_of_val(a);
             for off in (0..bytes).step_by(64) {
-                // SAFETY: the address lies inside the array, and a prefetch reads nothing.
-                unsafe { std::arch::x86_64::_mm_prefetch((a.as_ptr() as *const i8).add(off), std::arch::x86_64::_MM_HINT_T0) };
+                prefetch((a.as_ptr() as *const u8).wrapping_add(off));
             }
         }
     }
@@ -184,10 +183,12 @@ pub(super) type GhostRun<'a> = (&'a [u32], &'a mut [DVec3], &'a mut [DVec3], &'a
 /// waits in the kicks halved, 9.76 → 10.05 M particle-steps/s (median of 5).
 #[inline]
 pub(super) fn write_ghosts((members, gx, gv, gw): GhostRun, o: usize, (x, v, w): (&[DVec3], &[DVec3], &[DVec3])) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        use std::arch::x86_64::{_mm_sfence, _mm_stream_si64};
-        let put = |d: &mut DVec3, s: DVec3| {
+    /// `*d = s`, with streaming stores where the CPU has them.
+    #[inline(always)]
+    fn put(d: &mut DVec3, s: DVec3) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::x86_64::_mm_stream_si64;
             let p = d as *mut DVec3 as *mut i64;
             // SAFETY: p points at the three f64 of d.
             unsafe {
@@ -195,21 +196,36 @@ pub(super) fn write_ghosts((members, gx, gv, gw): GhostRun, o: usize, (x, v, w):
                 _mm_stream_si64(p.add(1), s.y.to_bits() as i64);
                 _mm_stream_si64(p.add(2), s.z.to_bits() as i64);
             }
-        };
-        for (s, &j) in members.iter().enumerate() {
-            let k = j as usize - o;
-            put(&mut gx[s], x[k]);
-            put(&mut gv[s], v[k]);
-            put(&mut gw[s], w[k]);
         }
-        // SAFETY: orders the streaming stores before what follows (the pass's release).
-        unsafe { _mm_sfence() };
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            *d = s;
+        }
     }
-    #[cfg(not(target_arch = "x86_64"))]
     for (s, &j) in members.iter().enumerate() {
         let k = j as usize - o;
-        (gx[s], gv[s], gw[s]) = (x[k], v[k], w[k]);
+        put(&mut gx[s], x[k]);
+        put(&mut gv[s], v[k]);
+        put(&mut gw[s], w[k]);
     }
+    // SAFETY: orders the streaming stores before what follows (the pass's release).
+    #[cfg(target_arch = "x86_64")]
+    unsafe {
+        std::arch::x86_64::_mm_sfence()
+    };
+}
+
+/// Asks the CPU to bring the cache line at `p` into its caches (none where it has no
+/// prefetch instruction); it reads nothing, so any address will do.
+#[inline(always)]
+fn prefetch<T>(p: *const T) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: a prefetch neither reads nor faults, whatever the address.
+    unsafe {
+        std::arch::x86_64::_mm_prefetch(p as *const i8, std::arch::x86_64::_MM_HINT_T0)
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = p;
 }
 
 /// The histories of a run of list entries and their active flags (see [`PairHistories`]).
@@ -238,7 +254,7 @@ impl Pass<'_> {
         let (view, list, published) = (&self.view, &self.world.neighbours, &self.published);
         let clock = std::time::Instant::now();
         if r + 1 < published.len() {
-            view.ghost.prefetch();
+            view.ghost.prefetch_above(r);
         }
         let first = view.cross_rows_best::<LAW>(list, range, (&mut *s, &mut *a), &mut buf, self.dt);
         let _ = published[r].set(buf);
@@ -517,16 +533,11 @@ impl<'a> View<'a> {
     /// range) −3 %. Hence [`PREFETCH_MIN`] rows per range.
     #[inline(always)]
     fn prefetch(&self, list: &VerletList, k: usize) {
-        #[cfg(target_arch = "x86_64")]
         if let Some(&j) = list.partner.get(k) {
-            let j = (j as usize).min(self.x.len() - 1);
-            // SAFETY: the addresses lie inside the slices, and a prefetch reads nothing.
-            unsafe {
-                use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
-                _mm_prefetch(self.x.as_ptr().add(j) as *const i8, _MM_HINT_T0);
-                _mm_prefetch(self.v.as_ptr().add(j) as *const i8, _MM_HINT_T0);
-                _mm_prefetch(self.w.as_ptr().add(j) as *const i8, _MM_HINT_T0);
-            }
+            let j = j as usize;
+            prefetch(self.x.as_ptr().wrapping_add(j));
+            prefetch(self.v.as_ptr().wrapping_add(j));
+            prefetch(self.w.as_ptr().wrapping_add(j));
         }
     }
 
