@@ -85,33 +85,33 @@ impl World {
         }
     }
 
-    /// Rebuilds the per-particle surface candidates with the Verlet list: a fixed surface
-    /// is a candidate when the particle's sphere grown by the skin reaches its bounding box
-    /// (a plane: its half-space); moving surfaces are always candidates.
+    /// Rebuilds the per-particle surface candidates with the Verlet list: the surfaces
+    /// that each particle's sphere grown by the skin may touch ([`crate::surfaces::SurfaceSet::candidates`]);
+    /// a particle moves less than half the skin until the next rebuild.
     fn refresh_surface_candidates(&mut self) {
         if self.particles.len() < 2 || self.candidates_build == self.neighbours.builds {
             return;
         }
-        use crate::surfaces::SurfaceShape;
-        let skin = self.neighbours.skin;
-        let n = self.particles.len();
+        use rayon::prelude::*;
+        let (skin, surfaces, p) = (self.neighbours.skin, &self.surfaces, &self.particles);
+        // In parallel over fixed chunks of particles, joined in order.
+        let parts: Vec<(Vec<u16>, Vec<u32>)> = (p.position.par_chunks(SURFACE_CHUNK).zip(p.radius.par_chunks(SURFACE_CHUNK)))
+            .map(|(x, r)| {
+                let (mut scratch, mut found, mut ends) = ((MeshScratch::default(), Vec::new()), Vec::new(), Vec::with_capacity(x.len()));
+                for (&c, &r) in x.iter().zip(r) {
+                    surfaces.candidates(c, r + skin, &mut scratch, &mut found);
+                    ends.push(found.len() as u32);
+                }
+                (found, ends)
+            })
+            .collect();
         self.candidate_start.clear();
         self.candidates.clear();
         self.candidate_start.push(0);
-        for i in 0..n {
-            let (c, r) = (self.particles.position[i], self.particles.radius[i] + skin);
-            for (k, s) in self.surfaces.surfaces.iter().enumerate() {
-                let near = match (s.motion.moves_pose(), &s.shape, s.aabb) {
-                    (true, _, _) => true,
-                    (_, SurfaceShape::Plane, _) => s.plane_height(c).0 < r,
-                    (_, _, Some((lo, hi))) => (c + DVec3::splat(r)).cmpge(lo).all() && (c - DVec3::splat(r)).cmple(hi).all(),
-                    _ => true,
-                };
-                if near {
-                    self.candidates.push(k as u16);
-                }
-            }
-            self.candidate_start.push(self.candidates.len() as u32);
+        for (found, ends) in parts {
+            let base = self.candidates.len() as u32;
+            self.candidates.extend(found);
+            self.candidate_start.extend(ends.into_iter().map(|e| base + e));
         }
         self.candidates_build = self.neighbours.builds;
     }
