@@ -36,6 +36,13 @@ pub struct WorkingSurface {
 }
 
 impl WorkingSurface {
+    /// True when a sphere (centre `c`, radius `r`, m) lies wholly outside the bounding box
+    /// (never for a plane, which has none).
+    #[inline]
+    pub fn beyond_box(&self, c: DVec3, r: f64) -> bool {
+        self.aabb.is_some_and(|(lo, hi)| c.x + r < lo.x || c.y + r < lo.y || c.z + r < lo.z || c.x - r > hi.x || c.y - r > hi.y || c.z - r > hi.z)
+    }
+
     /// For a plane: the height (m) of `c` above it and its free-side unit normal.
     #[inline]
     pub fn plane_height(&self, c: DVec3) -> (f64, DVec3) {
@@ -129,24 +136,17 @@ impl SurfaceSet {
     }
 
     /// Appends to `out` the surfaces a sphere (centre `c`, radius `r`, m) may touch, in
-    /// order: a moving surface always, an absent one always (it may appear), a plane when
-    /// the sphere crosses its half-space, any other shape when the sphere touches it (its
-    /// bounding box first). Transfer chute at 1.9 s (5,400 particles, a rebuild every 5.5
-    /// steps; radii grown by the skin): exact shape queries in the contact pass 5,700 →
-    /// 3,400 per step, the surface stage −27 %, a step −4 % (callgrind).
-    #[inline(never)]
+    /// order: a moving surface always, an absent one always (it may appear), any other when
+    /// the sphere touches it ([`SurfaceSet::contacts`]: bounding box, then the shape).
+    /// Transfer chute at 1.9 s (5,400 particles, a rebuild every 5.5 steps; radii grown by
+    /// the skin): exact shape queries in the contact pass 5,700 → 3,400 per step, the
+    /// surface stage −27 %, a step −4 % (callgrind).
     pub fn candidates(&self, c: DVec3, r: f64, (mesh, found): &mut (MeshScratch, Vec<SurfaceContact>), out: &mut Vec<u16>) {
         for (k, s) in self.surfaces.iter().enumerate() {
-            let near = match (s.motion.moves_pose(), &s.shape, s.aabb) {
-                (true, _, _) => true,
-                _ if !s.present => true,
-                (_, SurfaceShape::Plane, _) => s.plane_height(c).0 < r,
-                (_, _, Some((lo, hi))) if (c + DVec3::splat(r)).cmplt(lo).any() || (c - DVec3::splat(r)).cmpgt(hi).any() => false,
-                _ => {
-                    found.clear();
-                    self.contacts(k, c, r, mesh, found);
-                    !found.is_empty()
-                }
+            let near = s.motion.moves_pose() || !s.present || !s.beyond_box(c, r) && {
+                found.clear();
+                self.contacts(k, c, r, mesh, found);
+                !found.is_empty()
             };
             if near {
                 out.push(k as u16);
@@ -162,10 +162,8 @@ impl SurfaceSet {
         if !surf.present {
             return;
         }
-        if let Some((lo, hi)) = surf.aabb {
-            if c.x + r < lo.x || c.y + r < lo.y || c.z + r < lo.z || c.x - r > hi.x || c.y - r > hi.y || c.z - r > hi.z {
-                return;
-            }
+        if surf.beyond_box(c, r) {
+            return;
         }
         if let SurfaceShape::Plane = surf.shape {
             // The half-space directly in world coordinates: one rotation instead of three.
