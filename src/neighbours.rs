@@ -17,7 +17,9 @@ pub struct CellGrid {
     start: Vec<u32>,
     /// Per particle: its cell's coordinates.
     coords: Vec<[i64; 3]>,
-    /// In bucket order: centre and radius (m), packed cell key and particle index.
+    /// In bucket order, each bucket in ascending particle index (what
+    /// [`CellGrid::partners_above`] relies on): centre and radius (m), packed cell key and
+    /// particle index.
     sorted: Vec<Entry>,
     /// Most particles in one bucket.
     fullest: usize,
@@ -82,8 +84,7 @@ impl CellGrid {
     /// Every particle j > i in the same or an adjacent cell as particle i (centre `x`,
     /// radius `r`, m) whose centre is closer than r + r_j + `reach` (m), in bucket order,
     /// written at the start of `scratch` (grown to hold every candidate, since each is
-    /// written before it is kept or not). The candidates are tested without a branch each
-    /// (whether j > i is a coin toss).
+    /// written before it is kept or not). The candidates are tested without a branch each.
     #[inline]
     pub fn partners_above<'s>(&self, i: usize, (x, r): (DVec3, f64), reach: f64, scratch: &'s mut Vec<u32>) -> &'s [u32] {
         let c = self.coords[i];
@@ -97,11 +98,13 @@ impl CellGrid {
                     let nc = [c[0] + dx, c[1] + dy, c[2] + dz];
                     let (b, k) = (hash(nc, self.mask), key(nc));
                     let bucket = &self.sorted[self.start[b] as usize..self.start[b + 1] as usize];
-                    for e in bucket {
+                    // A bucket holds its particles in ascending index: those above i are
+                    // its tail.
+                    for e in &bucket[bucket.partition_point(|e| e.index <= i as u64)..] {
                         let s = r + e.c[3] + reach;
                         let d2 = x.distance_squared(DVec3::new(e.c[0], e.c[1], e.c[2]));
                         out[len] = e.index as u32;
-                        len += ((e.index > i as u64) & (e.key == k) & (d2 < s * s)) as usize;
+                        len += ((e.key == k) & (d2 < s * s)) as usize;
                     }
                 }
             }
