@@ -19,12 +19,12 @@ use crate::surfaces::SurfaceSet;
 /// | stage | job |
 /// |---|---|
 /// | `Kick` | v += F/m Δt/2, ω += T/I Δt/2 |
-/// | `Drift` | x += v Δt, t += Δt |
+/// | `Drift` | x += v Δt, t += Δt; whether a particle has moved past half the Verlet skin |
 /// | `Surfaces` | moving surfaces to their pose at t (kinematic rapier bodies), time windows |
 /// | `Sensors` | mass crossing each flow sensor during the drift |
 /// | `Removal` | particles out of the domain or in a sink, counted |
 /// | `Insertion` | factories place what their rate asks for, without overlap |
-/// | `ParticleContacts` | every 1000 steps a re-sort by recursive bisection (k-d order); Verlet list (rebuilt past half the skin), contact law on each entry, per-particle sums in a fixed order |
+/// | `ParticleContacts` | every 1000 steps a re-sort by recursive bisection (k-d order); Verlet list (rebuilt when the drift found a particle past half the skin), contact law on each entry, per-particle sums in a fixed order |
 /// | `SurfaceContacts` | particle–surface contacts, history matched by normal, loads and wear per triangle |
 /// | `BodyForces` | gravity: the first term of each particle's force sum |
 /// | `FinalKick` | v += F/m Δt/2, ω += T/I Δt/2 |
