@@ -208,19 +208,15 @@ impl VerletList {
         self.start.windows(2).enumerate().flat_map(move |(i, w)| self.partner[w[0] as usize..w[1] as usize].iter().map(move |&j| (i, j as usize)))
     }
 
-    /// The positions of the last build and the squared displacement beyond which the list
-    /// is stale ((skin / 2)², m²), when the list was built for `n` particles (else it is
-    /// stale whatever they did).
-    pub fn reference(&self, n: usize) -> Option<(&[DVec3], f64)> {
-        (n > 0 && self.reference.len() == n).then_some((&self.reference[..], 0.25 * self.skin * self.skin))
-    }
-
     /// True when the list must be rebuilt for these positions; checked in parallel over
     /// `ranges` (contiguous, covering the particles: those of the other passes, so that each
     /// thread reads the positions it keeps in cache).
     pub fn stale(&self, pos: &[DVec3], ranges: &[(usize, usize)]) -> bool {
-        let Some((reference, lim)) = self.reference(pos.len()) else { return true };
-        let moved = |_, (lo, hi): (usize, usize)| pos[lo..hi].iter().zip(&reference[lo..hi]).any(|(a, b)| a.distance_squared(*b) > lim);
+        if pos.len() != self.reference.len() || pos.is_empty() {
+            return true;
+        }
+        let lim = 0.25 * self.skin * self.skin;
+        let moved = |_, (lo, hi): (usize, usize)| pos[lo..hi].iter().zip(&self.reference[lo..hi]).any(|(a, b)| a.distance_squared(*b) > lim);
         crate::threads::on_threads(ranges.to_vec(), moved).contains(&true)
     }
 

@@ -19,12 +19,12 @@ use crate::surfaces::SurfaceSet;
 /// | stage | job |
 /// |---|---|
 /// | `Kick` | v += F/m Δt/2, ω += T/I Δt/2 |
-/// | `Drift` | x += v Δt, t += Δt; whether a particle has moved past half the Verlet skin |
+/// | `Drift` | x += v Δt, t += Δt |
 /// | `Surfaces` | moving surfaces to their pose at t (kinematic rapier bodies), time windows |
 /// | `Sensors` | mass crossing each flow sensor during the drift |
 /// | `Removal` | particles out of the domain or in a sink, counted |
 /// | `Insertion` | factories place what their rate asks for, without overlap |
-/// | `ParticleContacts` | every 1000 steps a re-sort by recursive bisection (k-d order); Verlet list (rebuilt when the drift found a particle past half the skin), contact law on each entry, per-particle sums in a fixed order |
+/// | `ParticleContacts` | every 1000 steps a re-sort by recursive bisection (k-d order); Verlet list (rebuilt past half the skin), contact law on each entry, per-particle sums in a fixed order |
 /// | `SurfaceContacts` | particle–surface contacts, history matched by normal, loads and wear per triangle |
 /// | `BodyForces` | gravity: the first term of each particle's force sum |
 /// | `FinalKick` | v += F/m Δt/2, ω += T/I Δt/2 |
@@ -155,10 +155,6 @@ pub struct World {
     previous_position: Vec<DVec3>,
     /// The particle–particle Verlet list.
     pub neighbours: VerletList,
-    /// Set by the drift: whether a particle has moved more than half the skin since the
-    /// list's build (`None`: not checked); taken by the list's refresh in the same step, so
-    /// that the positions are read once for both.
-    drift_moved: Option<bool>,
     /// Copies of the particles read across thread ranges.
     ghosts: particle_contacts::Ghosts,
     /// Contact histories aligned with the Verlet list entries.
@@ -249,7 +245,6 @@ impl World {
             log: Vec::new(),
             previous_position: Vec::new(),
             neighbours: VerletList::default(),
-            drift_moved: None,
             ghosts: Default::default(),
             pair_history: Default::default(),
             candidate_start: Vec::new(),
@@ -403,7 +398,7 @@ impl World {
         if !self.sensors.is_empty() {
             self.previous_position.clone_from(&self.particles.position);
         }
-        self.drift_moved = self.kick::<true>(0.5 * dt).2;
+        self.kick::<true>(0.5 * dt);
         self.time += dt;
         self.step += 1;
         self.surfaces.update(self.time);
@@ -413,8 +408,8 @@ impl World {
         self.remove_particles();
         self.insert_particles();
         self.compute_forces();
-        let (bad, fast, _) = self.kick::<false>(0.5 * dt);
-        self.guards((bad, fast))
+        let first_bad = self.kick::<false>(0.5 * dt);
+        self.guards(first_bad)
     }
 
     /// Removes particles that left the domain or entered a sink, keeping the order of the rest.
@@ -499,16 +494,14 @@ impl World {
     }
 
     /// v += F/m h, ω += T/I h in one pass; with `DRIFT` also x += v Δt (the first half
-    /// kick) and whether a particle has moved more than half the skin since the Verlet
-    /// list's build (`None` when the list is stale anyway), else (the second, which ends the
-    /// step) the first particle whose state is no longer finite and the first one faster
-    /// than the speed limit (`usize::MAX` for none). The first half kick needs no check:
-    /// what it could spoil (v from F, x from v) the second checks within the same step.
-    fn kick<const DRIFT: bool>(&mut self, h: f64) -> (usize, usize, Option<bool>) {
+    /// kick), else (the second, which ends the step) returns the first particle whose state
+    /// is no longer finite and the first one faster than the speed limit (`usize::MAX` for
+    /// none). The first half kick needs no check: what it could spoil (v from F, x from v)
+    /// the second checks within the same step.
+    fn kick<const DRIFT: bool>(&mut self, h: f64) -> (usize, usize) {
         let (lim2, dt) = (self.speed_limit * self.speed_limit, self.dt);
         // The contact pass's ranges, so that each thread keeps its particles in cache.
         let ranges = self.thread_split();
-        let reference = if DRIFT { self.neighbours.reference(self.particles.len()) } else { None };
         let p = &mut self.particles;
         let (m, inertia, f, t) = (&p.mass, &p.inertia, &p.force, &p.torque);
         let (x, v, w) = (split_mut(&mut p.position, &ranges), split_mut(&mut p.velocity, &ranges), split_mut(&mut p.angular_velocity, &ranges));
@@ -517,10 +510,9 @@ impl World {
         let ghosts: Vec<Option<_>> = if write_ghosts { self.ghosts.split_mut().into_iter().map(Some).collect() } else { ranges.iter().map(|_| None).collect() };
         let parts: Vec<_> = x.into_iter().zip(v).zip(w).zip(ranges).zip(ghosts).collect();
         let done = on_threads(parts, |_, ((((x, v), w), (o, _)), ghost)| {
-            let (mut bad, mut fast, mut moved) = (usize::MAX, usize::MAX, false);
+            let (mut bad, mut fast) = (usize::MAX, usize::MAX);
             let n = x.len();
             let (m, inertia, f, t) = (&m[o..o + n], &inertia[o..o + n], &f[o..o + n], &t[o..o + n]);
-            let (x0, lim) = reference.map_or((&[][..], 0.0), |(x0, lim)| (&x0[o..o + n], lim));
             for k in 0..n {
                 // Values kept in registers: reading back what was just stored would
                 // straddle two stores and stall the store forwarding.
@@ -528,11 +520,7 @@ impl World {
                 let wk = w[k] + t[k] * (h / inertia[k]);
                 (v[k], w[k]) = (vk, wk);
                 if DRIFT {
-                    let xk = x[k] + vk * dt;
-                    x[k] = xk;
-                    if let Some(x0) = x0.get(k) {
-                        moved |= xk.distance_squared(*x0) > lim;
-                    }
+                    x[k] += vk * dt;
                     continue;
                 }
                 // A NaN or an infinity anywhere makes the sum non-finite.
@@ -546,13 +534,12 @@ impl World {
             if let Some(run) = ghost {
                 particle_contacts::write_ghosts(run, o, (x, v, w));
             }
-            (bad, fast, moved)
+            (bad, fast)
         });
         if write_ghosts {
             self.ghosts.fresh = true;
         }
-        let (bad, fast, moved) = done.into_iter().fold((usize::MAX, usize::MAX, false), |a, b| (a.0.min(b.0), a.1.min(b.1), a.2 | b.2));
-        (bad, fast, reference.map(|_| moved))
+        done.into_iter().fold((usize::MAX, usize::MAX), |a, b| (a.0.min(b.0), a.1.min(b.1)))
     }
 
     /// The time-step advice of an instability message.

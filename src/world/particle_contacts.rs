@@ -859,14 +859,7 @@ impl World {
             let r_min = self.particles.radius.iter().cloned().fold(f64::INFINITY, f64::min);
             self.neighbours.skin = 0.4 * r_min;
         }
-        // The drift's check holds while the list still fits the particles (none was added,
-        // removed or re-sorted since: those make the list stale).
-        let fits = self.neighbours.reference(self.particles.len()).is_some();
-        let stale = match self.drift_moved.take() {
-            Some(moved) if fits => moved,
-            _ => self.neighbours.stale(&self.particles.position, &self.thread_split()),
-        };
-        if !stale {
+        if !self.neighbours.stale(&self.particles.position, &self.thread_split()) {
             return;
         }
         let (old_start, old_partner) = (std::mem::take(&mut self.neighbours.start), std::mem::take(&mut self.neighbours.partner));
