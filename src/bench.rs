@@ -246,12 +246,13 @@ pub fn peak_rss_bytes() -> u64 {
 /// Relaxes the bed for 200 untimed steps (contact history is not cached), then times `steps`.
 pub fn time_steps(w: &mut World, steps: u64) -> BenchResult {
     for _ in 0..200 {
-        let _ = w.step();
+        let _ = w.advance();
     }
     let (t0, c0, b0) = (std::time::Instant::now(), cpu_seconds(), w.neighbours.builds);
     for _ in 0..steps {
-        let _ = w.step();
+        let _ = w.advance();
     }
+    let _ = w.sync();
     let (wall, cpu) = (t0.elapsed().as_secs_f64(), cpu_seconds() - c0);
     let ps = w.particles.len() as f64 * steps as f64;
     BenchResult {

@@ -156,22 +156,30 @@ pub fn run(
             if sig != 0 {
                 return Err(Error::Interrupted(sig));
             }
-            world.step().map_err(Error::Unstable)?;
+            // The step's final half kick waits for the next step's first pass unless
+            // something reads the state now.
+            world.advance().map_err(Error::Unstable)?;
             particle_steps += world.particles.len() as u64;
             let last = k + 1 == steps;
-            if frames.due(world.time) || last {
+            let frame_due = frames.due(world.time) || last;
+            let stats_due = stats.due(world.time) || last;
+            let checkpoint_due = plan.checkpoint_every.is_some() && checkpoints.due(world.time) && !last;
+            if frame_due || stats_due || checkpoint_due {
+                world.sync().map_err(Error::Unstable)?;
+            }
+            if frame_due {
                 out(rec.frame(frame(world, plan.contacts)))?;
                 n_frames += 1;
                 last_frame_step = Some(world.step);
             }
-            if stats.due(world.time) || last {
+            if stats_due {
                 out(rec.stats(&Stats::of(world)))?;
                 samples(world, plan, rec)?;
             }
             for line in world.log.drain(..) {
                 hooks.log(&line);
             }
-            if plan.checkpoint_every.is_some() && checkpoints.due(world.time) && !last {
+            if checkpoint_due {
                 hooks.checkpoint(world).map_err(|e| Error::Output(crate::record::RecordError(e)))?;
             }
             if k % 64 == 0 && last_report.elapsed().as_secs_f64() > 0.5 {
@@ -204,7 +212,10 @@ pub fn run(
             Err(Error::Output(e))
         }
         Err(e) => {
-            // Unstable or interrupted: save the state we stopped at, then close.
+            // Unstable or interrupted: save the state we stopped at, then close. An
+            // interrupted run may stop with a final half kick pending; whatever it finds
+            // wrong, the frame below still shows.
+            let _ = world.sync();
             if matches!(e, Error::Interrupted(_)) && plan.checkpoint_every.is_some() {
                 let _ = hooks.checkpoint(world);
             }

@@ -53,3 +53,27 @@ fn identical_whatever_the_rebuild_schedule() {
     assert_ne!(a.neighbours.builds, b.neighbours.builds);
     assert_eq!(bits(&a), bits(&b));
 }
+
+/// A run's steps leave their final half kick to the next step's first pass
+/// (`World::advance`), synced only where the state is read: the same bits as whole steps,
+/// on two threads (the ghost copies are written by the fused pass).
+#[test]
+fn identical_with_the_final_kicks_deferred() {
+    let a = settle(2, 0.001, 2500);
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+    let b = pool.install(|| {
+        let mut w = bed_world(3000);
+        fill_lattice(&mut w, 3000);
+        w.neighbours.skin = 0.001;
+        for k in 0..2500 {
+            w.advance().unwrap();
+            if k % 97 == 0 {
+                w.sync().unwrap();
+            }
+        }
+        w.sync().unwrap();
+        w
+    });
+    assert!(a.contact_count() > 500, "the bed must be in contact: {}", a.contact_count());
+    assert_eq!(bits(&a), bits(&b));
+}

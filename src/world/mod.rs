@@ -27,7 +27,7 @@ use crate::surfaces::SurfaceSet;
 /// | `ParticleContacts` | every 1000 steps a re-sort by recursive bisection (k-d order); Verlet list (rebuilt past half the skin), contact law on each entry, per-particle sums in a fixed order |
 /// | `SurfaceContacts` | particle–surface contacts, history matched by normal, loads and wear per triangle |
 /// | `BodyForces` | gravity: the first term of each particle's force sum |
-/// | `FinalKick` | v += F/m Δt/2, ω += T/I Δt/2 |
+/// | `FinalKick` | v += F/m Δt/2, ω += T/I Δt/2 (in a run, in the next step's `Kick` pass unless the state is read in between: [`World::advance`]) |
 /// | `Guards` | non-finite state, overlap beyond `max_overlap_ratio` or a runaway speed stops the run |
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Stage {
@@ -166,6 +166,8 @@ pub struct World {
     candidates_build: u64,
     surface_history: Vec<Vec<SurfaceHistory>>,
     forces_ready: bool,
+    /// The last step's final half kick is still to be applied (see [`World::advance`]).
+    kick_pending: bool,
 }
 
 /// What a working surface carries: the force sums of the last step (N) and the energies
@@ -252,11 +254,13 @@ impl World {
             candidates_build: u64::MAX,
             surface_history: Vec::new(),
             forces_ready: false,
+            kick_pending: false,
         }
     }
 
     /// Adds a sphere of material `material`; returns its index.
     pub fn add_particle(&mut self, material: u16, radius: f64, x: DVec3, v: DVec3, w: DVec3) -> usize {
+        assert!(!self.kick_pending, "a particle added while the final half kick is pending (sync first)");
         let rho = self.materials[material as usize].density;
         self.forces_ready = false;
         let i = self.particles.push(material, radius, rho, x, v, w);
@@ -307,6 +311,7 @@ impl World {
 
     /// The complete dynamic state, for a checkpoint.
     pub fn checkpoint(&self, scenario: &str) -> Checkpoint {
+        assert!(!self.kick_pending, "a checkpoint of a world whose final half kick is pending (sync first)");
         Checkpoint {
             version: CHECKPOINT_VERSION,
             scenario: scenario.into(),
@@ -388,18 +393,36 @@ impl World {
         self.neighbours.invalidate();
         self.surfaces.update(self.time);
         self.forces_ready = true;
+        self.kick_pending = false;
         Ok(())
     }
 
     /// Advances one velocity-Verlet step of `dt` (kick–drift–kick; see [`Stage`]).
     pub fn step(&mut self) -> Result<(), Instability> {
+        self.advance()?;
+        self.sync()
+    }
+
+    /// [`World::step`] with its final half kick left pending: the velocities lag it until
+    /// [`World::sync`], or until the next `advance`, which applies it and its guards in the
+    /// same pass as its own first half kick (one pass over the particles instead of two,
+    /// the same arithmetic: the results are bit-identical to `step`'s). Whoever reads the
+    /// velocities, adds particles or saves a checkpoint syncs first. An instability found
+    /// by that fused pass is reported for the step it belongs to (its time, its particle),
+    /// with the particles already drifted into the next.
+    pub fn advance(&mut self) -> Result<(), Instability> {
         self.prepare();
-        let dt = self.dt;
+        let h = 0.5 * self.dt;
         if !self.sensors.is_empty() {
             self.previous_position.clone_from(&self.particles.position);
         }
-        self.kick::<true>(0.5 * dt);
-        self.time += dt;
+        if std::mem::take(&mut self.kick_pending) {
+            let first_bad = self.kick::<true, true>(h);
+            self.guards(first_bad)?;
+        } else {
+            self.kick::<false, true>(h);
+        }
+        self.time += self.dt;
         self.step += 1;
         self.surfaces.update(self.time);
         for s in &mut self.sensors {
@@ -408,7 +431,17 @@ impl World {
         self.remove_particles();
         self.insert_particles();
         self.compute_forces();
-        let first_bad = self.kick::<false>(0.5 * dt);
+        self.kick_pending = true;
+        Ok(())
+    }
+
+    /// Applies the pending final half kick of the last [`World::advance`] and its guards
+    /// (nothing when none is pending).
+    pub fn sync(&mut self) -> Result<(), Instability> {
+        if !std::mem::take(&mut self.kick_pending) {
+            return Ok(());
+        }
+        let first_bad = self.kick::<true, false>(0.5 * self.dt);
         self.guards(first_bad)
     }
 
@@ -493,12 +526,14 @@ impl World {
         }
     }
 
-    /// v += F/m h, ω += T/I h in one pass; with `DRIFT` also x += v Δt (the first half
-    /// kick), else (the second, which ends the step) returns the first particle whose state
-    /// is no longer finite and the first one faster than the speed limit (`usize::MAX` for
-    /// none). The first half kick needs no check: what it could spoil (v from F, x from v)
-    /// the second checks within the same step.
-    fn kick<const DRIFT: bool>(&mut self, h: f64) -> (usize, usize) {
+    /// The half kicks v += F/m h, ω += T/I h in one pass over the particles: with `FINAL`
+    /// the one that ends a step, then its checks; with `FIRST` the one that starts a step,
+    /// then the drift x += v Δt and the ghost copies; with both, the first after the final
+    /// (the forces do not change between them). Returns the first particle whose state is
+    /// no longer finite and the first one faster than the speed limit after the final kick
+    /// (`usize::MAX` for none). The first half kick needs no check: what it could spoil (v
+    /// from F, x from v) the final one checks within the same step.
+    fn kick<const FINAL: bool, const FIRST: bool>(&mut self, h: f64) -> (usize, usize) {
         let (lim2, dt) = (self.speed_limit * self.speed_limit, self.dt);
         // The contact pass's ranges, so that each thread keeps its particles in cache.
         let ranges = self.thread_split();
@@ -506,7 +541,7 @@ impl World {
         let (m, inertia, f, t) = (&p.mass, &p.inertia, &p.force, &p.torque);
         let (x, v, w) = (split_mut(&mut p.position, &ranges), split_mut(&mut p.velocity, &ranges), split_mut(&mut p.angular_velocity, &ranges));
         // The ghost copies, written by their owner range when the set fits the coming pass.
-        let write_ghosts = DRIFT && ranges.len() > 1 && self.ghosts.fits(self.neighbours.builds, &ranges);
+        let write_ghosts = FIRST && ranges.len() > 1 && self.ghosts.fits(self.neighbours.builds, &ranges);
         let ghosts: Vec<Option<_>> = if write_ghosts { self.ghosts.split_mut().into_iter().map(Some).collect() } else { ranges.iter().map(|_| None).collect() };
         let parts: Vec<_> = x.into_iter().zip(v).zip(w).zip(ranges).zip(ghosts).collect();
         let done = on_threads(parts, |_, ((((x, v), w), (o, _)), ghost)| {
@@ -516,20 +551,23 @@ impl World {
             for k in 0..n {
                 // Values kept in registers: reading back what was just stored would
                 // straddle two stores and stall the store forwarding.
-                let vk = v[k] + f[k] * (h / m[k]);
-                let wk = w[k] + t[k] * (h / inertia[k]);
-                (v[k], w[k]) = (vk, wk);
-                if DRIFT {
+                let (dv, dw) = (f[k] * (h / m[k]), t[k] * (h / inertia[k]));
+                let (mut vk, mut wk) = (v[k], w[k]);
+                if FINAL {
+                    (vk, wk) = (vk + dv, wk + dw);
+                    // A NaN or an infinity anywhere makes the sum non-finite.
+                    if !(x[k] + vk + wk).element_sum().is_finite() {
+                        bad = bad.min(o + k);
+                    }
+                    if vk.length_squared() > lim2 {
+                        fast = fast.min(o + k);
+                    }
+                }
+                if FIRST {
+                    (vk, wk) = (vk + dv, wk + dw);
                     x[k] += vk * dt;
-                    continue;
                 }
-                // A NaN or an infinity anywhere makes the sum non-finite.
-                if !(x[k] + vk + wk).element_sum().is_finite() {
-                    bad = bad.min(o + k);
-                }
-                if vk.length_squared() > lim2 {
-                    fast = fast.min(o + k);
-                }
+                (v[k], w[k]) = (vk, wk);
             }
             if let Some(run) = ghost {
                 particle_contacts::write_ghosts(run, o, (x, v, w));
