@@ -416,12 +416,14 @@ impl World {
         if !self.sensors.is_empty() {
             self.previous_position.clone_from(&self.particles.position);
         }
-        if std::mem::take(&mut self.kick_pending) {
-            let first_bad = self.kick::<true, true>(h);
-            self.guards(first_bad)?;
+        let fastest = if std::mem::take(&mut self.kick_pending) {
+            let (bad, fast, fastest) = self.kick::<true, true>(h);
+            self.guards((bad, fast))?;
+            fastest
         } else {
-            self.kick::<false, true>(h);
-        }
+            self.kick::<false, true>(h).2
+        };
+        self.neighbours.drifted(fastest, self.dt);
         self.time += self.dt;
         self.step += 1;
         self.surfaces.update(self.time);
@@ -441,8 +443,8 @@ impl World {
         if !std::mem::take(&mut self.kick_pending) {
             return Ok(());
         }
-        let first_bad = self.kick::<true, false>(0.5 * self.dt);
-        self.guards(first_bad)
+        let (bad, fast, _) = self.kick::<true, false>(0.5 * self.dt);
+        self.guards((bad, fast))
     }
 
     /// Removes particles that left the domain or entered a sink, keeping the order of the rest.
@@ -531,9 +533,10 @@ impl World {
     /// then the drift x += v Δt and the ghost copies; with both, the first after the final
     /// (the forces do not change between them). Returns the first particle whose state is
     /// no longer finite and the first one faster than the speed limit after the final kick
-    /// (`usize::MAX` for none). The first half kick needs no check: what it could spoil (v
-    /// from F, x from v) the final one checks within the same step.
-    fn kick<const FINAL: bool, const FIRST: bool>(&mut self, h: f64) -> (usize, usize) {
+    /// (`usize::MAX` for none), and the largest speed of the drift (m/s, 0 without one).
+    /// The first half kick needs no check: what it could spoil (v from F, x from v) the
+    /// final one checks within the same step.
+    fn kick<const FINAL: bool, const FIRST: bool>(&mut self, h: f64) -> (usize, usize, f64) {
         let (lim2, dt) = (self.speed_limit * self.speed_limit, self.dt);
         // The contact pass's ranges, so that each thread keeps its particles in cache.
         let ranges = self.thread_split();
@@ -545,7 +548,7 @@ impl World {
         let ghosts: Vec<Option<_>> = if write_ghosts { self.ghosts.split_mut().into_iter().map(Some).collect() } else { ranges.iter().map(|_| None).collect() };
         let parts: Vec<_> = x.into_iter().zip(v).zip(w).zip(ranges).zip(ghosts).collect();
         let done = on_threads(parts, |_, ((((x, v), w), (o, _)), ghost)| {
-            let (mut bad, mut fast) = (usize::MAX, usize::MAX);
+            let (mut bad, mut fast, mut fastest) = (usize::MAX, usize::MAX, 0.0f64);
             let n = x.len();
             let (m, inertia, f, t) = (&m[o..o + n], &inertia[o..o + n], &f[o..o + n], &t[o..o + n]);
             for k in 0..n {
@@ -566,18 +569,22 @@ impl World {
                 if FIRST {
                     (vk, wk) = (vk + dv, wk + dw);
                     x[k] += vk * dt;
+                    let s2 = vk.length_squared();
+                    // One maxsd (a NaN speed is the guards' business).
+                    fastest = if s2 > fastest { s2 } else { fastest };
                 }
                 (v[k], w[k]) = (vk, wk);
             }
             if let Some(run) = ghost {
                 particle_contacts::write_ghosts(run, o, (x, v, w));
             }
-            (bad, fast)
+            (bad, fast, fastest)
         });
         if write_ghosts {
             self.ghosts.fresh = true;
         }
-        done.into_iter().fold((usize::MAX, usize::MAX), |a, b| (a.0.min(b.0), a.1.min(b.1)))
+        let (bad, fast, fastest) = done.into_iter().fold((usize::MAX, usize::MAX, 0.0f64), |a, b| (a.0.min(b.0), a.1.min(b.1), a.2.max(b.2)));
+        (bad, fast, fastest.sqrt())
     }
 
     /// The time-step advice of an instability message.
