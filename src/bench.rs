@@ -159,7 +159,7 @@ fn load(n: usize, path: &Path) -> Option<World> {
 /// above [`FAST_BED`] particles, 600 steps from a tighter lattice (a packed, not fully
 /// settled bed: compare contacts per particle).
 pub fn settled_bed(n: usize, log: &mut dyn FnMut(&str)) -> World {
-    if n > FAST_BED && n % 10_000 == 0 {
+    if n > FAST_BED && n.is_multiple_of(10_000) {
         return tiled_bed(n, log);
     }
     let path = cache_path(n);
@@ -210,7 +210,7 @@ fn add_copy(to: &mut World, from: &World, offset: DVec3) {
 fn tiled_bed(n: usize, log: &mut dyn FnMut(&str)) -> World {
     let m = n / 10_000;
     let mut tx = (m as f64).sqrt().floor() as usize;
-    while m % tx != 0 {
+    while !m.is_multiple_of(tx) {
         tx -= 1;
     }
     let ty = m / tx;

@@ -133,9 +133,9 @@ mod tests {
         let mut g = CellGrid::default();
         g.build(&pos, &vec![0.0; pos.len()], 0.02);
         let mut found = Vec::new();
-        for i in 0..pos.len() {
+        for (i, &p) in pos.iter().enumerate() {
             let mut scratch = Vec::new();
-            found.extend(g.partners_above(i, (pos[i], 0.0), 0.02, &mut scratch).iter().map(|&j| (i, j as usize)));
+            found.extend(g.partners_above(i, (p, 0.0), 0.02, &mut scratch).iter().map(|&j| (i, j as usize)));
         }
         found.sort();
         let mut brute = Vec::new();

@@ -40,7 +40,10 @@ fn run(args: &[&str]) -> std::process::Output {
 }
 
 /// (time, data) of every /particles/state message, and the last JSON of each topic.
-fn states(path: &Path) -> (Vec<(u64, Vec<u8>)>, std::collections::BTreeMap<String, String>) {
+type States = (Vec<(u64, Vec<u8>)>, std::collections::BTreeMap<String, String>);
+
+/// The [`States`] of the MCAP file at `path`.
+fn states(path: &Path) -> States {
     let bytes = std::fs::read(path).unwrap();
     let mut v = Vec::new();
     let mut last = std::collections::BTreeMap::new();

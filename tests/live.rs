@@ -53,15 +53,13 @@ fn a_scripted_client_receives_the_run() {
                     }
                 }
             }
-            Message::Binary(b) => {
-                // opcode 1 = message data: subscription id (u32), log time (u64), payload.
-                if b[0] == 1 && b.len() > 13 {
-                    let v: serde_json::Value = serde_json::from_slice(&b[13..]).unwrap();
-                    assert!(v["kinetic_energy"].is_number(), "{v}");
-                    got += 1;
-                    if got >= 3 {
-                        break;
-                    }
+            // opcode 1 = message data: subscription id (u32), log time (u64), payload.
+            Message::Binary(b) if b[0] == 1 && b.len() > 13 => {
+                let v: serde_json::Value = serde_json::from_slice(&b[13..]).unwrap();
+                assert!(v["kinetic_energy"].is_number(), "{v}");
+                got += 1;
+                if got >= 3 {
+                    break;
                 }
             }
             _ => {}

@@ -19,8 +19,8 @@ pub enum TangentialModel {
 /// One step of the tangential spring; returns the force on i (N) and updates `xi` (m).
 ///
 /// 1. rotate ξ into the plane ⟂ `n`, keeping its length; 2. ξ ← ξ + v_t Δt;
-/// 3. F* = k_t ξ + γ_t v_t; 4. if ‖F*‖ > `f_max` (= μ P): F = f_max F*/‖F*‖ and ξ truncated
-/// so that k_t ξ + γ_t v_t = F.
+///    3. F* = k_t ξ + γ_t v_t; 4. if ‖F*‖ > `f_max` (= μ P): F = f_max F*/‖F*‖ and ξ
+///    truncated so that k_t ξ + γ_t v_t = F.
 ///
 /// `k_t` N/m, `gamma_t` N·s/m, `v_t` m/s, `dt` s, `f_max` N.
 ///

@@ -316,6 +316,8 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
             DistributionSpec::Uniform { min, max } => {
                 pr.positive(path("radius.min"), *min);
                 pr.positive(path("radius.max"), *max);
+                // Written negated so that a NaN fails it too.
+                #[allow(clippy::neg_cmp_op_on_partial_ord)]
                 if !(max >= min) {
                     pr.add(path("radius.max"), format!("must be ≥ min ({min}), got {max}"));
                 }
@@ -356,6 +358,8 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
             pr.add(path("start"), format!("must be ≥ 0, got {}", f.start));
         }
         if let Some(stop) = f.stop {
+            // Written negated so that a NaN fails it too.
+            #[allow(clippy::neg_cmp_op_on_partial_ord)]
             if !(stop > f.start) {
                 pr.add(path("stop"), format!("must be after start ({}), got {stop}", f.start));
             }

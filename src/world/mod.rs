@@ -455,6 +455,8 @@ impl World {
         let p = &self.particles;
         let mut keep = vec![true; p.len()];
         let mut any = false;
+        // i indexes position, mass and keep alike.
+        #[allow(clippy::needless_range_loop)]
         for i in 0..p.len() {
             let x = p.position[i];
             if let Some(s) = self.sinks.iter_mut().find(|s| x.cmpge(s.min).all() && x.cmple(s.max).all()) {
@@ -655,7 +657,7 @@ impl World {
     pub fn compute_forces(&mut self) {
         // One surface-history list per particle, also for those inserted since the last call.
         self.surface_history.resize_with(self.particles.len(), Vec::new);
-        if self.sort_interval > 0 && self.step % self.sort_interval == 0 && self.particles.len() >= SORT_MIN_PARTICLES {
+        if self.sort_interval > 0 && self.step.is_multiple_of(self.sort_interval) && self.particles.len() >= SORT_MIN_PARTICLES {
             self.sort_particles();
         }
         self.stats = ContactStats::default();

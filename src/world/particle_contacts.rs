@@ -782,6 +782,8 @@ impl World {
             return;
         }
         let (mut r, mut before) = (0, 0.0);
+        // t is also the range's share of the total.
+        #[allow(clippy::needless_range_loop)]
         for t in 1..ranges.len() {
             let target = total * t as f64 / ranges.len() as f64;
             while r + 1 < ranges.len() && before + busy[r] < target {
@@ -870,6 +872,8 @@ impl World {
         let old_rows = old_start.len().saturating_sub(1);
         for i in 0..old_rows.min(self.particles.len()) {
             let (mut a, b) = (old_start[i] as usize, old_start[i + 1] as usize);
+            // k indexes the new list's partners and states alike.
+            #[allow(clippy::needless_range_loop)]
             for k in list.start[i] as usize..list.start[i + 1] as usize {
                 let j = list.partner[k];
                 while a < b && old_partner[a] < j {
