@@ -416,14 +416,13 @@ impl World {
         if !self.sensors.is_empty() {
             self.previous_position.clone_from(&self.particles.position);
         }
-        let fastest = if std::mem::take(&mut self.kick_pending) {
-            let (bad, fast, fastest) = self.kick::<true, true>(h);
-            self.guards((bad, fast))?;
-            fastest
-        } else {
-            self.kick::<false, true>(h).2
-        };
+        let pending = std::mem::take(&mut self.kick_pending);
+        let (bad, fast, fastest) = if pending { self.kick::<true, true>(h) } else { self.kick::<false, true>(h) };
+        // Counted before anything can return: the particles have drifted.
         self.neighbours.drifted(fastest, self.dt);
+        if pending {
+            self.guards((bad, fast))?;
+        }
         self.time += self.dt;
         self.step += 1;
         self.surfaces.update(self.time);
