@@ -243,19 +243,20 @@ pub fn peak_rss_bytes() -> u64 {
         .map_or(0, |kb| kb * 1024)
 }
 
-/// Relaxes the bed for 200 untimed steps (contact history is not cached), then times `steps`.
-pub fn time_steps(w: &mut World, steps: u64) -> BenchResult {
+/// Relaxes the bed for 200 untimed steps (contact history is not cached), then times `steps`;
+/// stops at an instability (the bed is stable: one would be a defect).
+pub fn time_steps(w: &mut World, steps: u64) -> Result<BenchResult, crate::world::Instability> {
     for _ in 0..200 {
-        let _ = w.advance();
+        w.advance()?;
     }
     let (t0, c0, b0) = (std::time::Instant::now(), cpu_seconds(), w.neighbours.builds);
     for _ in 0..steps {
-        let _ = w.advance();
+        w.advance()?;
     }
-    let _ = w.sync();
+    w.sync()?;
     let (wall, cpu) = (t0.elapsed().as_secs_f64(), cpu_seconds() - c0);
     let ps = w.particles.len() as f64 * steps as f64;
-    BenchResult {
+    Ok(BenchResult {
         particles: w.particles.len(),
         contacts: w.contact_count(),
         list_entries: w.neighbours.len(),
@@ -266,5 +267,5 @@ pub fn time_steps(w: &mut World, steps: u64) -> BenchResult {
         cpu_seconds: cpu,
         particle_steps_per_second: Rates { wall: ps / wall.max(1e-12), cpu: ps / cpu.max(1e-12) },
         peak_rss_bytes: peak_rss_bytes(),
-    }
+    })
 }

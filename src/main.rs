@@ -26,9 +26,13 @@ fn main() -> ExitCode {
         Command::Inspect { file, csv, repair } => cmd_inspect(&file, csv.as_deref(), repair.as_deref()),
         Command::Bench { particles, steps, threads } => with_threads(threads, || {
             let mut w = sypka::bench::settled_bed(particles, &mut |l| eprintln!("{l}"));
-            let r = sypka::bench::time_steps(&mut w, steps);
-            println!("{}", serde_json::to_string(&r).expect("json"));
-            0
+            match sypka::bench::time_steps(&mut w, steps) {
+                Ok(r) => {
+                    println!("{}", serde_json::to_string(&r).expect("json"));
+                    0
+                }
+                Err(e) => fail(&Error::Unstable(e)),
+            }
         }),
     };
     ExitCode::from(code as u8)

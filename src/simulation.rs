@@ -213,9 +213,12 @@ pub fn run(
         }
         Err(e) => {
             // Unstable or interrupted: save the state we stopped at, then close. An
-            // interrupted run may stop with a final half kick pending; whatever it finds
-            // wrong, the frame below still shows.
-            let _ = world.sync();
+            // interrupted run may stop with a final half kick pending: an instability it
+            // finds is what stopped the run (and no checkpoint is written of it).
+            let e = match (world.sync(), e) {
+                (Err(u), Error::Interrupted(_)) => Error::Unstable(u),
+                (_, e) => e,
+            };
             if matches!(e, Error::Interrupted(_)) && plan.checkpoint_every.is_some() {
                 let _ = hooks.checkpoint(world);
             }

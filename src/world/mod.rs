@@ -407,9 +407,11 @@ impl World {
     /// [`World::sync`], or until the next `advance`, which applies it and its guards in the
     /// same pass as its own first half kick (one pass over the particles instead of two,
     /// the same arithmetic: the results are bit-identical to `step`'s). Whoever reads the
-    /// velocities, adds particles or saves a checkpoint syncs first. An instability found
-    /// by that fused pass is reported for the step it belongs to (its time, its particle),
-    /// with the particles already drifted into the next.
+    /// velocities, adds particles or saves a checkpoint syncs first. An overlap beyond the
+    /// limit stops the run as `step` does; a non-finite or runaway particle found by the
+    /// fused pass is reported for the step it belongs to (its time, its particle, its
+    /// speed), with the particles already drifted half a kick and a step on. After an
+    /// error the world is not to be advanced further.
     pub fn advance(&mut self) -> Result<(), Instability> {
         self.prepare();
         let h = 0.5 * self.dt;
@@ -417,11 +419,16 @@ impl World {
             self.previous_position.clone_from(&self.particles.position);
         }
         let pending = std::mem::take(&mut self.kick_pending);
+        if pending && self.stats.max_overlap_ratio > self.max_overlap_ratio {
+            // Known before the pass: stop where a whole step stops.
+            self.kick_pending = true;
+            return self.sync();
+        }
         let (bad, fast, fastest) = if pending { self.kick::<true, true>(h) } else { self.kick::<false, true>(h) };
         // Counted before anything can return: the particles have drifted.
         self.neighbours.drifted(fastest, self.dt);
         if pending {
-            self.guards((bad, fast))?;
+            self.guards((bad, fast), h)?;
         }
         self.time += self.dt;
         self.step += 1;
@@ -443,7 +450,7 @@ impl World {
             return Ok(());
         }
         let (bad, fast, _) = self.kick::<true, false>(0.5 * self.dt);
-        self.guards((bad, fast))
+        self.guards((bad, fast), 0.0)
     }
 
     /// Removes particles that left the domain or entered a sink, keeping the order of the rest.
@@ -603,8 +610,10 @@ impl World {
     }
 
     /// Stops the run on the first non-finite particle, the first runaway one (`first_bad`,
-    /// from the final kick) or an overlap beyond the limit.
-    fn guards(&self, first_bad: (usize, usize)) -> Result<(), Instability> {
+    /// from the final kick) or an overlap beyond the limit. `kicked_on` (s): the half kick
+    /// the velocities have had since the final kick (Δt/2 after the fused pass, else 0),
+    /// taken off again for the speed reported.
+    fn guards(&self, first_bad: (usize, usize), kicked_on: f64) -> Result<(), Instability> {
         let p = &self.particles;
         if first_bad.0 < p.len() {
             let i = first_bad.0;
@@ -627,7 +636,7 @@ impl World {
                 message: format!(
                     "speed {:.3e} m/s is more than 50 times the fastest expected ({:.3} m/s): energy grew without a \
                      source, a sign of an unstable contact{}",
-                    p.velocity[i].length(),
+                    (p.velocity[i] - p.force[i] * (kicked_on / p.mass[i])).length(),
                     self.speed_limit / 50.0,
                     self.remedy()
                 ),
@@ -785,6 +794,38 @@ mod tests {
                 assert!((x - y).length() < 1e-12 * scale, "{x} vs {y}");
             }
         }
+    }
+
+    /// A run that defers its final kicks (`advance`, as the run loop does) stops on an
+    /// overlap beyond the limit exactly where whole steps stop: the same step, the same
+    /// message, the same bits of x and v. A sphere at 2 m/s onto a floor of E = 1e5 Pa
+    /// sinks through the limit within a few hundred steps.
+    #[test]
+    fn a_deferred_run_stops_on_an_overlap_where_whole_steps_stop() {
+        let soft = || {
+            let m = Material::new("m", 2500.0, 1e5, 0.3);
+            let mut pairs = PairTable::new(1);
+            pairs.set(0, 0, PairProperties::new(&m, &m, 0.5, 0.5, 0.0, ContactLaw::COMPLETE));
+            let mut w = World::new(vec![m], pairs, 1e-5, DVec3::new(0.0, 0.0, -9.81));
+            w.surfaces.add("floor", 0, crate::surfaces::SurfaceShape::Plane, parry3d_f64::math::Pose::IDENTITY);
+            w.add_particle(0, 0.005, DVec3::new(0.0, 0.0, 0.0051), DVec3::new(0.1, 0.0, -2.0), DVec3::ZERO);
+            w
+        };
+        let stop = |w: &mut World, deferred: bool| {
+            for _ in 0..100_000 {
+                let r = if deferred { w.advance() } else { w.step() };
+                if let Err(e) = r {
+                    return (w.step, e.to_string());
+                }
+            }
+            panic!("no instability");
+        };
+        let (mut a, mut b) = (soft(), soft());
+        let (sa, sb) = (stop(&mut a, false), stop(&mut b, true));
+        assert!(sa.1.contains("overlap"), "{}", sa.1);
+        assert_eq!(sa, sb);
+        let bits = |w: &World| [w.particles.position[0], w.particles.velocity[0]].map(|v| v.to_array().map(f64::to_bits));
+        assert_eq!(bits(&a), bits(&b));
     }
 
     /// Surface histories follow their particles through a re-sort, also right after an
