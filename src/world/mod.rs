@@ -117,7 +117,9 @@ pub struct World {
     patch_factor: Vec<f64>,
     /// Pair properties by material indices.
     pub pairs: PairTable,
-    /// The particles.
+    /// The particles. Whoever moves them other than by stepping, or adds or removes
+    /// some, invalidates [`World::neighbours`]; their velocities lag half a kick after
+    /// [`World::advance`] until [`World::sync`].
     pub particles: Particles,
     /// The working surfaces.
     pub surfaces: SurfaceSet,
