@@ -9,14 +9,21 @@ fn settle(threads: usize, skin: f64, steps: usize) -> World {
 }
 
 fn settle_n(n: usize, threads: usize, skin: f64, steps: usize) -> World {
+    settle_by(n, threads, skin, |w| {
+        for _ in 0..steps {
+            w.step().unwrap();
+        }
+    })
+}
+
+/// The anchor bed of `n` particles with this skin, moved by `run` on `threads` threads.
+fn settle_by(n: usize, threads: usize, skin: f64, run: impl FnOnce(&mut World) + Send) -> World {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     pool.install(|| {
         let mut w = bed_world(n);
         fill_lattice(&mut w, n);
         w.neighbours.skin = skin;
-        for _ in 0..steps {
-            w.step().unwrap();
-        }
+        run(&mut w);
         w
     })
 }
@@ -60,11 +67,7 @@ fn identical_whatever_the_rebuild_schedule() {
 #[test]
 fn identical_with_the_final_kicks_deferred() {
     let a = settle(2, 0.001, 2500);
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
-    let b = pool.install(|| {
-        let mut w = bed_world(3000);
-        fill_lattice(&mut w, 3000);
-        w.neighbours.skin = 0.001;
+    let b = settle_by(3000, 2, 0.001, |w| {
         for k in 0..2500 {
             w.advance().unwrap();
             if k % 97 == 0 {
@@ -72,7 +75,6 @@ fn identical_with_the_final_kicks_deferred() {
             }
         }
         w.sync().unwrap();
-        w
     });
     assert!(a.contact_count() > 500, "the bed must be in contact: {}", a.contact_count());
     assert_eq!(bits(&a), bits(&b));

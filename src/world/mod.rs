@@ -421,7 +421,7 @@ impl World {
             self.previous_position.clone_from(&self.particles.position);
         }
         let pending = std::mem::take(&mut self.kick_pending);
-        if pending && self.stats.max_overlap_ratio > self.max_overlap_ratio {
+        if pending && self.overlap_beyond_limit() {
             // Known before the pass: stop where a whole step stops.
             self.kick_pending = true;
             return self.sync();
@@ -611,6 +611,11 @@ impl World {
         "; or use a smaller time step".into()
     }
 
+    /// True when the last force evaluation found an overlap beyond `max_overlap_ratio`.
+    fn overlap_beyond_limit(&self) -> bool {
+        self.stats.max_overlap_ratio > self.max_overlap_ratio
+    }
+
     /// Stops the run on the first non-finite particle, the first runaway one (`first_bad`,
     /// from the final kick) or an overlap beyond the limit. `kicked_on` (s): the half kick
     /// the velocities have had since the final kick (Δt/2 after the fused pass, else 0),
@@ -644,7 +649,7 @@ impl World {
                 ),
             });
         }
-        if self.stats.max_overlap_ratio > self.max_overlap_ratio {
+        if self.overlap_beyond_limit() {
             let i = self.stats.worst_particle;
             return Err(Instability {
                 particle: p.id[i],
