@@ -329,7 +329,7 @@ impl<'a> View<'a> {
     /// time, the last group padded with copies of its last contact.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    fn rows<const LAW: usize, T: Lanes, const BOUNDED: bool, const GHOST: bool, const PREFETCH: bool>(
+    fn rows<const LAW: usize, T: Lanes, const BOUNDED: bool, const GHOST: bool>(
         &self,
         rows: std::ops::Range<usize>,
         partners: std::ops::Range<u32>,
@@ -362,9 +362,6 @@ impl<'a> View<'a> {
             let (xi, ri, mi) = (self.x[i], self.r[i], self.material[i] as usize);
             for first in (a..b).step_by(FILTER) {
                 for k in first..(first + FILTER).min(b) {
-                    if PREFETCH {
-                        self.prefetch(list, k + PREFETCH_AHEAD);
-                    }
                     let j = list.partner[k] as usize;
                     let s = ri + self.r[j];
                     let xj = if GHOST { self.ghost.x[self.ghost.slot[j] as usize] } else { self.x[j] };
@@ -398,7 +395,7 @@ impl<'a> View<'a> {
     /// read at run time (lanes may not mix laws).
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    fn rows_in_lanes<const LAW: usize, const BOUNDED: bool, const GHOST: bool, const PREFETCH: bool>(
+    fn rows_in_lanes<const LAW: usize, const BOUNDED: bool, const GHOST: bool>(
         &self,
         rows: std::ops::Range<usize>,
         partners: std::ops::Range<u32>,
@@ -409,9 +406,9 @@ impl<'a> View<'a> {
         sink: &mut impl Sink,
     ) {
         if LAW == 0 {
-            self.rows::<LAW, f64, BOUNDED, GHOST, PREFETCH>(rows, partners, list, state, dt, stats, sink)
+            self.rows::<LAW, f64, BOUNDED, GHOST>(rows, partners, list, state, dt, stats, sink)
         } else {
-            self.rows::<LAW, Simd, BOUNDED, GHOST, PREFETCH>(rows, partners, list, state, dt, stats, sink)
+            self.rows::<LAW, Simd, BOUNDED, GHOST>(rows, partners, list, state, dt, stats, sink)
         }
     }
 
@@ -424,7 +421,7 @@ impl<'a> View<'a> {
         let n = self.x.len();
         if hi < n {
             let s = (state, list.start[lo] as usize);
-            self.rows_in_lanes::<LAW, true, true, false>(lo..hi, hi as u32..n as u32, list, s, dt, &mut stats, cross);
+            self.rows_in_lanes::<LAW, true, true>(lo..hi, hi as u32..n as u32, list, s, dt, &mut stats, cross);
         }
         stats
     }
@@ -457,11 +454,10 @@ impl<'a> View<'a> {
         let s = (state, list.start[lo] as usize);
         let mut sink = RowSums::new(lo, (f, t), self.m, g, cross.1);
         // The last range has no cross entries: its rows are not bounded.
-        match (hi == self.x.len(), hi - lo >= PREFETCH_MIN) {
-            (true, false) => self.rows_in_lanes::<LAW, false, false, false>(lo..hi, 0..hi as u32, list, s, dt, &mut stats, &mut sink),
-            (true, true) => self.rows_in_lanes::<LAW, false, false, true>(lo..hi, 0..hi as u32, list, s, dt, &mut stats, &mut sink),
-            (false, false) => self.rows_in_lanes::<LAW, true, false, false>(lo..hi, 0..hi as u32, list, s, dt, &mut stats, &mut sink),
-            (false, true) => self.rows_in_lanes::<LAW, true, false, true>(lo..hi, 0..hi as u32, list, s, dt, &mut stats, &mut sink),
+        if hi == self.x.len() {
+            self.rows_in_lanes::<LAW, false, false>(lo..hi, 0..hi as u32, list, s, dt, &mut stats, &mut sink);
+        } else {
+            self.rows_in_lanes::<LAW, true, false>(lo..hi, 0..hi as u32, list, s, dt, &mut stats, &mut sink);
         }
         sink.finish_to(hi);
         stats
@@ -523,22 +519,6 @@ impl<'a> View<'a> {
         g: DVec3,
     ) -> RowStats {
         self.own_rows::<LAW>(list, range, ft, state, cross, dt, g)
-    }
-
-    /// Prefetches the x, v and ω of entry k's partner (when there is one): the filter reads
-    /// x a few entries later, the law v and ω. It pays where a range's particles no longer
-    /// fit in its core's caches: one thread, 50k bed +2.0 to 2.5 %, 200k +2.8 % (16, 32 and
-    /// 64 entries ahead alike); it costs where they nearly do or where two cores share the
-    /// memory: 10k bed −1.4 % (six instructions per entry), 50k bed on two threads (25k per
-    /// range) −3 %. Hence [`PREFETCH_MIN`] rows per range.
-    #[inline(always)]
-    fn prefetch(&self, list: &VerletList, k: usize) {
-        if let Some(&j) = list.partner.get(k) {
-            let j = j as usize;
-            prefetch(self.x.as_ptr().wrapping_add(j));
-            prefetch(self.v.as_ptr().wrapping_add(j));
-            prefetch(self.w.as_ptr().wrapping_add(j));
-        }
     }
 
     /// Particles `idx` as lanes; ν/G only when `patch`, the inertia only when `rolling`.
@@ -695,10 +675,6 @@ impl Sink for Vec<Cross> {
     }
 }
 
-/// List entries ahead of the filter whose partner's x, v and ω are prefetched.
-const PREFETCH_AHEAD: usize = 16;
-/// Fewest rows in a range for which the pair stage prefetches partners ([`View::prefetch`]).
-const PREFETCH_MIN: usize = 30_000;
 
 /// Entries filtered by distance between evaluations of the queue.
 const FILTER: usize = 16;
