@@ -8,15 +8,17 @@
 #
 # Usage: bash tools/throughput_sitting.sh [ANCHOR_WORKDIR]   (from the repository root)
 # Environment: R10 (rounds on the 10k bed, default 6), R50 (50k, default 4; 0 skips it),
-#              SYPKA (binary, default target/release/sypka, built first if missing),
+#              SYPKA (binary; default: target/release/sypka, built from this tree first),
 #              SYPKA_SHARED (the shared/ folder, default ../shared).
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
 SHARED="${SYPKA_SHARED:-$ROOT/../shared}"
 WORK="${1:-$HOME/.cache/sypka-anchors/throughput}"
-SYPKA="${SYPKA:-target/release/sypka}"
-[ -x "$SYPKA" ] || cargo build --release
+if [ -z "${SYPKA:-}" ]; then
+  cargo build --release
+  SYPKA=target/release/sypka
+fi
 LOG="$(mktemp)"
 steal() { awk '/^cpu /{print $9}' /proc/stat; }
 echo "start $(date -u +%T) UTC; $(uptime | sed 's/.*load/load/'); steal ticks $(steal)"
@@ -33,19 +35,20 @@ echo "end $(date -u +%T) UTC; $(uptime | sed 's/.*load/load/'); steal ticks $(st
 python3 - "$LOG" <<'PY'
 import json, re, statistics, sys
 rounds = {}
-liggghts = None
+round_ = None
 for line in open(sys.argv[1]):
     m = re.match(r"LIGGGHTS N=(\d+) .*-> ([0-9.e+]+) particle-steps/s \(cpu\)", line)
     if m:
-        liggghts = [float(m.group(2)), None, None]
-        rounds.setdefault(int(m.group(1)), []).append(liggghts)
-    elif line.startswith("SYPKA ") and liggghts is not None:
+        # One round: LIGGGHTS per CPU-s, Sypka 1 thread per CPU-s, 2 threads per wall-s.
+        round_ = [float(m.group(2)), None, None]
+        rounds.setdefault(int(m.group(1)), []).append(round_)
+    elif line.startswith("SYPKA ") and round_ is not None:
         d = json.loads(line[6:])
         rate = d["particle_steps_per_second"]
         if d["threads"] == 1:
-            liggghts[1] = rate["cpu"]
+            round_[1] = rate["cpu"]
         else:
-            liggghts[2] = rate["wall"]
+            round_[2] = rate["wall"]
 for n, rs in sorted(rounds.items()):
     rs = [r for r in rs if None not in r]
     if not rs:

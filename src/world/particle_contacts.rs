@@ -675,7 +675,6 @@ impl Sink for Vec<Cross> {
     }
 }
 
-
 /// Entries filtered by distance between evaluations of the queue.
 const FILTER: usize = 16;
 /// Queue length: what a filter round can leave plus one round.
