@@ -3,9 +3,10 @@
 
 use crate::math::DVec3;
 
-/// A hashed uniform grid over particle centres.
+/// A hashed uniform grid over spheres (a particle's centre and its radius grown by half its
+/// skin).
 ///
-/// The cell edge is at least the largest particle diameter (m), so touching spheres lie
+/// The cell edge is at least the largest sphere's diameter (m), so touching spheres lie
 /// in the same or adjacent cells. Cells are hashed into a table of ≥ 2N buckets, so the
 /// grid needs no domain bounds and a particle far away costs nothing. Each bucket's
 /// particles are also kept as one contiguous run of (centre, radius, cell key, index), so
@@ -50,7 +51,7 @@ fn key(c: [i64; 3]) -> u64 {
 }
 
 impl CellGrid {
-    /// Sorts the particles at `pos` with radii `radius` (m) into cells of edge `cell` (m).
+    /// Sorts the spheres at `pos` with radii `radius` (m) into cells of edge `cell` (m).
     pub fn build(&mut self, pos: &[DVec3], radius: &[f64], cell: f64) {
         let n = pos.len();
         self.cell = cell;
@@ -81,12 +82,12 @@ impl CellGrid {
         }
     }
 
-    /// Every particle j > i in the same or an adjacent cell as particle i (centre `x`,
-    /// radius `r`, m) whose centre is closer than r + r_j + `reach` (m), in bucket order,
+    /// Every sphere j > i in the same or an adjacent cell as sphere i (centre `x`, radius
+    /// `r`, m) whose centre is closer than r + r_j (m), in bucket order,
     /// written at the start of `scratch` (grown to hold every candidate, since each is
     /// written before it is kept or not). The candidates are tested without a branch each.
     #[inline]
-    pub fn partners_above<'s>(&self, i: usize, (x, r): (DVec3, f64), reach: f64, scratch: &'s mut Vec<u32>) -> &'s [u32] {
+    pub fn partners_above<'s>(&self, i: usize, (x, r): (DVec3, f64), scratch: &'s mut Vec<u32>) -> &'s [u32] {
         let c = self.coords[i];
         if scratch.len() < 27 * self.fullest {
             scratch.resize(27 * self.fullest, 0);
@@ -101,7 +102,7 @@ impl CellGrid {
                     // A bucket holds its particles in ascending index: those above i are
                     // its tail.
                     for e in &bucket[bucket.partition_point(|e| e.index <= i as u64)..] {
-                        let s = r + e.c[3] + reach;
+                        let s = r + e.c[3];
                         let d2 = x.distance_squared(DVec3::new(e.c[0], e.c[1], e.c[2]));
                         out[len] = e.index as u32;
                         len += ((e.key == k) & (d2 < s * s)) as usize;
@@ -110,6 +111,31 @@ impl CellGrid {
             }
         }
         &scratch[..len]
+    }
+
+    /// Calls `found(j)` for every sphere j whose centre is closer to `x` than `reach` + r_j
+    /// (m), in bucket order (the cells within reach + the largest radius, half a cell).
+    pub fn near(&self, x: DVec3, reach: f64, mut found: impl FnMut(usize)) {
+        if self.sorted.is_empty() {
+            return;
+        }
+        let q = x / self.cell;
+        let c = [q.x.floor() as i64, q.y.floor() as i64, q.z.floor() as i64];
+        let span = ((reach + 0.5 * self.cell) / self.cell).ceil() as i64;
+        for dx in -span..=span {
+            for dy in -span..=span {
+                for dz in -span..=span {
+                    let nc = [c[0] + dx, c[1] + dy, c[2] + dz];
+                    let (b, k) = (hash(nc, self.mask), key(nc));
+                    for e in &self.sorted[self.start[b] as usize..self.start[b + 1] as usize] {
+                        let s = reach + e.c[3];
+                        if e.key == k && x.distance_squared(DVec3::new(e.c[0], e.c[1], e.c[2])) < s * s {
+                            found(e.index as usize);
+                        }
+                    }
+                }
+            }
+        }
     }
 }
 
@@ -131,11 +157,11 @@ mod tests {
             pos.push(DVec3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5) * 0.3);
         }
         let mut g = CellGrid::default();
-        g.build(&pos, &vec![0.0; pos.len()], 0.02);
+        g.build(&pos, &vec![0.01; pos.len()], 0.02);
         let mut found = Vec::new();
         for (i, &p) in pos.iter().enumerate() {
             let mut scratch = Vec::new();
-            found.extend(g.partners_above(i, (p, 0.0), 0.02, &mut scratch).iter().map(|&j| (i, j as usize)));
+            found.extend(g.partners_above(i, (p, 0.01), &mut scratch).iter().map(|&j| (i, j as usize)));
         }
         found.sort();
         let mut brute = Vec::new();
@@ -151,64 +177,158 @@ mod tests {
     }
 
     /// The drifts' bound never hides a stale list: particles 1 km from the origin (where
-    /// rounding is largest) drift in straight lines, the fastest straight at the limit, and
-    /// whenever one has really moved past half the skin since the build, `stale` says so.
-    /// A bound that counted less than each drift's |v| Δt fails this.
+    /// rounding is largest) drift at 0.5–6 m/s, each changing speed every 7 steps (so that
+    /// a particle with the base skin may outrun one with a grown skin), and whenever one
+    /// has really moved past half its skin since the build, `stale` says so. A bound that
+    /// counted less than each drift's |v| Δt, a margin restarted from more than the
+    /// positions had left, or a check against the largest skin fails this.
     #[test]
     fn the_drift_bound_never_hides_a_stale_list() {
         let n = 200;
         let (dt, skin) = (1e-5, 1e-3);
         let mut x: Vec<DVec3> = (0..n).map(|i| DVec3::new(1000.0 + 0.01 * i as f64, -1000.0, 999.0 + 0.003 * (i % 7) as f64)).collect();
-        let v: Vec<DVec3> = (0..n).map(|i| DVec3::new((i % 5) as f64 - 2.0, 0.1 * (i % 3) as f64, -0.5) * (1.0 + 0.01 * i as f64)).collect();
-        let fastest = v.iter().map(|v| v.length_squared()).fold(0.0, f64::max).sqrt();
+        let base: Vec<DVec3> = (0..n).map(|i| DVec3::new((i % 5) as f64 - 2.0, 0.1 * (i % 3) as f64, -0.5) * (1.0 + 0.01 * i as f64)).collect();
+        let velocity = |k: usize| -> Vec<DVec3> { base.iter().enumerate().map(|(i, v)| *v * (0.5 + 0.5 * ((i + k / 7) % 3) as f64)).collect() };
         let mut list = VerletList { skin, ..Default::default() };
         let r = vec![0.004; n];
-        list.build(&x, &r);
+        list.build(&x, &r, &velocity(0), dt);
         let (mut reference, mut builds, mut skipped) = (x.clone(), 0, 0);
-        for _ in 0..2000 {
+        for k in 0..2000 {
+            let v = velocity(k);
             for (x, v) in x.iter_mut().zip(&v) {
                 *x += *v * dt;
             }
-            list.drifted(fastest, dt);
-            let moved = x.iter().zip(&reference).any(|(a, b)| a.distance(*b) > 0.5 * skin);
-            let stale = list.stale(&x, &[(0, n)]);
-            assert!(stale || !moved, "a particle moved past half the skin and the list was kept");
+            list.drifted(v.iter().map(|v| v.length()).fold(0.0, f64::max), dt);
+            let moved = x.iter().zip(&reference).zip(list.half_skins()).any(|((a, b), h)| a.distance(*b) > *h);
             skipped += (list.moved * (1.0 + 1e-9) < 0.5 * skin) as usize;
+            let stale = list.stale(&x, &[(0, n)]);
+            assert!(stale || !moved, "a particle moved past half its skin and the list was kept");
             if stale {
-                list.build(&x, &r);
+                list.build(&x, &r, &v, dt);
                 reference.clone_from(&x);
                 builds += 1;
             }
         }
-        assert!(builds > 100 && skipped > 1000, "{builds} builds, {skipped} steps not looked at");
+        assert!(builds > 50 && skipped > 500, "{builds} builds, {skipped} steps not looked at");
+    }
+
+    /// With skins grown by speed, and particles appended between builds, the list still
+    /// holds every touching pair at every step: 400 particles in a 5 cm cube, radii 2–4 mm,
+    /// a quarter of them 3–6 m/s, 10–20 times faster than the rest, crossing the cube in
+    /// straight lines, 4 more appended every 5 steps up to 600 (brute force over all pairs
+    /// each step).
+    /// The fast ones get up to twice the base skin, the slow ones keep it, and the list
+    /// lasts about twice as long as the base skin would let it. A list that left out the
+    /// grown skins, or an append that did not look among the particles appended since the
+    /// build, misses pairs.
+    #[test]
+    fn grown_skins_miss_no_contact() {
+        let (n, dt, skin) = (400, 1e-5, 1e-3);
+        let mut s = 99u64;
+        let mut rnd = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut particle = |i: usize| {
+            let d = DVec3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5).normalize();
+            let v = d * if i.is_multiple_of(4) { 3.0 + 3.0 * rnd() } else { 0.3 * rnd() };
+            (DVec3::new(rnd(), rnd(), rnd()) * 0.05, 0.002 + 0.002 * rnd(), v)
+        };
+        let (mut x, mut r, mut v) = (Vec::new(), Vec::new(), Vec::new());
+        for i in 0..n {
+            let (xi, ri, vi) = particle(i);
+            x.push(xi);
+            r.push(ri);
+            v.push(vi);
+        }
+        let fastest = v.iter().map(|v| v.length()).fold(0.0, f64::max);
+        let mut list = VerletList { skin, ..Default::default() };
+        list.build(&x, &r, &v, dt);
+        let h = list.half_skins();
+        assert!(h.iter().all(|&h| h >= 0.5 * skin && h <= 0.5 * SKIN_GROWTH * skin));
+        assert_eq!(h.iter().filter(|&&h| h > 0.5 * skin).count(), h.iter().enumerate().filter(|(i, _)| v[*i].length() > fastest / SKIN_GROWTH).count());
+        let (steps, mut builds, mut touching, mut appended) = (2000, 1, 0, 0);
+        for step in 0..steps {
+            for (x, v) in x.iter_mut().zip(&v) {
+                *x += *v * dt;
+            }
+            list.drifted(fastest, dt);
+            if step % 5 == 0 && x.len() < 600 {
+                let first = x.len();
+                for i in first..first + 4 {
+                    let (xi, ri, vi) = particle(i);
+                    x.push(xi);
+                    r.push(ri);
+                    v.push(vi);
+                }
+                appended += list.append(first, &x, &r, &v, dt) as usize;
+            }
+            let n = x.len();
+            if list.stale(&x, &[(0, n)]) {
+                list.build(&x, &r, &v, dt);
+                builds += 1;
+            }
+            let listed: std::collections::HashSet<(usize, usize)> = list.iter().collect();
+            for i in 0..n {
+                for j in i + 1..n {
+                    if x[i].distance(x[j]) < r[i] + r[j] {
+                        touching += 1;
+                        assert!(listed.contains(&(i, j)), "touching pair ({i}, {j}) not in the list");
+                    }
+                }
+            }
+        }
+        let base_lasts = 0.5 * skin / (fastest * dt);
+        assert!(touching > 1000 && appended > 40, "{touching} touching pair-steps, {appended} appends");
+        assert!((builds as f64) < 0.6 * steps as f64 / base_lasts, "{builds} builds in {steps} steps; the base skin lasts {base_lasts:.1}");
     }
 }
 
-/// A Verlet neighbour list: every pair closer than R_i + R_j + `skin`, rebuilt from a
-/// [`CellGrid`] only when some particle has moved more than half the skin since the last
-/// build. Stored by rows (compressed sparse rows): the entries of particle i are
-/// `start[i]..start[i + 1]`, each naming a partner j > i, ascending; contacts are therefore
-/// always visited in the same order whenever the list was built (the force sums do not
-/// depend on rebuild times).
+/// A Verlet neighbour list: every pair closer than R_i + R_j + (s_i + s_j) / 2, rebuilt
+/// from a [`CellGrid`] only when some particle i has moved more than s_i / 2 since the last
+/// build (then no pair left out can have closed its gap). s_i is particle i's skin: the base
+/// `skin`, grown for particles fast enough to end the list within [`SKIN_STEPS`] steps,
+/// up to [`SKIN_GROWTH`] times the base ([`VerletList::build`]). Stored by rows (compressed
+/// sparse rows): the entries of particle i are `start[i]..start[i + 1]`, each naming a
+/// partner j > i, ascending; contacts are therefore always visited in the same order
+/// whatever the list holds beyond the touching pairs (the force sums do not depend on
+/// rebuild times or skins).
 #[derive(Clone, Debug, Default)]
 pub struct VerletList {
-    /// Skin distance, m.
+    /// Base skin distance, m: the skin of a particle at rest.
     pub skin: f64,
     /// First entry of each particle's row, and the total at the end (length N + 1).
     pub start: Vec<u32>,
     /// The partner j of each entry.
     pub partner: Vec<u32>,
     reference: Vec<DVec3>,
-    /// An upper bound on how far any particle has moved since the build (m): the sum over
-    /// the drifts of the fastest particle's |v| Δt plus their rounding.
+    /// Per particle, half its skin s_i / 2 at the build (m): how far it may move before the
+    /// list is stale.
+    half_skin: Vec<f64>,
+    /// An upper bound on how far any particle has moved since the build (m), less the
+    /// margin the last look at the positions found: the sum over the drifts of the fastest
+    /// particle's |v| Δt plus their rounding. The positions are looked at when it reaches
+    /// half the base skin.
     moved: f64,
     /// The most that rounding can add to one drift's displacement (m): √3 ε (X + skin), X
     /// the largest coordinate magnitude at the build.
     rounding: f64,
+    /// Steps the skins were grown to last at the build.
+    lasts: f64,
     grid: CellGrid,
     /// Number of builds so far.
     pub builds: u64,
+    /// Bumped by every change of the entries (a build or [`VerletList::append`]).
+    pub version: u64,
 }
+
+/// Steps that a particle's skin is grown to last at its speed at the build (at most
+/// [`SKIN_GROWTH`] times the base skin). Transfer chute resumed at 1.9 s (a particle
+/// stream up to 8.6 m/s, the rest below 4 m/s): a rebuild every 4.6 steps with one skin.
+pub const SKIN_STEPS: f64 = 20.0;
+
+/// The largest skin, in base skins.
+pub const SKIN_GROWTH: f64 = 2.0;
 
 /// Row starts of a compressed-sparse-row table of `n` rows whose entries belong to the rows
 /// `rows` (one per entry, any order): row r will hold `start[r]..start[r + 1]`.
@@ -254,12 +374,13 @@ impl VerletList {
         self.moved += speed * dt + self.rounding;
     }
 
-    /// True when the list must be rebuilt for these positions: some particle has moved more
-    /// than half the skin since the build. Not looked at while the drifts' bound stays
-    /// below that (most steps of a slow bed: the 10k bench bed looks at 102 of 2,200);
-    /// else checked in parallel over `ranges` (contiguous, covering the particles: those of
-    /// the other passes, so that each thread reads the positions it keeps in cache).
-    pub fn stale(&self, pos: &[DVec3], ranges: &[(usize, usize)]) -> bool {
+    /// True when the list must be rebuilt for these positions: some particle i has moved
+    /// more than s_i / 2 since the build. Not looked at while the drifts' bound stays below
+    /// half the base skin (most steps of a slow bed: the 10k bench bed looks at 102 of
+    /// 2,200); else checked in parallel over `ranges` (contiguous, covering the particles:
+    /// those of the other passes, so that each thread reads the positions it keeps in
+    /// cache), and when the list holds, the bound restarts from the least margin found.
+    pub fn stale(&mut self, pos: &[DVec3], ranges: &[(usize, usize)]) -> bool {
         if pos.len() != self.reference.len() || pos.is_empty() {
             return true;
         }
@@ -267,18 +388,43 @@ impl VerletList {
         if self.moved * (1.0 + 1e-9) < 0.5 * self.skin {
             return false;
         }
-        let lim = 0.25 * self.skin * self.skin;
-        let moved = |_, (lo, hi): (usize, usize)| pos[lo..hi].iter().zip(&self.reference[lo..hi]).any(|(a, b)| a.distance_squared(*b) > lim);
-        crate::threads::on_threads(ranges.to_vec(), moved).contains(&true)
+        // Per range, the least h_i² − d_i² (d_i how far particle i moved, h_i = s_i / 2).
+        let (reference, half_skin) = (&self.reference, &self.half_skin);
+        let least = |_, (lo, hi): (usize, usize)| {
+            pos[lo..hi].iter().zip(&reference[lo..hi]).zip(&half_skin[lo..hi]).fold(f64::INFINITY, |m, ((a, b), h)| m.min(h * h - a.distance_squared(*b)))
+        };
+        let least = crate::threads::on_threads(ranges.to_vec(), least).into_iter().fold(f64::INFINITY, f64::min);
+        // A NaN position leaves a NaN: rebuild.
+        if least.is_nan() || least < 0.0 {
+            return true;
+        }
+        // h − d = (h² − d²) / (h + d) ≥ (h² − d²) / (2 h_max) for d ≤ h: every particle has
+        // at least that left to move (less what rounding of h² − d² can hide).
+        let h_max = 0.5 * SKIN_GROWTH * self.skin;
+        self.moved = 0.5 * self.skin - (least / (2.0 * h_max) - 1e-9 * h_max);
+        false
     }
 
-    /// Rebuilds the list for positions `pos` and radii `radius` (m), rows in parallel blocks.
-    pub fn build(&mut self, pos: &[DVec3], radius: &[f64]) {
+    /// Rebuilds the list for positions `pos`, radii `radius` (m) and velocities `velocity`
+    /// (m/s) drifting by steps of `dt` (s), rows in parallel blocks. Particle i's skin is
+    /// s_i = clamp(2 |v_i| Δt K, s, g s), s the base skin, g = [`SKIN_GROWTH`] and K the
+    /// steps the fastest particle lasts with the largest skin, at most [`SKIN_STEPS`]: a
+    /// bed at rest keeps the base skin everywhere; in a fast flow the particles faster than
+    /// 1/g of the fastest get skins in proportion to their speed, so that they all last
+    /// about as long as the fastest one does (g times longer than with the base skin).
+    pub fn build(&mut self, pos: &[DVec3], radius: &[f64], velocity: &[DVec3], dt: f64) {
         use rayon::prelude::*;
-        let r_max = radius.iter().cloned().fold(0.0, f64::max);
-        self.grid.build(pos, radius, 2.0 * r_max + self.skin);
-        let (skin, grid) = (self.skin, &self.grid);
-        let n = pos.len();
+        let (skin, n) = (self.skin, pos.len());
+        let fastest = velocity.iter().fold(0.0, |m: f64, v| m.max(v.length()));
+        let lasts = (0.5 * SKIN_GROWTH * skin / (fastest * dt)).min(SKIN_STEPS);
+        self.lasts = lasts;
+        // f64::max/min also turn a NaN speed into the base skin.
+        self.half_skin.clear();
+        self.half_skin.extend(velocity.iter().map(|v| (v.length() * dt * lasts).max(0.5 * skin).min(0.5 * SKIN_GROWTH * skin)));
+        let grown: Vec<f64> = radius.iter().zip(&self.half_skin).map(|(r, h)| r + h).collect();
+        let largest = grown.iter().cloned().fold(0.0, f64::max);
+        self.grid.build(pos, &grown, 2.0 * largest);
+        let grid = &self.grid;
         let blocks: Vec<(Vec<u32>, Vec<u32>)> = (0..n.div_ceil(BUILD_BLOCK))
             .into_par_iter()
             .map(|b| {
@@ -286,7 +432,7 @@ impl VerletList {
                 let (mut counts, mut partners, mut scratch) = (Vec::with_capacity(rows.len()), Vec::new(), Vec::new());
                 for i in rows {
                     let first = partners.len();
-                    partners.extend_from_slice(grid.partners_above(i, (pos[i], radius[i]), skin, &mut scratch));
+                    partners.extend_from_slice(grid.partners_above(i, (pos[i], grown[i]), &mut scratch));
                     partners[first..].sort_unstable();
                     counts.push((partners.len() - first) as u32);
                 }
@@ -308,8 +454,103 @@ impl VerletList {
         self.reference.clear();
         self.reference.extend_from_slice(pos);
         let far = pos.iter().fold(0.0, |m: f64, p| m.max(p.abs().max_element()));
-        (self.moved, self.rounding) = (0.0, 3f64.sqrt() * f64::EPSILON * (far + self.skin));
+        (self.moved, self.rounding) = (0.0, 3f64.sqrt() * f64::EPSILON * (far + SKIN_GROWTH * skin));
         self.builds += 1;
+        self.version += 1;
+    }
+
+    /// Adds particles `first..` (just inserted: `pos`, `radius`, `velocity` hold all
+    /// particles) to a list that is valid for the others, without a rebuild: each new
+    /// particle k gets its skin as at the build, its reference position where it is, and
+    /// its pairs (j, k) with every j whose reference lies closer than R_j + R_k (R = r +
+    /// s/2), found in the grid of the build and among those appended since. A pair left
+    /// out cannot touch before the list is stale: each of j and k moves less than its s/2
+    /// from its reference until then. Each row's new partners go at its end (they are the
+    /// highest indices), so the rows stay as a rebuild would order them. Returns false
+    /// (nothing changed) when the list is not valid for particles 0..first, or a new
+    /// particle is larger than the grid's cells allow: then it must be rebuilt. Transfer
+    /// chute resumed at 1.9 s: 66 of its 69 rebuilds in 395 steps came from the inlet.
+    pub fn append(&mut self, first: usize, pos: &[DVec3], radius: &[f64], velocity: &[DVec3], dt: f64) -> bool {
+        let n = pos.len();
+        let half = |k: usize| (velocity[k].length() * dt * self.lasts).max(0.5 * self.skin).min(0.5 * SKIN_GROWTH * self.skin);
+        if self.reference.len() != first || first == 0 || n <= first || (first..n).any(|k| radius[k] + half(k) > 0.5 * self.grid.cell) {
+            return false;
+        }
+        self.half_skin.extend((first..n).map(half));
+        self.reference.extend_from_slice(&pos[first..]);
+        let (h, reference, in_grid) = (&self.half_skin, &self.reference, self.grid.sorted.len());
+        let mut added: Vec<(u32, u32)> = Vec::new();
+        for k in first..n {
+            let rk = radius[k] + h[k];
+            self.grid.near(pos[k], rk, |j| added.push((j as u32, k as u32)));
+            for j in in_grid..k {
+                let s = rk + radius[j] + h[j];
+                if reference[j].distance_squared(pos[k]) < s * s {
+                    added.push((j as u32, k as u32));
+                }
+            }
+        }
+        added.sort_unstable();
+        let (old_start, old_partner) = (std::mem::take(&mut self.start), std::mem::take(&mut self.partner));
+        self.start.reserve(n + 1);
+        self.start.push(0);
+        self.partner.reserve(old_partner.len() + added.len());
+        let mut new = added.iter().peekable();
+        for i in 0..n {
+            if i < first {
+                self.partner.extend_from_slice(&old_partner[old_start[i] as usize..old_start[i + 1] as usize]);
+            }
+            while let Some(&(_, k)) = new.next_if(|e| e.0 as usize == i) {
+                self.partner.push(k);
+            }
+            self.start.push(self.partner.len() as u32);
+        }
+        let far = pos[first..].iter().fold(0.0, |m: f64, p| m.max(p.abs().max_element()));
+        self.rounding = self.rounding.max(3f64.sqrt() * f64::EPSILON * (far + SKIN_GROWTH * self.skin));
+        // A new particle has all its half skin to go: at least half the base skin, which
+        // the bound must not start beyond.
+        self.moved = self.moved.max(0.0);
+        self.version += 1;
+        true
+    }
+
+    /// Drops the particles with `keep[i]` false (`radius` of those kept, m) from a list
+    /// that is valid for them all, without a rebuild: their rows and the entries naming
+    /// them go, the partners are renumbered by `new_index` (ascending with the old index,
+    /// so the rows stay ordered), the others keep their references and skins, and the grid
+    /// is sorted again from the references for later appends. Returns per old entry
+    /// whether it was kept, or `None` (nothing changed) when the list is not valid.
+    pub fn retain(&mut self, keep: &[bool], new_index: &[u32], radius: &[f64]) -> Option<Vec<bool>> {
+        if self.reference.len() != keep.len() || self.start.len() != keep.len() + 1 {
+            return None;
+        }
+        let (old_start, old_partner) = (std::mem::take(&mut self.start), std::mem::take(&mut self.partner));
+        let mut kept = Vec::with_capacity(old_partner.len());
+        self.start.push(0);
+        for (i, &keep_row) in keep.iter().enumerate() {
+            for &j in &old_partner[old_start[i] as usize..old_start[i + 1] as usize] {
+                let k = keep_row && keep[j as usize];
+                kept.push(k);
+                if k {
+                    self.partner.push(new_index[j as usize]);
+                }
+            }
+            if keep_row {
+                self.start.push(self.partner.len() as u32);
+            }
+        }
+        crate::particles::retain_by_mask(&mut self.reference, keep);
+        crate::particles::retain_by_mask(&mut self.half_skin, keep);
+        let grown: Vec<f64> = radius.iter().zip(&self.half_skin).map(|(r, h)| r + h).collect();
+        let cell = self.grid.cell;
+        self.grid.build(&self.reference, &grown, cell);
+        self.version += 1;
+        Some(kept)
+    }
+
+    /// Half of each particle's skin at the last build (m).
+    pub fn half_skins(&self) -> &[f64] {
+        &self.half_skin
     }
 
     /// Replaces the entries by `rows` (already in current particle indices, each row's
@@ -317,6 +558,7 @@ impl VerletList {
     pub fn set_entries(&mut self, start: Vec<u32>, partner: Vec<u32>) {
         self.start = start;
         self.partner = partner;
+        self.version += 1;
         self.invalidate();
     }
 }

@@ -214,3 +214,46 @@ fn load_map_accumulates_per_triangle() {
     // It slides ~0.33 m (μ g decelerates it to rolling) along y = −0.3 in the bottom row of quads.
     assert!((2..=8).contains(&touched), "{touched}");
 }
+
+/// Particles a factory inserts are taken into the Verlet list, and those that leave the
+/// domain dropped from it, without a rebuild, and the run ends in the bits of one whose
+/// list is rebuilt at every step: 0.25 s of an inlet pouring 3,000 soft particles/s (E 1e7
+/// Pa) onto a plate, into the pile it makes, which sheds particles over the domain's edge.
+/// The list must hold every pair that can touch before the next rebuild (a pair left out
+/// changes the forces), and it must spare most rebuilds.
+#[test]
+fn insertions_join_the_list_with_the_bits_of_a_rebuild() {
+    let run = |rebuild_every_step: bool| {
+        let soft = Material::new("soft", 2500.0, 1e7, 0.3);
+        let mut w = world(vec![soft], 0.5, 0.5, ContactLaw::default(), 2e-5, DVec3::new(0.0, 0.0, -9.81));
+        add_plane(&mut w, 0, DVec3::ZERO, DVec3::Z);
+        let mut f = factory(Rate::Count(3000.0), Region::Box { center: DVec3::new(0.0, 0.0, 0.04), half_extents: DVec3::new(0.03, 0.03, 0.03) });
+        f.start = 0.0;
+        w.factories.push(f);
+        // Particles that roll off the pile's 16 cm square leave the domain.
+        w.domain = Some((DVec3::new(-0.08, -0.08, -0.01), DVec3::new(0.08, 0.08, 0.2)));
+        // A skin of 1.5 radii: the list lasts ~100 steps, an insertion comes every ~40.
+        w.neighbours.skin = 0.006;
+        let mut changes = 0;
+        while w.time < 0.25 {
+            let (inserted, removed) = (w.mass_balance().inserted_count, w.mass_balance().removed_count);
+            if rebuild_every_step {
+                w.neighbours.invalidate();
+            }
+            w.step().unwrap();
+            let b = w.mass_balance();
+            changes += (b.inserted_count > inserted) as u64 + (b.removed_count > removed) as u64;
+        }
+        let p = &w.particles;
+        let bits: Vec<u64> = (0..p.len()).flat_map(|i| [p.position[i], p.velocity[i], p.angular_velocity[i]]).flat_map(|v| v.to_array()).map(f64::to_bits).collect();
+        (bits, w.neighbours.builds, w.neighbours.version, changes, w.contact_count(), w.mass_balance().removed_count)
+    };
+    let (rebuilt, builds_every_step, ..) = run(true);
+    let (kept, builds, version, changes, contacts, removed) = run(false);
+    // The list's changes without a build.
+    let updates = version - builds;
+    println!("{} particles ({removed} removed), {contacts} contacts, {builds} builds and {updates} updates for {changes} insertions or removals ({builds_every_step} builds when rebuilt every step)", kept.len() / 9);
+    assert!(kept.len() / 9 > 250 && contacts > 80 && removed > 50, "the pile must form and shed particles");
+    assert!(builds * 3 < changes && updates * 10 > changes * 9, "{builds} builds and {updates} updates for {changes} insertions or removals");
+    assert_eq!(kept, rebuilt);
+}

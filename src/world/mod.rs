@@ -22,9 +22,9 @@ use crate::surfaces::SurfaceSet;
 /// | `Drift` | x += v Δt, t += Δt |
 /// | `Surfaces` | moving surfaces to their pose at t (kinematic rapier bodies), time windows |
 /// | `Sensors` | mass crossing each flow sensor during the drift |
-/// | `Removal` | particles out of the domain or in a sink, counted |
-/// | `Insertion` | factories place what their rate asks for, without overlap |
-/// | `ParticleContacts` | every 1000 steps a re-sort by recursive bisection (k-d order); Verlet list (rebuilt past half the skin), contact law on each entry, per-particle sums in a fixed order |
+/// | `Removal` | particles out of the domain or in a sink, counted, dropped from the Verlet list |
+/// | `Insertion` | factories place what their rate asks for, without overlap, appended to the Verlet list |
+/// | `ParticleContacts` | every 1000 steps a re-sort by recursive bisection (k-d order); Verlet list (skins grown with speed, rebuilt once a particle has moved half its skin), contact law on each entry, per-particle sums in a fixed order |
 /// | `SurfaceContacts` | particle–surface contacts, history matched by normal, loads and wear per triangle |
 /// | `BodyForces` | gravity: the first term of each particle's force sum |
 /// | `FinalKick` | v += F/m Δt/2, ω += T/I Δt/2 (in a run, in the next step's `Kick` pass unless the state is read in between: [`World::advance`]) |
@@ -161,8 +161,8 @@ pub struct World {
     ghosts: particle_contacts::Ghosts,
     /// Contact histories aligned with the Verlet list entries.
     pair_history: particle_contacts::PairHistories,
-    /// Per particle, the surfaces within its radius plus the skin (CSR), valid for the
-    /// Verlet build `candidates_build`.
+    /// Per particle, the surfaces within its radius plus its skin (CSR), valid for the
+    /// Verlet list version `candidates_build`.
     candidate_start: Vec<u32>,
     candidates: Vec<u16>,
     candidates_build: u64,
@@ -492,7 +492,7 @@ impl World {
                     if kept { next - 1 } else { u32::MAX }
                 })
                 .collect();
-            self.renumber_pairs(&new_index);
+            self.retain_neighbours(&keep, &new_index);
         }
     }
 
@@ -512,7 +512,7 @@ impl World {
             }
         }
         if self.particles.len() != before {
-            self.neighbours.invalidate();
+            self.extend_neighbours(before);
         }
     }
 
@@ -554,7 +554,7 @@ impl World {
         let (m, inertia, f, t) = (&p.mass, &p.inertia, &p.force, &p.torque);
         let (x, v, w) = (split_mut(&mut p.position, &ranges), split_mut(&mut p.velocity, &ranges), split_mut(&mut p.angular_velocity, &ranges));
         // The ghost copies, written by their owner range when the set fits the coming pass.
-        let write_ghosts = FIRST && ranges.len() > 1 && self.ghosts.fits(self.neighbours.builds, &ranges);
+        let write_ghosts = FIRST && ranges.len() > 1 && self.ghosts.fits(self.neighbours.version, &ranges);
         let ghosts: Vec<Option<_>> = if write_ghosts { self.ghosts.split_mut().into_iter().map(Some).collect() } else { ranges.iter().map(|_| None).collect() };
         let parts: Vec<_> = x.into_iter().zip(v).zip(w).zip(ranges).zip(ghosts).collect();
         let done = on_threads(parts, |_, ((((x, v), w), (o, _)), ghost)| {

@@ -68,7 +68,7 @@ pub(super) struct PairHistories {
 /// +3.5 % (9.62 → 9.95 M, median of 3); 50k +1 %.
 #[derive(Clone, Debug, Default)]
 pub(super) struct Ghosts {
-    /// The list build and the split the set was chosen for.
+    /// The list version and the split the set was chosen for.
     key: (u64, Vec<usize>),
     /// Per particle, its slot (`u32::MAX`: none).
     slot: Vec<u32>,
@@ -98,15 +98,15 @@ impl PairHistories {
 }
 
 impl Ghosts {
-    /// True when the set fits the list build and the split.
-    pub(super) fn fits(&self, builds: u64, ranges: &[(usize, usize)]) -> bool {
-        self.key.0 == builds && self.key.1.iter().copied().eq(boundaries(ranges))
+    /// True when the set fits the list (its version) and the split.
+    pub(super) fn fits(&self, version: u64, ranges: &[(usize, usize)]) -> bool {
+        self.key.0 == version && self.key.1.iter().copied().eq(boundaries(ranges))
     }
 
     /// Makes the copies ready for a pass over `ranges`: the set chosen again if it does not
     /// fit, the copies taken from `p` unless the drift kick wrote them since the last pass.
     fn ready(&mut self, list: &VerletList, ranges: &[(usize, usize)], p: &Particles) {
-        if !self.fits(list.builds, ranges) {
+        if !self.fits(list.version, ranges) {
             self.choose(list, ranges, p.len());
         }
         if !self.fresh {
@@ -141,7 +141,7 @@ impl Ghosts {
         self.x.resize(k, DVec3::ZERO);
         self.v.resize(k, DVec3::ZERO);
         self.w.resize(k, DVec3::ZERO);
-        self.key = (list.builds, boundaries(ranges).collect());
+        self.key = (list.version, boundaries(ranges).collect());
         self.fresh = false;
     }
 
@@ -836,12 +836,13 @@ impl World {
             let r_min = self.particles.radius.iter().cloned().fold(f64::INFINITY, f64::min);
             self.neighbours.skin = 0.4 * r_min;
         }
-        if !self.neighbours.stale(&self.particles.position, &self.thread_split()) {
+        let ranges = self.thread_split();
+        if !self.neighbours.stale(&self.particles.position, &ranges) {
             return;
         }
         let (old_start, old_partner) = (std::mem::take(&mut self.neighbours.start), std::mem::take(&mut self.neighbours.partner));
         let old_state = std::mem::take(&mut self.pair_history.state);
-        self.neighbours.build(&self.particles.position, &self.particles.radius);
+        self.neighbours.build(&self.particles.position, &self.particles.radius, &self.particles.velocity, self.dt);
         let list = &self.neighbours;
         let mut state = vec![ContactHistory::default(); list.len()];
         let old_rows = old_start.len().saturating_sub(1);
@@ -860,6 +861,44 @@ impl World {
             }
         }
         self.pair_history.set_state(state);
+    }
+
+    /// Takes particles `first..` (just inserted) into the Verlet list without a rebuild
+    /// where it can ([`VerletList::append`]), their histories fresh and the others'
+    /// moved with their entries, and their surface candidates appended; else leaves the
+    /// list to be rebuilt.
+    pub(super) fn extend_neighbours(&mut self, first: usize) {
+        let old_start = self.neighbours.start.clone();
+        let p = &self.particles;
+        if !self.neighbours.append(first, &p.position, &p.radius, &p.velocity, self.dt) {
+            self.neighbours.invalidate();
+            return;
+        }
+        let (start, h) = (&self.neighbours.start, &mut self.pair_history);
+        let (mut state, mut active) = (vec![ContactHistory::default(); self.neighbours.len()], vec![0u8; self.neighbours.len()]);
+        for i in 0..first {
+            let (a, b, to) = (old_start[i] as usize, old_start[i + 1] as usize, start[i] as usize);
+            state[to..to + b - a].copy_from_slice(&h.state[a..b]);
+            active[to..to + b - a].copy_from_slice(&h.active[a..b]);
+        }
+        (h.state, h.active) = (state, active);
+        self.append_surface_candidates(first);
+    }
+
+    /// Drops removed particles (`keep[i]` false, `new_index[old]` the new index of a kept
+    /// one; the particle arrays already compacted) from the Verlet list, its histories and
+    /// the surface candidates without a rebuild where the list allows it
+    /// ([`VerletList::retain`]), else renumbers the histories and leaves the list to be
+    /// rebuilt.
+    pub(super) fn retain_neighbours(&mut self, keep: &[bool], new_index: &[u32]) {
+        let Some(kept) = self.neighbours.retain(keep, new_index, &self.particles.radius) else {
+            return self.renumber_pairs(new_index);
+        };
+        let h = &mut self.pair_history;
+        let state = std::mem::take(&mut h.state);
+        h.active = h.active.iter().zip(&kept).filter(|e| *e.1).map(|e| *e.0).collect();
+        h.state = state.into_iter().zip(&kept).filter(|e| *e.1).map(|e| e.0).collect();
+        self.retain_surface_candidates(keep);
     }
 
     /// Re-expresses the contact histories after the particles were renumbered:

@@ -86,20 +86,20 @@ impl World {
     }
 
     /// Rebuilds the per-particle surface candidates with the Verlet list: the surfaces
-    /// that each particle's sphere grown by the skin may touch ([`crate::surfaces::SurfaceSet::candidates`]);
-    /// a particle moves less than half the skin until the next rebuild.
+    /// that each particle's sphere grown by its skin may touch ([`crate::surfaces::SurfaceSet::candidates`]);
+    /// a particle moves less than half its skin until the next rebuild.
     fn refresh_surface_candidates(&mut self) {
-        if self.particles.len() < 2 || self.candidates_build == self.neighbours.builds {
+        if self.particles.len() < 2 || self.candidates_build == self.neighbours.version {
             return;
         }
         use rayon::prelude::*;
-        let (skin, surfaces, p) = (self.neighbours.skin, &self.surfaces, &self.particles);
+        let (half_skin, surfaces, p) = (self.neighbours.half_skins(), &self.surfaces, &self.particles);
         // In parallel over fixed chunks of particles, joined in order.
-        let parts: Vec<(Vec<u16>, Vec<u32>)> = (p.position.par_chunks(SURFACE_CHUNK).zip(p.radius.par_chunks(SURFACE_CHUNK)))
-            .map(|(x, r)| {
+        let parts: Vec<(Vec<u16>, Vec<u32>)> = (p.position.par_chunks(SURFACE_CHUNK).zip(p.radius.par_chunks(SURFACE_CHUNK)).zip(half_skin.par_chunks(SURFACE_CHUNK)))
+            .map(|((x, r), h)| {
                 let (mut scratch, mut found, mut ends) = ((MeshScratch::default(), Vec::new()), Vec::new(), Vec::with_capacity(x.len()));
-                for (&c, &r) in x.iter().zip(r) {
-                    surfaces.candidates(c, r + skin, &mut scratch, &mut found);
+                for ((&c, &r), &h) in x.iter().zip(r).zip(h) {
+                    surfaces.candidates(c, r + 2.0 * h, &mut scratch, &mut found);
                     ends.push(found.len() as u32);
                 }
                 (found, ends)
@@ -113,7 +113,36 @@ impl World {
             self.candidates.extend(found);
             self.candidate_start.extend(ends.into_iter().map(|e| base + e));
         }
-        self.candidates_build = self.neighbours.builds;
+        self.candidates_build = self.neighbours.version;
+    }
+
+    /// Appends the surface candidates of particles `first..` (just taken into the list by
+    /// [`World::extend_neighbours`]) when the others' are those of the list before.
+    pub(super) fn append_surface_candidates(&mut self, first: usize) {
+        if self.candidates_build + 1 != self.neighbours.version || self.candidate_start.len() != first + 1 {
+            return;
+        }
+        let (h, p, mut scratch) = (self.neighbours.half_skins(), &self.particles, (MeshScratch::default(), Vec::new()));
+        for ((&x, &r), &h) in p.position.iter().zip(&p.radius).zip(h).skip(first) {
+            self.surfaces.candidates(x, r + 2.0 * h, &mut scratch, &mut self.candidates);
+            self.candidate_start.push(self.candidates.len() as u32);
+        }
+        self.candidates_build = self.neighbours.version;
+    }
+
+    /// Drops the candidate lists of removed particles (`keep[i]` false), when the others'
+    /// are those of the list before [`World::retain_neighbours`].
+    pub(super) fn retain_surface_candidates(&mut self, keep: &[bool]) {
+        if self.candidates_build + 1 != self.neighbours.version || self.candidate_start.len() != keep.len() + 1 {
+            return;
+        }
+        let (old_start, old) = (std::mem::take(&mut self.candidate_start), std::mem::take(&mut self.candidates));
+        self.candidate_start.push(0);
+        for (i, _) in keep.iter().enumerate().filter(|k| *k.1) {
+            self.candidates.extend_from_slice(&old[old_start[i] as usize..old_start[i + 1] as usize]);
+            self.candidate_start.push(self.candidates.len() as u32);
+        }
+        self.candidates_build = self.neighbours.version;
     }
 
     /// True when particle i has no candidate surface in the current candidate lists.
@@ -124,7 +153,7 @@ impl World {
 
     #[inline]
     fn candidates_valid(&self) -> bool {
-        self.candidates_build == self.neighbours.builds && self.candidate_start.len() == self.particles.len() + 1
+        self.candidates_build == self.neighbours.version && self.candidate_start.len() == self.particles.len() + 1
     }
 
     /// The surface contacts of particle `i`: its total force and torque (`None` without
