@@ -26,6 +26,9 @@ pub struct CellGrid {
     fullest: usize,
 }
 
+/// The index of a sphere removed since the build.
+const GONE: u64 = u64::MAX;
+
 /// A particle in a bucket: centre x, y, z and radius (m), its packed cell key, its index.
 #[derive(Clone, Copy, Debug, Default)]
 struct Entry {
@@ -113,6 +116,17 @@ impl CellGrid {
         &scratch[..len]
     }
 
+    /// Renumbers the spheres by `new_index[old]` (ascending with the old index), those with
+    /// `keep[old]` false marked gone (only [`CellGrid::near`] reads the grid until the next
+    /// build).
+    pub fn renumber(&mut self, keep: &[bool], new_index: &[u32]) {
+        for e in &mut self.sorted {
+            if e.index != GONE {
+                e.index = if keep[e.index as usize] { new_index[e.index as usize] as u64 } else { GONE };
+            }
+        }
+    }
+
     /// Calls `found(j)` for every sphere j whose centre is closer to `x` than `reach` + r_j
     /// (m), in bucket order (the cells within reach + the largest radius, half a cell).
     pub fn near(&self, x: DVec3, reach: f64, mut found: impl FnMut(usize)) {
@@ -129,7 +143,7 @@ impl CellGrid {
                     let (b, k) = (hash(nc, self.mask), key(nc));
                     for e in &self.sorted[self.start[b] as usize..self.start[b + 1] as usize] {
                         let s = reach + e.c[3];
-                        if e.key == k && x.distance_squared(DVec3::new(e.c[0], e.c[1], e.c[2])) < s * s {
+                        if e.key == k && e.index != GONE && x.distance_squared(DVec3::new(e.c[0], e.c[1], e.c[2])) < s * s {
                             found(e.index as usize);
                         }
                     }
@@ -316,6 +330,8 @@ pub struct VerletList {
     /// Steps the skins were grown to last at the build.
     lasts: f64,
     grid: CellGrid,
+    /// Particles 0..in_grid are in the grid (those of the build still present).
+    in_grid: usize,
     /// Number of builds so far.
     pub builds: u64,
     /// Bumped by every change of the entries (a build or [`VerletList::append`]).
@@ -424,6 +440,7 @@ impl VerletList {
         let grown: Vec<f64> = radius.iter().zip(&self.half_skin).map(|(r, h)| r + h).collect();
         let largest = grown.iter().cloned().fold(0.0, f64::max);
         self.grid.build(pos, &grown, 2.0 * largest);
+        self.in_grid = n;
         let grid = &self.grid;
         let blocks: Vec<(Vec<u32>, Vec<u32>)> = (0..n.div_ceil(BUILD_BLOCK))
             .into_par_iter()
@@ -478,7 +495,7 @@ impl VerletList {
         }
         self.half_skin.extend((first..n).map(half));
         self.reference.extend_from_slice(&pos[first..]);
-        let (h, reference, in_grid) = (&self.half_skin, &self.reference, self.grid.sorted.len());
+        let (h, reference, in_grid) = (&self.half_skin, &self.reference, self.in_grid);
         let mut added: Vec<(u32, u32)> = Vec::new();
         for k in first..n {
             let rk = radius[k] + h[k];
@@ -514,18 +531,20 @@ impl VerletList {
         true
     }
 
-    /// Drops the particles with `keep[i]` false (`radius` of those kept, m) from a list
-    /// that is valid for them all, without a rebuild: their rows and the entries naming
-    /// them go, the partners are renumbered by `new_index` (ascending with the old index,
-    /// so the rows stay ordered), the others keep their references and skins, and the grid
-    /// is sorted again from the references for later appends. Returns per old entry
-    /// whether it was kept, or `None` (nothing changed) when the list is not valid.
-    pub fn retain(&mut self, keep: &[bool], new_index: &[u32], radius: &[f64]) -> Option<Vec<bool>> {
+    /// Drops the particles with `keep[i]` false from a list that is valid for them all,
+    /// without a rebuild: their rows and the entries naming them go, the partners are
+    /// renumbered by `new_index` (ascending with the old index, so the rows stay ordered),
+    /// the others keep their references and skins, and so does the grid, renumbered, for
+    /// later appends. Returns per old entry whether it was kept, or `None` (nothing
+    /// changed) when the list is not valid.
+    pub fn retain(&mut self, keep: &[bool], new_index: &[u32]) -> Option<Vec<bool>> {
         if self.reference.len() != keep.len() || self.start.len() != keep.len() + 1 {
             return None;
         }
         let (old_start, old_partner) = (std::mem::take(&mut self.start), std::mem::take(&mut self.partner));
         let mut kept = Vec::with_capacity(old_partner.len());
+        self.start.reserve(keep.len() + 1);
+        self.partner.reserve(old_partner.len());
         self.start.push(0);
         for (i, &keep_row) in keep.iter().enumerate() {
             for &j in &old_partner[old_start[i] as usize..old_start[i + 1] as usize] {
@@ -541,9 +560,8 @@ impl VerletList {
         }
         crate::particles::retain_by_mask(&mut self.reference, keep);
         crate::particles::retain_by_mask(&mut self.half_skin, keep);
-        let grown: Vec<f64> = radius.iter().zip(&self.half_skin).map(|(r, h)| r + h).collect();
-        let cell = self.grid.cell;
-        self.grid.build(&self.reference, &grown, cell);
+        self.in_grid = keep[..self.in_grid].iter().filter(|&&k| k).count();
+        self.grid.renumber(keep, new_index);
         self.version += 1;
         Some(kept)
     }

@@ -891,7 +891,7 @@ impl World {
     /// ([`VerletList::retain`]), else renumbers the histories and leaves the list to be
     /// rebuilt.
     pub(super) fn retain_neighbours(&mut self, keep: &[bool], new_index: &[u32]) {
-        let Some(kept) = self.neighbours.retain(keep, new_index, &self.particles.radius) else {
+        let Some(kept) = self.neighbours.retain(keep, new_index) else {
             return self.renumber_pairs(new_index);
         };
         let h = &mut self.pair_history;
