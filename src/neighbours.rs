@@ -266,7 +266,7 @@ mod tests {
             for (x, v) in x.iter_mut().zip(&v) {
                 *x += *v * dt;
             }
-            list.drifted(fastest, dt);
+            list.drifted(v.iter().map(|v| v.length()).fold(0.0, f64::max), dt);
             if step % 5 == 0 && x.len() < 600 {
                 let first = x.len();
                 for i in first..first + 4 {
@@ -298,7 +298,7 @@ mod tests {
     }
 }
 
-/// A Verlet neighbour list: every pair closer than R_i + R_j + (s_i + s_j) / 2, rebuilt
+/// A Verlet neighbour list: every pair closer than r_i + r_j + (s_i + s_j) / 2, rebuilt
 /// from a [`CellGrid`] only when some particle i has moved more than s_i / 2 since the last
 /// build (then no pair left out can have closed its gap). s_i is particle i's skin: the base
 /// `skin`, grown for particles fast enough to end the list within [`SKIN_STEPS`] steps,
@@ -324,8 +324,9 @@ pub struct VerletList {
     /// particle's |v| Δt plus their rounding. The positions are looked at when it reaches
     /// half the base skin.
     moved: f64,
-    /// The most that rounding can add to one drift's displacement (m): √3 ε (X + skin), X
-    /// the largest coordinate magnitude at the build.
+    /// The most that rounding can add to one drift's displacement (m): √3 ε (X + g s), X
+    /// the largest coordinate magnitude at the build (or of a particle appended since), g s
+    /// the largest skin.
     rounding: f64,
     /// Steps the skins were grown to last at the build.
     lasts: f64,
@@ -334,8 +335,11 @@ pub struct VerletList {
     in_grid: usize,
     /// Number of builds so far.
     pub builds: u64,
-    /// Bumped by every change of the entries (a build or [`VerletList::append`]).
+    /// Bumped by every change of the entries (a build, [`VerletList::append`],
+    /// [`VerletList::retain`], [`VerletList::set_entries`]).
     pub version: u64,
+    /// Changes without a build so far: appends and retains.
+    pub updates: u64,
 }
 
 /// Steps that a particle's skin is grown to last at its speed at the build (at most
@@ -392,10 +396,11 @@ impl VerletList {
 
     /// True when the list must be rebuilt for these positions: some particle i has moved
     /// more than s_i / 2 since the build. Not looked at while the drifts' bound stays below
-    /// half the base skin (most steps of a slow bed: the 10k bench bed looks at 102 of
-    /// 2,200); else checked in parallel over `ranges` (contiguous, covering the particles:
-    /// those of the other passes, so that each thread reads the positions it keeps in
-    /// cache), and when the list holds, the bound restarts from the least margin found.
+    /// half the base skin (most steps of a slow bed); else checked in parallel over `ranges`
+    /// (contiguous, covering the particles: those of the other passes, so that each thread
+    /// reads the positions it keeps in cache), and when the list holds, the bound restarts
+    /// from the least margin found: the 10k bench bed looks in 5 of 450 steps (102 of
+    /// 2,200 without the restart).
     pub fn stale(&mut self, pos: &[DVec3], ranges: &[(usize, usize)]) -> bool {
         if pos.len() != self.reference.len() || pos.is_empty() {
             return true;
@@ -404,20 +409,20 @@ impl VerletList {
         if self.moved * (1.0 + 1e-9) < 0.5 * self.skin {
             return false;
         }
-        // Per range, the least h_i² − d_i² (d_i how far particle i moved, h_i = s_i / 2).
+        // Per range, the least margin (h_i² − d_i²) / (2 h_i) ≤ h_i − d_i (d_i how far
+        // particle i moved, h_i = s_i / 2; negative once d_i > h_i), NaN for a NaN position.
         let (reference, half_skin) = (&self.reference, &self.half_skin);
+        let least_of = |m: f64, v: f64| if v < m || v.is_nan() { v } else { m };
         let least = |_, (lo, hi): (usize, usize)| {
-            pos[lo..hi].iter().zip(&reference[lo..hi]).zip(&half_skin[lo..hi]).fold(f64::INFINITY, |m, ((a, b), h)| m.min(h * h - a.distance_squared(*b)))
+            pos[lo..hi].iter().zip(&reference[lo..hi]).zip(&half_skin[lo..hi]).fold(f64::INFINITY, |m, ((a, b), h)| least_of(m, (h * h - a.distance_squared(*b)) / (2.0 * h)))
         };
-        let least = crate::threads::on_threads(ranges.to_vec(), least).into_iter().fold(f64::INFINITY, f64::min);
-        // A NaN position leaves a NaN: rebuild.
+        let least = crate::threads::on_threads(ranges.to_vec(), least).into_iter().fold(f64::INFINITY, least_of);
         if least.is_nan() || least < 0.0 {
             return true;
         }
-        // h − d = (h² − d²) / (h + d) ≥ (h² − d²) / (2 h_max) for d ≤ h: every particle has
-        // at least that left to move (less what rounding of h² − d² can hide).
-        let h_max = 0.5 * SKIN_GROWTH * self.skin;
-        self.moved = 0.5 * self.skin - (least / (2.0 * h_max) - 1e-9 * h_max);
+        // Every particle has at least that left to move (less what rounding of h² − d² can
+        // hide): the next look comes when the drifts have added as much.
+        self.moved = 0.5 * self.skin - (least - 1e-9 * SKIN_GROWTH * self.skin);
         false
     }
 
@@ -484,13 +489,18 @@ impl VerletList {
     /// out cannot touch before the list is stale: each of j and k moves less than its s/2
     /// from its reference until then. Each row's new partners go at its end (they are the
     /// highest indices), so the rows stay as a rebuild would order them. Returns false
-    /// (nothing changed) when the list is not valid for particles 0..first, or a new
-    /// particle is larger than the grid's cells allow: then it must be rebuilt. Transfer
-    /// chute resumed at 1.9 s: 66 of its 69 rebuilds in 395 steps came from the inlet.
+    /// (nothing changed) when the list is not in step with particles 0..first (it was
+    /// invalidated; one made stale by the drifts is fine: the next check rebuilds it), or
+    /// when more than a quarter of the build's particles (and 256) have been appended since
+    /// it: then it must be rebuilt. Transfer chute resumed at 1.9 s: 66 of its 69 rebuilds
+    /// in 395 steps came from the inlet.
     pub fn append(&mut self, first: usize, pos: &[DVec3], radius: &[f64], velocity: &[DVec3], dt: f64) -> bool {
         let n = pos.len();
         let half = |k: usize| (velocity[k].length() * dt * self.lasts).max(0.5 * self.skin).min(0.5 * SKIN_GROWTH * self.skin);
-        if self.reference.len() != first || first == 0 || n <= first || (first..n).any(|k| radius[k] + half(k) > 0.5 * self.grid.cell) {
+        // Past a quarter of the build appended, the search among those appended (quadratic)
+        // would cost more than a rebuild.
+        let out_of_step = self.reference.len() != first || self.start.len() != first + 1;
+        if out_of_step || first == 0 || n <= first || n - self.in_grid > self.in_grid / 4 + 256 {
             return false;
         }
         self.half_skin.extend((first..n).map(half));
@@ -528,6 +538,7 @@ impl VerletList {
         // the bound must not start beyond.
         self.moved = self.moved.max(0.0);
         self.version += 1;
+        self.updates += 1;
         true
     }
 
@@ -536,7 +547,7 @@ impl VerletList {
     /// renumbered by `new_index` (ascending with the old index, so the rows stay ordered),
     /// the others keep their references and skins, and so does the grid, renumbered, for
     /// later appends. Returns per old entry whether it was kept, or `None` (nothing
-    /// changed) when the list is not valid.
+    /// changed) when the list is not in step with the particles (see [`VerletList::append`]).
     pub fn retain(&mut self, keep: &[bool], new_index: &[u32]) -> Option<Vec<bool>> {
         if self.reference.len() != keep.len() || self.start.len() != keep.len() + 1 {
             return None;
@@ -563,6 +574,7 @@ impl VerletList {
         self.in_grid = keep[..self.in_grid].iter().filter(|&&k| k).count();
         self.grid.renumber(keep, new_index);
         self.version += 1;
+        self.updates += 1;
         Some(kept)
     }
 

@@ -232,7 +232,7 @@ fn insertions_join_the_list_with_the_bits_of_a_rebuild() {
         w.factories.push(f);
         // Particles that roll off the pile's 16 cm square leave the domain.
         w.domain = Some((DVec3::new(-0.08, -0.08, -0.01), DVec3::new(0.08, 0.08, 0.2)));
-        // A skin of 1.5 radii: the list lasts ~100 steps, an insertion comes every ~40.
+        // A skin of 1.5 radii: the list lasts ~100 steps, a step with insertions comes every ~40.
         w.neighbours.skin = 0.006;
         let mut changes = 0;
         while w.time < 0.25 {
@@ -246,12 +246,10 @@ fn insertions_join_the_list_with_the_bits_of_a_rebuild() {
         }
         let p = &w.particles;
         let bits: Vec<u64> = (0..p.len()).flat_map(|i| [p.position[i], p.velocity[i], p.angular_velocity[i]]).flat_map(|v| v.to_array()).map(f64::to_bits).collect();
-        (bits, w.neighbours.builds, w.neighbours.version, changes, w.contact_count(), w.mass_balance().removed_count)
+        (bits, w.neighbours.builds, w.neighbours.updates, changes, w.contact_count(), w.mass_balance().removed_count)
     };
     let (rebuilt, builds_every_step, ..) = run(true);
-    let (kept, builds, version, changes, contacts, removed) = run(false);
-    // The list's changes without a build.
-    let updates = version - builds;
+    let (kept, builds, updates, changes, contacts, removed) = run(false);
     println!("{} particles ({removed} removed), {contacts} contacts, {builds} builds and {updates} updates for {changes} insertions or removals ({builds_every_step} builds when rebuilt every step)", kept.len() / 9);
     assert!(kept.len() / 9 > 250 && contacts > 80 && removed > 50, "the pile must form and shed particles");
     assert!(builds * 3 < changes && updates * 10 > changes * 9, "{builds} builds and {updates} updates for {changes} insertions or removals");

@@ -119,7 +119,7 @@ impl World {
     /// Appends the surface candidates of particles `first..` (just taken into the list by
     /// [`World::extend_neighbours`]) when the others' are those of the list before.
     pub(super) fn append_surface_candidates(&mut self, first: usize) {
-        if self.candidates_build + 1 != self.neighbours.version || self.candidate_start.len() != first + 1 {
+        if self.neighbours.version.checked_sub(1) != Some(self.candidates_build) || self.candidate_start.len() != first + 1 {
             return;
         }
         let (h, p, mut scratch) = (self.neighbours.half_skins(), &self.particles, (MeshScratch::default(), Vec::new()));
@@ -133,7 +133,7 @@ impl World {
     /// Drops the candidate lists of removed particles (`keep[i]` false), when the others'
     /// are those of the list before [`World::retain_neighbours`].
     pub(super) fn retain_surface_candidates(&mut self, keep: &[bool]) {
-        if self.candidates_build + 1 != self.neighbours.version || self.candidate_start.len() != keep.len() + 1 {
+        if self.neighbours.version.checked_sub(1) != Some(self.candidates_build) || self.candidate_start.len() != keep.len() + 1 {
             return;
         }
         let (old_start, old) = (std::mem::take(&mut self.candidate_start), std::mem::take(&mut self.candidates));
