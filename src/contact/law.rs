@@ -58,9 +58,15 @@ impl ContactLaw {
         patch_shift: false,
     };
 
+    /// The default with EPSD rolling resistance: what a scenario's `rolling_friction` > 0
+    /// gives (three of the five shipped scenarios, the transfer chute among them).
+    pub const ROLLING: ContactLaw = ContactLaw { rolling: RollingModel::Epsd, ..ContactLaw::COMPLETE };
+
     /// The laws the contact stages have compiled kernels for; index + 1 is the `LAW`
-    /// parameter of those kernels (0: read each pair's law at run time).
-    pub const COMPILED: [ContactLaw; 2] = [ContactLaw::COMPLETE, ContactLaw::LIGGGHTS];
+    /// parameter of those kernels (0: read each pair's law at run time, one contact at a
+    /// time). With `ROLLING` compiled the transfer chute (resumed at 3.5 s, 300 steps, one
+    /// thread) ran 5,356 → 4,966 M instructions, its pair stage 1,578 → 1,226 M.
+    pub const COMPILED: [ContactLaw; 3] = [ContactLaw::ROLLING, ContactLaw::COMPLETE, ContactLaw::LIGGGHTS];
 
     /// The law a kernel compiled for `LAW` evaluates: a constant (its unused slots fold
     /// away) or, for `LAW` = 0, the pair's own.

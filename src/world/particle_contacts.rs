@@ -705,6 +705,7 @@ impl World {
         let (count, worst, chunks) = match self.pairs.kernel_law() {
             1 => self.contact_pass::<1>(),
             2 => self.contact_pass::<2>(),
+            3 => self.contact_pass::<3>(),
             _ => self.contact_pass::<0>(),
         };
         self.stats.particle_contacts = count;
