@@ -136,14 +136,26 @@ impl SurfaceSet {
     }
 
     /// Appends to `out` the surfaces a sphere (centre `c`, radius `r`, m) may touch, in
-    /// order: a moving surface always, an absent one always (it may appear), any other when
-    /// the sphere touches it ([`SurfaceSet::contacts`]: bounding box, then the shape).
-    /// Transfer chute at 1.9 s (5,400 particles, a rebuild every 5.5 steps; radii grown by
-    /// the skin): exact shape queries in the contact pass 5,700 → 3,400 per step, the
-    /// surface stage −27 %, a step −4 % (callgrind).
+    /// order: a translating surface always, a rotating one when the sphere reaches into the
+    /// ball about its axis point that holds it at every angle, an absent one always (it may
+    /// appear), any other when the sphere touches it ([`SurfaceSet::contacts`]: bounding
+    /// box, then the shape). Transfer chute at 1.9 s (5,400 particles, a rebuild every 5.5
+    /// steps; radii grown by the skin): exact shape queries in the contact pass 5,700 →
+    /// 3,400 per step, the surface stage −27 %, a step −4 % (callgrind). At 3.5 s the head
+    /// pulley, a rotating candidate of every particle, made 9,000 of the 12,400 surface
+    /// queries per step; within its ball: see the README's "What made it".
     pub fn candidates(&self, c: DVec3, r: f64, (mesh, found): &mut (MeshScratch, Vec<SurfaceContact>), out: &mut Vec<u16>) {
         for (k, s) in self.surfaces.iter().enumerate() {
-            let near = s.motion.moves_pose() || !s.present || !s.beyond_box(c, r) && {
+            let sweeps = match (s.motion, s.aabb) {
+                // Its points keep their distances to the axis point: within the farthest
+                // corner of its bounding box (none: unbounded, always a candidate).
+                (Motion::Rotating { axis_point, .. }, Some((lo, hi))) => {
+                    let reach = (lo - axis_point).abs().max((hi - axis_point).abs()).length() + r;
+                    c.distance_squared(axis_point) < reach * reach
+                }
+                (motion, _) => motion.moves_pose(),
+            };
+            let near = sweeps || !s.present || !s.motion.moves_pose() && !s.beyond_box(c, r) && {
                 found.clear();
                 self.contacts(k, c, r, mesh, found);
                 !found.is_empty()
@@ -211,17 +223,18 @@ mod tests {
     use super::*;
 
     /// A sphere is a candidate of a mesh exactly when it touches one of its triangles (not
-    /// merely its bounding box), of a fixed plane when it crosses it, and of a moving
-    /// surface always: a triangle in z = 0 spanning (0..1, 0..1), a 10 mm sphere (grown
-    /// radius) at heights 9 and 11 mm above it, in the bounding box's corner beyond the
-    /// triangle's hypotenuse (0.57 m from the triangle), and 5 mm above a plane 1 m below.
+    /// merely its bounding box), of a fixed plane when it crosses it, and of a rotating
+    /// surface when it reaches into the ball the surface sweeps: a triangle in z = 0
+    /// spanning (0..1, 0..1), a 10 mm sphere (grown radius) at heights 9 and 11 mm above it,
+    /// in the bounding box's corner beyond the triangle's hypotenuse (0.57 m from the
+    /// triangle), 5 mm above a plane 1 m below, and beside a spinning cube.
     #[test]
     fn candidates_are_the_surfaces_the_grown_sphere_touches() {
         let mut set = SurfaceSet::default();
         let tri = mesh_shape(vec![DVec3::ZERO, DVec3::X, DVec3::Y], vec![[0, 1, 2]]).unwrap();
         set.add("tri", 0, tri, Pose::IDENTITY);
         set.add("floor", 0, SurfaceShape::Plane, Pose::from_parts(DVec3::new(0.0, 0.0, -1.0), DQuat::IDENTITY));
-        let spin = crate::surfaces::Motion::Rotating { axis_point: DVec3::ZERO, axis: DVec3::Z, angular_velocity: 1.0 };
+        let spin = crate::surfaces::Motion::Rotating { axis_point: DVec3::splat(50.0), axis: DVec3::Z, angular_velocity: 1.0 };
         set.add_moving("far", 0, SurfaceShape::Box { half_extents: DVec3::splat(0.1) }, Pose::from_parts(DVec3::splat(50.0), DQuat::IDENTITY), spin, Active::default());
         let mut scratch = (MeshScratch::default(), Vec::new());
         let of = |c: DVec3, r: f64, scratch: &mut (MeshScratch, Vec<SurfaceContact>)| {
@@ -229,9 +242,14 @@ mod tests {
             set.candidates(c, r, scratch, &mut out);
             out
         };
-        assert_eq!(of(DVec3::new(0.2, 0.2, 0.009), 0.01, &mut scratch), vec![0, 2]);
-        assert_eq!(of(DVec3::new(0.2, 0.2, 0.011), 0.01, &mut scratch), vec![2]);
-        assert_eq!(of(DVec3::new(0.9, 0.9, 0.0), 0.01, &mut scratch), vec![2], "inside the bounding box, far from the triangle");
-        assert_eq!(of(DVec3::new(0.2, 0.2, -0.995), 0.01, &mut scratch), vec![1, 2], "crossing the plane");
+        assert_eq!(of(DVec3::new(0.2, 0.2, 0.009), 0.01, &mut scratch), vec![0]);
+        assert_eq!(of(DVec3::new(0.2, 0.2, 0.011), 0.01, &mut scratch), Vec::<u16>::new());
+        assert_eq!(of(DVec3::new(0.9, 0.9, 0.0), 0.01, &mut scratch), Vec::<u16>::new(), "inside the bounding box, far from the triangle");
+        assert_eq!(of(DVec3::new(0.2, 0.2, -0.995), 0.01, &mut scratch), vec![1], "crossing the plane");
+        // The spinning box (0.2 m cube at (50, 50, 50), turning about the z axis through its
+        // centre): a candidate where a corner of it passes at some angle, though outside
+        // its bounding box now, and not beyond the ball its corners sweep (√3 · 0.1 m).
+        assert_eq!(of(DVec3::new(50.135, 50.0, 50.0), 0.01, &mut scratch), vec![2], "within the swept ball");
+        assert_eq!(of(DVec3::new(50.0, 50.0, 50.185), 0.01, &mut scratch), Vec::<u16>::new(), "beyond the swept ball");
     }
 }
