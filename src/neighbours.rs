@@ -399,8 +399,8 @@ impl VerletList {
     /// half the base skin (most steps of a slow bed); else checked in parallel over `ranges`
     /// (contiguous, covering the particles: those of the other passes, so that each thread
     /// reads the positions it keeps in cache), and when the list holds, the bound restarts
-    /// from the least margin found: the 10k bench bed looks in 5 of 450 steps (102 of
-    /// 2,200 without the restart).
+    /// from the least margin found: the 10k bench bed looks in 2 of 450 steps (about 20
+    /// without the restart, at half the base skin).
     pub fn stale(&mut self, pos: &[DVec3], ranges: &[(usize, usize)]) -> bool {
         if pos.len() != self.reference.len() || pos.is_empty() {
             return true;
