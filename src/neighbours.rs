@@ -437,11 +437,11 @@ impl VerletList {
         use rayon::prelude::*;
         let (skin, n) = (self.skin, pos.len());
         let fastest = velocity.iter().fold(0.0, |m: f64, v| m.max(v.length()));
-        let lasts = (0.5 * SKIN_GROWTH * skin / (fastest * dt)).min(SKIN_STEPS);
-        self.lasts = lasts;
-        // f64::max/min also turn a NaN speed into the base skin.
-        self.half_skin.clear();
-        self.half_skin.extend(velocity.iter().map(|v| (v.length() * dt * lasts).max(0.5 * skin).min(0.5 * SKIN_GROWTH * skin)));
+        self.lasts = (0.5 * SKIN_GROWTH * skin / (fastest * dt)).min(SKIN_STEPS);
+        let mut half_skin = std::mem::take(&mut self.half_skin);
+        half_skin.clear();
+        half_skin.extend(velocity.iter().map(|&v| self.half_skin_of(v, dt)));
+        self.half_skin = half_skin;
         let grown: Vec<f64> = radius.iter().zip(&self.half_skin).map(|(r, h)| r + h).collect();
         let largest = grown.iter().cloned().fold(0.0, f64::max);
         self.grid.build(pos, &grown, 2.0 * largest);
@@ -475,8 +475,7 @@ impl VerletList {
         }
         self.reference.clear();
         self.reference.extend_from_slice(pos);
-        let far = pos.iter().fold(0.0, |m: f64, p| m.max(p.abs().max_element()));
-        (self.moved, self.rounding) = (0.0, 3f64.sqrt() * f64::EPSILON * (far + SKIN_GROWTH * skin));
+        (self.moved, self.rounding) = (0.0, self.rounding_of(pos));
         self.builds += 1;
         self.version += 1;
     }
@@ -496,14 +495,14 @@ impl VerletList {
     /// in 395 steps came from the inlet.
     pub fn append(&mut self, first: usize, pos: &[DVec3], radius: &[f64], velocity: &[DVec3], dt: f64) -> bool {
         let n = pos.len();
-        let half = |k: usize| (velocity[k].length() * dt * self.lasts).max(0.5 * self.skin).min(0.5 * SKIN_GROWTH * self.skin);
         // Past a quarter of the build appended, the search among those appended (quadratic)
         // would cost more than a rebuild.
         let out_of_step = self.reference.len() != first || self.start.len() != first + 1;
         if out_of_step || first == 0 || n <= first || n - self.in_grid > self.in_grid / 4 + 256 {
             return false;
         }
-        self.half_skin.extend((first..n).map(half));
+        let half_skin: Vec<f64> = velocity[first..].iter().map(|&v| self.half_skin_of(v, dt)).collect();
+        self.half_skin.extend(half_skin);
         self.reference.extend_from_slice(&pos[first..]);
         let (h, reference, in_grid) = (&self.half_skin, &self.reference, self.in_grid);
         let mut added: Vec<(u32, u32)> = Vec::new();
@@ -532,8 +531,7 @@ impl VerletList {
             }
             self.start.push(self.partner.len() as u32);
         }
-        let far = pos[first..].iter().fold(0.0, |m: f64, p| m.max(p.abs().max_element()));
-        self.rounding = self.rounding.max(3f64.sqrt() * f64::EPSILON * (far + SKIN_GROWTH * self.skin));
+        self.rounding = self.rounding.max(self.rounding_of(&pos[first..]));
         // A new particle has all its half skin to go: at least half the base skin, which
         // the bound must not start beyond.
         self.moved = self.moved.max(0.0);
@@ -576,6 +574,18 @@ impl VerletList {
         self.version += 1;
         self.updates += 1;
         Some(kept)
+    }
+
+    /// Half the skin (m) of a particle moving at `velocity` (m/s) in steps of `dt` (s), as
+    /// [`VerletList::build`] grows it (f64::max/min also turn a NaN speed into the base).
+    fn half_skin_of(&self, velocity: DVec3, dt: f64) -> f64 {
+        (velocity.length() * dt * self.lasts).max(0.5 * self.skin).min(0.5 * SKIN_GROWTH * self.skin)
+    }
+
+    /// The `rounding` of one drift for particles at `pos`: √3 ε (X + g s).
+    fn rounding_of(&self, pos: &[DVec3]) -> f64 {
+        let far = pos.iter().fold(0.0, |m: f64, p| m.max(p.abs().max_element()));
+        3f64.sqrt() * f64::EPSILON * (far + SKIN_GROWTH * self.skin)
     }
 
     /// Half of each particle's skin at the last build (m).

@@ -146,19 +146,21 @@ impl SurfaceSet {
     /// queries per step; within its ball: see the README's "What made it".
     pub fn candidates(&self, c: DVec3, r: f64, (mesh, found): &mut (MeshScratch, Vec<SurfaceContact>), out: &mut Vec<u16>) {
         for (k, s) in self.surfaces.iter().enumerate() {
-            let sweeps = match (s.motion, s.aabb) {
+            let near = !s.present || match (s.motion, s.aabb) {
                 // Its points keep their distances to the axis point: within the farthest
                 // corner of its bounding box (none: unbounded, always a candidate).
                 (Motion::Rotating { axis_point, .. }, Some((lo, hi))) => {
                     let reach = (lo - axis_point).abs().max((hi - axis_point).abs()).length() + r;
                     c.distance_squared(axis_point) < reach * reach
                 }
-                (motion, _) => motion.moves_pose(),
-            };
-            let near = sweeps || !s.present || !s.motion.moves_pose() && !s.beyond_box(c, r) && {
-                found.clear();
-                self.contacts(k, c, r, mesh, found);
-                !found.is_empty()
+                (motion, _) if motion.moves_pose() => true,
+                _ => {
+                    !s.beyond_box(c, r) && {
+                        found.clear();
+                        self.contacts(k, c, r, mesh, found);
+                        !found.is_empty()
+                    }
+                }
             };
             if near {
                 out.push(k as u16);

@@ -895,10 +895,8 @@ impl World {
         let Some(kept) = self.neighbours.retain(keep, new_index) else {
             return self.renumber_pairs(new_index);
         };
-        let h = &mut self.pair_history;
-        let state = std::mem::take(&mut h.state);
-        h.active = h.active.iter().zip(&kept).filter(|e| *e.1).map(|e| *e.0).collect();
-        h.state = state.into_iter().zip(&kept).filter(|e| *e.1).map(|e| e.0).collect();
+        crate::particles::retain_by_mask(&mut self.pair_history.state, &kept);
+        crate::particles::retain_by_mask(&mut self.pair_history.active, &kept);
         self.retain_surface_candidates(keep);
     }
 

@@ -119,7 +119,7 @@ impl World {
     /// Appends the surface candidates of particles `first..` (just taken into the list by
     /// [`World::extend_neighbours`]) when the others' are those of the list before.
     pub(super) fn append_surface_candidates(&mut self, first: usize) {
-        if self.neighbours.version.checked_sub(1) != Some(self.candidates_build) || self.candidate_start.len() != first + 1 {
+        if !self.candidates_one_change_behind(first) {
             return;
         }
         let (h, p, mut scratch) = (self.neighbours.half_skins(), &self.particles, (MeshScratch::default(), Vec::new()));
@@ -133,7 +133,7 @@ impl World {
     /// Drops the candidate lists of removed particles (`keep[i]` false), when the others'
     /// are those of the list before [`World::retain_neighbours`].
     pub(super) fn retain_surface_candidates(&mut self, keep: &[bool]) {
-        if self.neighbours.version.checked_sub(1) != Some(self.candidates_build) || self.candidate_start.len() != keep.len() + 1 {
+        if !self.candidates_one_change_behind(keep.len()) {
             return;
         }
         let (old_start, old) = (std::mem::take(&mut self.candidate_start), std::mem::take(&mut self.candidates));
@@ -143,6 +143,12 @@ impl World {
             self.candidate_start.push(self.candidates.len() as u32);
         }
         self.candidates_build = self.neighbours.version;
+    }
+
+    /// True when the candidate lists, for `n` particles, are those of the list before its
+    /// last change (what an append or a retain may carry forward).
+    fn candidates_one_change_behind(&self, n: usize) -> bool {
+        self.neighbours.version.checked_sub(1) == Some(self.candidates_build) && self.candidate_start.len() == n + 1
     }
 
     /// True when particle i has no candidate surface in the current candidate lists.
