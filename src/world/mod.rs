@@ -4,7 +4,7 @@ mod particle_contacts;
 mod surface_contacts;
 
 use crate::checkpoint::{Checkpoint, CHECKPOINT_VERSION};
-use crate::contact::{PairTable, SurfaceHistory};
+use crate::contact::PairTable;
 use crate::materials::Material;
 use crate::math::DVec3;
 use crate::neighbours::VerletList;
@@ -166,7 +166,9 @@ pub struct World {
     candidate_start: Vec<u32>,
     candidates: Vec<u16>,
     candidates_build: u64,
-    surface_history: Vec<Vec<SurfaceHistory>>,
+    surface_history: surface_contacts::SurfaceHistories,
+    /// Each thread range's buffers for the surface stage.
+    surface_scratch: Vec<surface_contacts::SurfaceScratch>,
     forces_ready: bool,
     /// The last step's final half kick is still to be applied (see [`World::advance`]).
     kick_pending: bool,
@@ -254,7 +256,8 @@ impl World {
             candidate_start: Vec::new(),
             candidates: Vec::new(),
             candidates_build: u64::MAX,
-            surface_history: Vec::new(),
+            surface_history: Default::default(),
+            surface_scratch: Vec::new(),
             forces_ready: false,
             kick_pending: false,
         }
@@ -322,7 +325,7 @@ impl World {
             dt: self.dt,
             particles: self.particles.clone(),
             pair_contacts: self.pair_entries_by_id(),
-            surface_history: self.surface_history.clone(),
+            surface_history: self.surface_history.to_lists(),
             surface_loads: self.surface_loads.clone(),
             surface_wear: self.surface_wear.clone(),
             factories: self.factories.iter().map(|f| f.state.clone()).collect(),
@@ -376,8 +379,8 @@ impl World {
         self.time = c.time;
         self.step = c.step;
         self.set_pair_entries(n, pair_entries);
-        self.surface_history = c.surface_history;
-        self.surface_history.resize_with(n, Vec::new);
+        self.surface_history = surface_contacts::SurfaceHistories::from_lists(c.surface_history);
+        self.surface_history.resize(n);
         self.surface_loads = c.surface_loads;
         self.surface_wear = c.surface_wear;
         for (f, s) in self.factories.iter_mut().zip(c.factories) {
@@ -483,7 +486,7 @@ impl World {
         }
         if any {
             self.particles.retain(&keep);
-            crate::particles::retain_by_mask(&mut self.surface_history, &keep);
+            self.surface_history.retain(&keep);
             let mut next = 0u32;
             let new_index: Vec<u32> = keep
                 .iter()
@@ -671,7 +674,7 @@ impl World {
     /// `sort_interval` steps the particles are first re-sorted in cell order.
     pub fn compute_forces(&mut self) {
         // One surface-history list per particle, also for those inserted since the last call.
-        self.surface_history.resize_with(self.particles.len(), Vec::new);
+        self.surface_history.resize(self.particles.len());
         if self.sort_interval > 0 && self.step.is_multiple_of(self.sort_interval) && self.particles.len() >= SORT_MIN_PARTICLES {
             self.sort_particles();
         }
@@ -694,7 +697,7 @@ impl World {
             new_index[o as usize] = k as u32;
         }
         self.particles.permute(&order);
-        crate::particles::permute_by(&mut self.surface_history, &order);
+        self.surface_history.permute(&order);
         self.renumber_pairs(&new_index);
     }
 }

@@ -12,9 +12,8 @@
 //! rows' other entries, adding each row's cross entries (its last partners) at the row's
 //! end. Both give the one-thread order, whatever the ranges.
 
-use super::surface_contacts::{SurfaceChunk, SURFACE_CHUNK};
+use super::surface_contacts::{HistoryPart, SurfaceScratch, SURFACE_CHUNK};
 use super::World;
-use crate::contact::SurfaceHistory;
 use crate::contact::{
     BodyLanes, ContactHistory, ContactLaw, Geometry, HistoryLanes, PairLanes, PairProperties, PairTable, RollingModel,
     TangentialModel, TwistingModel,
@@ -232,8 +231,8 @@ fn prefetch<T>(p: *const T) {
 type Slots<'a> = (&'a mut [ContactHistory], &'a mut [u8]);
 
 /// One range's share of the contact pass: its rows, forces, torques, pair and surface
-/// histories, and its cross buffer.
-type Part<'a> = ((usize, usize), &'a mut [DVec3], &'a mut [DVec3], Slots<'a>, &'a mut [Vec<SurfaceHistory>], Vec<Cross>);
+/// histories, its cross buffer and its surface-stage buffers.
+type Part<'a> = ((usize, usize), &'a mut [DVec3], &'a mut [DVec3], Slots<'a>, HistoryPart<'a>, Vec<Cross>, &'a mut SurfaceScratch);
 
 /// What the thread ranges of one contact pass share.
 struct Pass<'a> {
@@ -248,9 +247,9 @@ struct Pass<'a> {
 impl Pass<'_> {
     /// Range r: its cross entries (published), its particles' surface contacts, the wait
     /// for the lower ranges' cross entries, its pair sums, then the surface forces added.
-    /// Returns its statistics, surface chunks and busy time (s, the wait left out).
+    /// Returns its statistics and busy time (s, the wait left out).
     #[inline(always)]
-    fn range<const LAW: usize>(&self, r: usize, (range, f, t, (s, a), sh, mut buf): Part) -> (RowStats, Vec<SurfaceChunk>, f64) {
+    fn range<const LAW: usize>(&self, r: usize, (range, f, t, (s, a), sh, mut buf, scratch): Part) -> (RowStats, f64) {
         let (view, list, published) = (&self.view, &self.world.neighbours, &self.published);
         let clock = std::time::Instant::now();
         if r + 1 < published.len() {
@@ -258,7 +257,7 @@ impl Pass<'_> {
         }
         let first = view.cross_rows_best::<LAW>(list, range, (&mut *s, &mut *a), &mut buf, self.dt);
         let _ = published[r].set(buf);
-        let (chunks, surface_forces) = self.world.surface_range::<LAW>(range.0, sh);
+        self.world.surface_range::<LAW>(sh, scratch);
         let mut busy = clock.elapsed().as_secs_f64();
         // Only the lower ranges' cross entries are awaited, and each range publishes
         // before it waits: no cycle (each range on a thread of its own: `on_threads`).
@@ -266,12 +265,12 @@ impl Pass<'_> {
         let clock = std::time::Instant::now();
         let own = published[r].get().map_or(&[][..], |v| &v[..]);
         let second = view.own_rows_best::<LAW>(list, range, (f, t), (s, a), (&published[..r], own), self.dt, self.g);
-        for (i, fi, ti) in surface_forces {
+        for &(i, fi, ti) in &scratch.forces {
             f[i as usize - range.0] += fi;
             t[i as usize - range.0] += ti;
         }
         busy += clock.elapsed().as_secs_f64();
-        ((first.0 + second.0, worse(first.1, second.1)), chunks, busy)
+        ((first.0 + second.0, worse(first.1, second.1)), busy)
     }
 }
 
@@ -702,7 +701,7 @@ impl World {
     pub(super) fn contacts(&mut self) {
         self.refresh_neighbours();
         self.prepare_surfaces();
-        let (count, worst, chunks) = match self.pairs.kernel_law() {
+        let (count, worst) = match self.pairs.kernel_law() {
             1 => self.contact_pass::<1>(),
             2 => self.contact_pass::<2>(),
             3 => self.contact_pass::<3>(),
@@ -713,7 +712,9 @@ impl World {
             self.stats.max_overlap_ratio = worst.0;
             self.stats.worst_particle = worst.1;
         }
-        self.merge_surface_chunks(chunks);
+        let scratch = std::mem::take(&mut self.surface_scratch);
+        self.merge_surface_chunks(&scratch);
+        self.surface_scratch = scratch;
     }
 
     /// The rows' split into one range per thread: last step's, or equal numbers of entries
@@ -782,9 +783,9 @@ impl World {
     /// The force pass over the thread ranges (one range: the one-thread pass). Each range
     /// evaluates and publishes its cross entries, computes its particles' surface contacts,
     /// waits for the lower ranges' cross entries (running other work meanwhile), sums its
-    /// particles' pair forces and adds the surface ones. Returns the pair statistics and
-    /// the surface chunks in order.
-    fn contact_pass<const LAW: usize>(&mut self) -> (usize, (f64, usize), Vec<SurfaceChunk>) {
+    /// particles' pair forces and adds the surface ones. Returns the pair statistics (the
+    /// surface chunks are left in each range's [`SurfaceScratch`]).
+    fn contact_pass<const LAW: usize>(&mut self) -> (usize, (f64, usize)) {
         let (dt, g) = (self.dt, self.gravity);
         let ranges = self.thread_ranges();
         if ranges.len() > 1 {
@@ -794,40 +795,40 @@ impl World {
         let mut torque = std::mem::take(&mut self.particles.torque);
         let mut hist = std::mem::take(&mut self.pair_history);
         let mut surface_history = std::mem::take(&mut self.surface_history);
+        let mut histories = surface_history.split(&ranges).into_iter();
+        let mut scratch = std::mem::take(&mut self.surface_scratch);
+        scratch.resize_with(ranges.len(), Default::default);
         let (view, list) = (View::of(self), &self.neighbours);
         // Each range's particles, its rows' entries' histories, its particles' surface
-        // histories and its cross buffer.
+        // histories, its cross buffer and its surface-stage buffers.
         hist.cross.resize_with(ranges.len(), Vec::new);
         let mut parts = Vec::with_capacity(ranges.len());
         {
-            let (mut f, mut t, mut s, mut a, mut sh) = (&mut force[..], &mut torque[..], &mut hist.state[..], &mut hist.active[..], &mut surface_history[..]);
-            for (&(lo, hi), buf) in ranges.iter().zip(hist.cross.drain(..)) {
+            let (mut f, mut t, mut s, mut a) = (&mut force[..], &mut torque[..], &mut hist.state[..], &mut hist.active[..]);
+            for ((&(lo, hi), buf), sc) in ranges.iter().zip(hist.cross.drain(..)).zip(&mut scratch) {
                 let entries = (list.start[hi] - list.start[lo]) as usize;
                 let (f0, f1) = std::mem::take(&mut f).split_at_mut(hi - lo);
                 let (t0, t1) = std::mem::take(&mut t).split_at_mut(hi - lo);
                 let (s0, s1) = std::mem::take(&mut s).split_at_mut(entries);
                 let (a0, a1) = std::mem::take(&mut a).split_at_mut(entries);
-                let (h0, h1) = std::mem::take(&mut sh).split_at_mut(hi - lo);
-                (f, t, s, a, sh) = (f1, t1, s1, a1, h1);
-                parts.push(((lo, hi), f0, t0, (s0, a0), h0, buf));
+                (f, t, s, a) = (f1, t1, s1, a1);
+                parts.push(((lo, hi), f0, t0, (s0, a0), histories.next().expect("one per range"), buf, sc));
             }
         }
         let pass = Pass { world: self, view, published: ranges.iter().map(|_| OnceLock::new()).collect(), dt, g };
-        let done: Vec<(RowStats, Vec<SurfaceChunk>, f64)> = on_threads(parts, |r, part| pass.range::<LAW>(r, part));
+        let done: Vec<(RowStats, f64)> = on_threads(parts, |r, part| pass.range::<LAW>(r, part));
         let published = pass.published;
         hist.cross = published.into_iter().map(|p| p.into_inner().unwrap_or_default()).collect();
         self.particles.force = force;
         self.particles.torque = torque;
         self.pair_history = hist;
+        surface_history.passed();
         self.surface_history = surface_history;
-        let busy: Vec<f64> = done.iter().map(|d| d.2).collect();
+        self.surface_scratch = scratch;
+        let busy: Vec<f64> = done.iter().map(|d| d.1).collect();
         self.rebalance(&ranges, &busy);
-        let (mut stats, mut chunks): (RowStats, Vec<SurfaceChunk>) = ((0, (0.0, usize::MAX)), Vec::new());
-        for (st, ch, _) in done {
-            stats = (stats.0 + st.0, worse(stats.1, st.1));
-            chunks.extend(ch);
-        }
-        (stats.0, stats.1, chunks)
+        let stats = done.iter().fold((0, (0.0, usize::MAX)), |s: RowStats, (st, _)| (s.0 + st.0, worse(s.1, st.1)));
+        (stats.0, stats.1)
     }
 
     /// Rebuilds the Verlet list when stale and carries the contact histories over to the

@@ -31,47 +31,48 @@ impl World {
         }
     }
 
-    /// The surface contacts of particles `first..` (one history list each in `history`), in
-    /// fixed chunks of [`SURFACE_CHUNK`] counted from particle 0 (`first` starts one), so
-    /// that loads sum alike for any split: each chunk's loads and statistics, and the force
-    /// and torque of every particle that has contacts.
-    pub(super) fn surface_range<const LAW: usize>(&self, first: usize, history: &mut [Vec<SurfaceHistory>]) -> (Vec<SurfaceChunk>, Vec<(u32, DVec3, DVec3)>) {
+    /// The surface contacts of the particles of `part` (from `part.first`), in fixed chunks
+    /// of [`SURFACE_CHUNK`] counted from particle 0 (`first` starts one), so that loads sum
+    /// alike for any split: each chunk's loads and statistics into `scratch.chunks`, and
+    /// the force and torque of every particle that has contacts into `scratch.forces`.
+    pub(super) fn surface_range<const LAW: usize>(&self, part: HistoryPart, scratch: &mut SurfaceScratch) {
         let ns = self.surfaces.len();
-        let (mut chunks, mut forces) = (Vec::new(), Vec::new());
-        if ns == 0 {
-            return (chunks, forces);
-        }
-        let mut scratch = (Vec::new(), MeshScratch::default(), Vec::new());
-        for (c, hist) in history.chunks_mut(SURFACE_CHUNK).enumerate() {
-            let mut out = SurfaceChunk { loads: vec![SurfaceLoad::default(); ns], ..Default::default() };
-            for (k, h) in hist.iter_mut().enumerate() {
+        let HistoryPart { first, runs, done, new, buf } = part;
+        new.clear();
+        let chunks = if ns == 0 { 0 } else { runs.len().div_ceil(SURFACE_CHUNK) };
+        scratch.chunks.resize_with(chunks, SurfaceChunk::default);
+        scratch.forces.clear();
+        for (c, (runs, out)) in runs.chunks_mut(SURFACE_CHUNK).zip(&mut scratch.chunks).enumerate() {
+            out.clear(ns);
+            for (k, run) in runs.iter_mut().enumerate() {
                 let i = first + c * SURFACE_CHUNK + k;
-                if h.is_empty() && self.surely_clear(i) {
+                if run.len == 0 && self.surely_clear(i) {
                     continue;
                 }
-                if let Some((fi, ti)) = self.surface_contacts_of::<LAW>(i, h, &mut scratch, &mut out) {
-                    forces.push((i as u32, fi, ti));
+                let start = new.len();
+                let found = self.surface_contacts_of::<LAW>(i, run.of(done), new, (&mut scratch.contacts, &mut scratch.mesh), out);
+                *run = Run { start: start as u32, buf, len: (new.len() - start) as u16 };
+                if let Some((fi, ti)) = found {
+                    scratch.forces.push((i as u32, fi, ti));
                 }
             }
-            chunks.push(out);
         }
-        (chunks, forces)
     }
 
     /// Adds the chunks' loads, wear and statistics, in chunk order.
-    pub(super) fn merge_surface_chunks(&mut self, chunks: Vec<SurfaceChunk>) {
+    pub(super) fn merge_surface_chunks(&mut self, scratch: &[SurfaceScratch]) {
         for l in &mut self.surface_loads {
             l.normal_force = 0.0;
             l.tangential_force = 0.0;
         }
-        for ch in chunks {
+        for ch in scratch.iter().flat_map(|s| &s.chunks) {
             for (l, x) in self.surface_loads.iter_mut().zip(&ch.loads) {
                 l.normal_force += x.normal_force;
                 l.tangential_force += x.tangential_force;
                 l.impact_energy += x.impact_energy;
                 l.shear_work += x.shear_work;
             }
-            for (sf, tri, shear, impact) in ch.wear {
+            for &(sf, tri, shear, impact) in &ch.wear {
                 if let Some(w) = self.surface_wear[sf as usize].get_mut(tri as usize) {
                     w[0] += shear;
                     w[1] += impact;
@@ -163,18 +164,22 @@ impl World {
     }
 
     /// The surface contacts of particle `i`: its total force and torque (`None` without
-    /// contacts); updates its history list and the chunk's loads and statistics.
+    /// contacts). Its histories of the last step are `old`; this step's are appended to
+    /// `fresh`; the chunk's loads and statistics are updated.
     fn surface_contacts_of<const LAW: usize>(
         &self,
         i: usize,
-        old: &mut Vec<SurfaceHistory>,
-        scratch: &mut (Vec<SurfaceContact>, MeshScratch, Vec<SurfaceHistory>),
+        old: &[SurfaceHistory],
+        fresh: &mut Vec<SurfaceHistory>,
+        (contacts, mesh): (&mut Vec<SurfaceContact>, &mut MeshScratch),
         out: &mut SurfaceChunk,
     ) -> Option<(DVec3, DVec3)> {
-        let (contacts, mesh, fresh) = scratch;
         let (c, r) = (self.particles.position[i], self.particles.radius[i]);
         let (mut force, mut torque) = (DVec3::ZERO, DVec3::ZERO);
-        fresh.clear();
+        let first = fresh.len();
+        // Old entries already matched (bit m: entry m; entries past the 64th are not
+        // matched, and their contacts start afresh).
+        let mut used = 0u64;
         let dt = self.dt;
         let p = &self.particles;
         let bi = Body {
@@ -205,8 +210,8 @@ impl World {
             for k in contacts.iter() {
                 // Match the unused old contact of this surface with the closest normal.
                 let mut best: Option<(usize, f64)> = None;
-                for (m, h) in old.iter().enumerate() {
-                    if h.surface as usize == s {
+                for (m, h) in old.iter().enumerate().take(64) {
+                    if h.surface as usize == s && used & (1 << m) == 0 {
                         let cs = k.normal.dot(DVec3::from_array(h.normal));
                         if cs > COS_MATCH && best.is_none_or(|(_, bc)| cs > bc) {
                             best = Some((m, cs));
@@ -216,7 +221,7 @@ impl World {
                 let is_new = best.is_none();
                 let mut h = match best {
                     Some((m, _)) => {
-                        old[m].surface = u16::MAX; // used
+                        used |= 1 << m;
                         old[m].state
                     }
                     None => ContactHistory::default(),
@@ -251,8 +256,7 @@ impl World {
                 fresh.push(SurfaceHistory { surface: s as u16, normal: k.normal.to_array(), state: h });
             }
         }
-        std::mem::swap(old, fresh);
-        (!old.is_empty()).then_some((force, torque))
+        (fresh.len() > first).then_some((force, torque))
     }
 }
 
@@ -260,10 +264,136 @@ impl World {
 /// the number of threads).
 pub(super) const SURFACE_CHUNK: usize = 256;
 
-#[derive(Default)]
+#[derive(Clone, Debug, Default)]
 pub(super) struct SurfaceChunk {
     loads: Vec<SurfaceLoad>,
     wear: Vec<(u16, u32, f64, f64)>,
     count: usize,
     worst: (f64, usize),
+}
+
+impl SurfaceChunk {
+    /// Empties the chunk for `ns` surfaces, keeping its buffers.
+    fn clear(&mut self, ns: usize) {
+        self.loads.clear();
+        self.loads.resize(ns, SurfaceLoad::default());
+        self.wear.clear();
+        (self.count, self.worst) = (0, (0.0, 0));
+    }
+}
+
+/// One thread range's buffers for the surface stage, kept from step to step, so that each
+/// is allocated and written by the thread of that range alone. Made afresh each step (and
+/// with a heap list of histories per particle), the buffers that one thread freed came
+/// back from the allocator to the other beside its own, and the two cores fought over the
+/// cache lines they shared: 10k bed, two threads, 4,000 steps, the stage took 1,535–1,630
+/// perf samples against 1,369 on one thread; kept (with [`SurfaceHistories`]), 1,061–1,372.
+#[derive(Clone, Debug, Default)]
+pub(super) struct SurfaceScratch {
+    contacts: Vec<SurfaceContact>,
+    mesh: MeshScratch,
+    /// The range's chunks of particles, in order: loads, wear and statistics.
+    chunks: Vec<SurfaceChunk>,
+    /// Each particle of the range with contacts: index, total force (N) and torque (N m).
+    pub(super) forces: Vec<(u32, DVec3, DVec3)>,
+}
+
+/// Where a particle's surface-contact histories lie: entries `start..start + len` of
+/// buffer `buf` of [`SurfaceHistories::done`].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(super) struct Run {
+    start: u32,
+    buf: u16,
+    len: u16,
+}
+
+impl Run {
+    fn of<'a>(&self, done: &'a [Vec<SurfaceHistory>]) -> &'a [SurfaceHistory] {
+        if self.len == 0 {
+            return &[];
+        }
+        &done[self.buf as usize][self.start as usize..self.start as usize + self.len as usize]
+    }
+}
+
+/// The particles' surface-contact histories in flat buffers: per particle a run of entries
+/// in one buffer per thread range. A pass writes each range's histories afresh into that
+/// range's spare buffer, reading the last step's from any buffer (the split moves), and
+/// the two sets then trade places: no heap list per particle, and each buffer written by
+/// one thread alone. Re-sorts and removals move only the runs.
+#[derive(Clone, Debug, Default)]
+pub(super) struct SurfaceHistories {
+    /// Per particle, its run in `done`.
+    runs: Vec<Run>,
+    /// The last pass's histories, one buffer per range.
+    done: Vec<Vec<SurfaceHistory>>,
+    /// The buffers the next pass writes, one per range.
+    spare: Vec<Vec<SurfaceHistory>>,
+}
+
+/// One range's share of the surface histories in a pass: its particles' runs (from
+/// particle `first`), every buffer of the last step, and its own buffer to write (number
+/// `buf`).
+pub(super) struct HistoryPart<'a> {
+    first: usize,
+    runs: &'a mut [Run],
+    done: &'a [Vec<SurfaceHistory>],
+    new: &'a mut Vec<SurfaceHistory>,
+    buf: u16,
+}
+
+impl SurfaceHistories {
+    /// Histories as one list per particle, from `lists` (a checkpoint's).
+    pub(super) fn from_lists(lists: Vec<Vec<SurfaceHistory>>) -> Self {
+        let mut flat = Vec::with_capacity(lists.iter().map(Vec::len).sum());
+        let runs = lists
+            .iter()
+            .map(|l| {
+                let start = flat.len() as u32;
+                flat.extend_from_slice(l);
+                Run { start, buf: 0, len: l.len() as u16 }
+            })
+            .collect();
+        SurfaceHistories { runs, done: vec![flat], spare: vec![Vec::new()] }
+    }
+
+    /// One list per particle (for a checkpoint).
+    pub(super) fn to_lists(&self) -> Vec<Vec<SurfaceHistory>> {
+        self.runs.iter().map(|r| r.of(&self.done).to_vec()).collect()
+    }
+
+    /// One run per particle for `n` particles (those added have none).
+    pub(super) fn resize(&mut self, n: usize) {
+        self.runs.resize(n, Run::default());
+    }
+
+    /// Reorders the particles' runs: new particle k is old particle `order[k]`.
+    pub(super) fn permute(&mut self, order: &[u32]) {
+        crate::particles::permute_by(&mut self.runs, order);
+    }
+
+    /// Keeps the runs of the particles with `keep[i]`.
+    pub(super) fn retain(&mut self, keep: &[bool]) {
+        crate::particles::retain_by_mask(&mut self.runs, keep);
+    }
+
+    /// Splits the histories among `ranges` (contiguous, from particle 0) for a pass.
+    pub(super) fn split(&mut self, ranges: &[(usize, usize)]) -> Vec<HistoryPart<'_>> {
+        let k = ranges.len().max(self.done.len());
+        self.done.resize_with(k, Vec::new);
+        self.spare.resize_with(k, Vec::new);
+        let (mut runs, done) = (&mut self.runs[..], &self.done[..]);
+        let mut parts = Vec::with_capacity(ranges.len());
+        for (b, (&(lo, hi), new)) in ranges.iter().zip(&mut self.spare).enumerate() {
+            let (mine, rest) = std::mem::take(&mut runs).split_at_mut(hi - lo);
+            runs = rest;
+            parts.push(HistoryPart { first: lo, runs: mine, done, new, buf: b as u16 });
+        }
+        parts
+    }
+
+    /// After a pass: the buffers it wrote become the last step's.
+    pub(super) fn passed(&mut self) {
+        std::mem::swap(&mut self.done, &mut self.spare);
+    }
 }
