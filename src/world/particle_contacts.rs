@@ -75,6 +75,8 @@ pub(super) struct Ghosts {
     members: Vec<u32>,
     /// First slot of each range, and the total.
     first: Vec<usize>,
+    /// The rows that have cross entries, ascending (all ranges but the last).
+    rows: Vec<u32>,
     /// Positions, velocities and angular velocities by slot (m, m/s, rad/s).
     x: Vec<DVec3>,
     v: Vec<DVec3>,
@@ -116,14 +118,20 @@ impl Ghosts {
         self.fresh = false;
     }
 
-    /// Chooses the set: every partner of a cross entry (in a higher range than its row).
+    /// Chooses the set: every partner of a cross entry (in a higher range than its row),
+    /// and the rows that have cross entries.
     fn choose(&mut self, list: &VerletList, ranges: &[(usize, usize)], n: usize) {
         self.slot.clear();
         self.slot.resize(n, u32::MAX);
+        self.rows.clear();
         for &(lo, hi) in ranges.iter().filter(|r| r.1 < n) {
             for i in lo..hi {
                 let row = &list.partner[list.start[i] as usize..list.start[i + 1] as usize];
-                for &j in &row[row.partition_point(|&j| (j as usize) < hi)..] {
+                let cross = &row[row.partition_point(|&j| (j as usize) < hi)..];
+                if !cross.is_empty() {
+                    self.rows.push(i as u32);
+                }
+                for &j in cross {
                     self.slot[j as usize] = 0;
                 }
             }
@@ -142,6 +150,12 @@ impl Ghosts {
         self.w.resize(k, DVec3::ZERO);
         self.key = (list.version, boundaries(ranges).collect());
         self.fresh = false;
+    }
+
+    /// The rows in lo..hi that have cross entries.
+    #[inline(never)]
+    fn rows_in(&self, lo: usize, hi: usize) -> &[u32] {
+        &self.rows[self.rows.partition_point(|&i| (i as usize) < lo)..self.rows.partition_point(|&i| (i as usize) < hi)]
     }
 
     /// Prefetches the copies of the particles above range r (what its cross entries read),
@@ -341,7 +355,9 @@ impl<'a> View<'a> {
         let Some(first_pair) = self.pairs.first() else { return };
         let mut queue = [Queued { i: 0, k: 0, pair: first_pair }; QUEUE];
         let mut len = 0;
-        for i in rows {
+        // The cross entries visit only the rows that have some.
+        let (mut all, mut some) = (rows.clone(), if GHOST { self.ghost.rows_in(rows.start, rows.end).iter() } else { [].iter() });
+        while let Some(i) = if GHOST { some.next().map(|&i| i as usize) } else { all.next() } {
             let (mut a, mut b) = (list.start[i] as usize, list.start[i + 1] as usize);
             if BOUNDED && a < b {
                 // Partners ascend: the bounded ones are a slice of the row (most rows lie
@@ -412,7 +428,8 @@ impl<'a> View<'a> {
     }
 
     /// The cross entries of rows lo..hi (partner ≥ hi) into `cross`, in row order; `state`
-    /// holds the rows' histories.
+    /// holds the rows' histories. Only the rows that have some are visited (chosen with
+    /// the ghost set): a tenth of the range's rows on the 10k bed.
     #[inline(always)]
     fn cross_rows<const LAW: usize>(&self, list: &VerletList, (lo, hi): (usize, usize), state: Slots, cross: &mut Vec<Cross>, dt: f64) -> RowStats {
         let mut stats: RowStats = (0, (0.0, usize::MAX));
