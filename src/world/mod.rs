@@ -168,7 +168,7 @@ pub struct World {
     candidates_build: u64,
     surface_history: surface_contacts::SurfaceHistories,
     /// Each thread range's buffers for the surface stage.
-    surface_scratch: Vec<surface_contacts::SurfaceScratch>,
+    surface_scratch: Vec<crossbeam_utils::CachePadded<surface_contacts::SurfaceScratch>>,
     forces_ready: bool,
     /// The last step's final half kick is still to be applied (see [`World::advance`]).
     kick_pending: bool,

@@ -829,7 +829,7 @@ impl World {
                 let (s0, s1) = std::mem::take(&mut s).split_at_mut(entries);
                 let (a0, a1) = std::mem::take(&mut a).split_at_mut(entries);
                 (f, t, s, a) = (f1, t1, s1, a1);
-                parts.push(((lo, hi), f0, t0, (s0, a0), histories.next().expect("one per range"), buf, sc));
+                parts.push(((lo, hi), f0, t0, (s0, a0), histories.next().expect("one per range"), buf, &mut **sc));
             }
         }
         let pass = Pass { world: self, view, published: ranges.iter().map(|_| OnceLock::new()).collect(), dt, g };

@@ -7,6 +7,7 @@ use super::{SurfaceLoad, World};
 use crate::contact::{Body, ContactHistory, ContactLaw, Geometry, RollingModel, SurfaceHistory};
 use crate::math::{tangential, DVec3};
 use crate::surfaces::{MeshScratch, SurfaceContact};
+use crossbeam_utils::CachePadded;
 use parry3d_f64::either::Either;
 
 /// cos 30°: the widest normal turn over which a surface contact keeps its history.
@@ -60,7 +61,7 @@ impl World {
     }
 
     /// Adds the chunks' loads, wear and statistics, in chunk order.
-    pub(super) fn merge_surface_chunks(&mut self, scratch: &[SurfaceScratch]) {
+    pub(super) fn merge_surface_chunks(&mut self, scratch: &[CachePadded<SurfaceScratch>]) {
         for l in &mut self.surface_loads {
             l.normal_force = 0.0;
             l.tangential_force = 0.0;
@@ -308,7 +309,7 @@ pub(super) struct Run {
 }
 
 impl Run {
-    fn of<'a>(&self, done: &'a [Vec<SurfaceHistory>]) -> &'a [SurfaceHistory] {
+    fn of<'a>(&self, done: &'a [Buffer]) -> &'a [SurfaceHistory] {
         if self.len == 0 {
             return &[];
         }
@@ -326,10 +327,16 @@ pub(super) struct SurfaceHistories {
     /// Per particle, its run in `done`.
     runs: Vec<Run>,
     /// The last pass's histories, one buffer per range.
-    done: Vec<Vec<SurfaceHistory>>,
+    done: Vec<Buffer>,
     /// The buffers the next pass writes, one per range.
-    spare: Vec<Vec<SurfaceHistory>>,
+    spare: Vec<Buffer>,
 }
+
+/// One range's histories, its vector's header on a cache line of its own (as each range's
+/// [`SurfaceScratch`]): side by side, the two ranges' headers, written at each push, shared
+/// a line. 10k bed, 4,000 steps, the surface stage's time summed over the ranges (timers,
+/// not committed): one thread 0.59–0.61 s; two threads 0.71–0.81 s, padded 0.64–0.67 s.
+type Buffer = CachePadded<Vec<SurfaceHistory>>;
 
 /// One range's share of the surface histories in a pass: its particles' runs (from
 /// particle `first`), every buffer of the last step, and its own buffer to write (number
@@ -337,7 +344,7 @@ pub(super) struct SurfaceHistories {
 pub(super) struct HistoryPart<'a> {
     first: usize,
     runs: &'a mut [Run],
-    done: &'a [Vec<SurfaceHistory>],
+    done: &'a [Buffer],
     new: &'a mut Vec<SurfaceHistory>,
     buf: u16,
 }
@@ -354,7 +361,7 @@ impl SurfaceHistories {
                 Run { start, buf: 0, len: l.len() as u16 }
             })
             .collect();
-        SurfaceHistories { runs, done: vec![flat], spare: vec![Vec::new()] }
+        SurfaceHistories { runs, done: vec![CachePadded::new(flat)], spare: vec![Buffer::default()] }
     }
 
     /// One list per particle (for a checkpoint).
@@ -380,14 +387,14 @@ impl SurfaceHistories {
     /// Splits the histories among `ranges` (contiguous, from particle 0) for a pass.
     pub(super) fn split(&mut self, ranges: &[(usize, usize)]) -> Vec<HistoryPart<'_>> {
         let k = ranges.len().max(self.done.len());
-        self.done.resize_with(k, Vec::new);
-        self.spare.resize_with(k, Vec::new);
+        self.done.resize_with(k, Buffer::default);
+        self.spare.resize_with(k, Buffer::default);
         let (mut runs, done) = (&mut self.runs[..], &self.done[..]);
         let mut parts = Vec::with_capacity(ranges.len());
         for (b, (&(lo, hi), new)) in ranges.iter().zip(&mut self.spare).enumerate() {
             let (mine, rest) = std::mem::take(&mut runs).split_at_mut(hi - lo);
             runs = rest;
-            parts.push(HistoryPart { first: lo, runs: mine, done, new, buf: b as u16 });
+            parts.push(HistoryPart { first: lo, runs: mine, done, new: &mut **new, buf: b as u16 });
         }
         parts
     }
