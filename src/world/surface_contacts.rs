@@ -394,7 +394,7 @@ impl SurfaceHistories {
         for (b, (&(lo, hi), new)) in ranges.iter().zip(&mut self.spare).enumerate() {
             let (mine, rest) = std::mem::take(&mut runs).split_at_mut(hi - lo);
             runs = rest;
-            parts.push(HistoryPart { first: lo, runs: mine, done, new: &mut **new, buf: b as u16 });
+            parts.push(HistoryPart { first: lo, runs: mine, done, new, buf: b as u16 });
         }
         parts
     }
