@@ -363,7 +363,7 @@ pub fn row_starts(n: usize, rows: impl Iterator<Item = usize>) -> Vec<u32> {
     start
 }
 
-/// Particles per row block of a parallel list build.
+/// Fewest rows per thread of a parallel list build.
 const BUILD_BLOCK: usize = 2048;
 
 impl VerletList {
@@ -434,7 +434,6 @@ impl VerletList {
     /// 1/g of the fastest get skins in proportion to their speed, so that they all last
     /// about as long as the fastest one does (g times longer than with the base skin).
     pub fn build(&mut self, pos: &[DVec3], radius: &[f64], velocity: &[DVec3], dt: f64) {
-        use rayon::prelude::*;
         let (skin, n) = (self.skin, pos.len());
         let fastest = velocity.iter().fold(0.0, |m: f64, v| m.max(v.length()));
         self.lasts = (0.5 * SKIN_GROWTH * skin / (fastest * dt)).min(SKIN_STEPS);
@@ -447,20 +446,19 @@ impl VerletList {
         self.grid.build(pos, &grown, 2.0 * largest);
         self.in_grid = n;
         let grid = &self.grid;
-        let blocks: Vec<(Vec<u32>, Vec<u32>)> = (0..n.div_ceil(BUILD_BLOCK))
-            .into_par_iter()
-            .map(|b| {
-                let rows = b * BUILD_BLOCK..((b + 1) * BUILD_BLOCK).min(n);
-                let (mut counts, mut partners, mut scratch) = (Vec::with_capacity(rows.len()), Vec::new(), Vec::new());
-                for i in rows {
-                    let first = partners.len();
-                    partners.extend_from_slice(grid.partners_above(i, (pos[i], grown[i]), &mut scratch));
-                    partners[first..].sort_unstable();
-                    counts.push((partners.len() - first) as u32);
-                }
-                (counts, partners)
-            })
-            .collect();
+        // One contiguous block of rows per team thread (`on_threads`: rayon's workers would
+        // share the cores with the team's helpers, which spin between the step's passes).
+        let threads = rayon::current_num_threads().min(n.div_ceil(BUILD_BLOCK)).max(1);
+        let blocks: Vec<(Vec<u32>, Vec<u32>)> = crate::threads::on_threads((0..threads).map(|t| t * n / threads..(t + 1) * n / threads).collect(), |_, rows| {
+            let (mut counts, mut partners, mut scratch) = (Vec::with_capacity(rows.len()), Vec::new(), Vec::new());
+            for i in rows {
+                let first = partners.len();
+                partners.extend_from_slice(grid.partners_above(i, (pos[i], grown[i]), &mut scratch));
+                partners[first..].sort_unstable();
+                counts.push((partners.len() - first) as u32);
+            }
+            (counts, partners)
+        });
         self.start.clear();
         self.start.reserve(n + 1);
         self.start.push(0);
