@@ -76,6 +76,19 @@ impl SensorShape {
     }
 }
 
+/// The crossings of every sensor by particles `first..` moving from `x0` to `x1`:
+/// (particle, sensor, ±1) appended to `found`, each sensor's in ascending particle order.
+pub fn crossings(sensors: &[FlowSensor], first: usize, (x0, x1): (&[DVec3], &[DVec3]), found: &mut Vec<(u32, u16, i8)>) {
+    for (k, s) in sensors.iter().enumerate() {
+        for (i, (&a, &b)) in x0.iter().zip(x1).enumerate() {
+            let c = s.shape.crossing(a, b);
+            if c != 0 {
+                found.push(((first + i) as u32, k as u16, c as i8));
+            }
+        }
+    }
+}
+
 /// A mass-flow sensor with its accumulators.
 #[derive(Clone, Debug)]
 pub struct FlowSensor {
@@ -122,15 +135,13 @@ impl FlowSensor {
         FlowSensor { name: name.into(), shape, window, state: SensorState::default() }
     }
 
-    /// Records the crossings of one step (`x0` before, `x1` after, masses `m`, time `t`).
-    pub fn update(&mut self, x0: &[DVec3], x1: &[DVec3], m: &[f64], t: f64) {
+    /// Adds one step's crossings `(particle, ±1)`, in ascending particle order (the order
+    /// the mass is summed in), at time `t` (s); `m` the particles' masses (kg).
+    pub fn record(&mut self, found: impl Iterator<Item = (usize, i8)>, m: &[f64], t: f64) {
         let mut step_mass = 0.0;
-        for i in 0..x0.len().min(x1.len()) {
-            let c = self.shape.crossing(x0[i], x1[i]);
-            if c != 0 {
-                step_mass += c as f64 * m[i];
-                self.state.particles += c as i64;
-            }
+        for (i, c) in found {
+            step_mass += c as f64 * m[i];
+            self.state.particles += c as i64;
         }
         if step_mass != 0.0 {
             self.state.cumulative_mass += step_mass;

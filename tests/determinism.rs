@@ -79,3 +79,27 @@ fn identical_with_the_final_kicks_deferred() {
     assert!(a.contact_count() > 500, "the bed must be in contact: {}", a.contact_count());
     assert_eq!(bits(&a), bits(&b));
 }
+
+/// Flow sensors count the same crossings, to the bit, on one thread and on two: they are
+/// found in parallel over the thread ranges and summed in particle order. The falling
+/// lattice crosses a plane 0.15 m up downwards (against its normal: negative counts).
+#[test]
+fn sensors_identical_for_one_and_two_threads() {
+    use sypka::math::DVec3;
+    use sypka::sensors::{FlowSensor, SensorShape};
+    let run = |threads| {
+        settle_by(3000, threads, 0.001, |w| {
+            let plane = SensorShape::Plane { point: DVec3::new(0.0, 0.0, 0.15), normal: DVec3::Z };
+            w.sensors.push(FlowSensor::new("mid", plane, 0.01));
+            for _ in 0..1500 {
+                w.step().unwrap();
+            }
+        })
+    };
+    let (a, b) = (run(1), run(2));
+    let (sa, sb) = (&a.sensors[0].state, &b.sensors[0].state);
+    assert!(sa.particles < -50, "the lattice must fall through the plane: {} net crossings", sa.particles);
+    assert_eq!((sa.particles, sa.cumulative_mass.to_bits(), sa.events.len()), (sb.particles, sb.cumulative_mass.to_bits(), sb.events.len()));
+    assert!(sa.events.iter().zip(&sb.events).all(|(x, y)| x.0.to_bits() == y.0.to_bits() && x.1.to_bits() == y.1.to_bits()));
+    assert_eq!(bits(&a), bits(&b));
+}

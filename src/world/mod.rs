@@ -154,6 +154,10 @@ pub struct World {
     pub sensors: Vec<FlowSensor>,
     /// Messages for the user produced while stepping (crowded inlets); drained by the run loop.
     pub log: Vec<String>,
+    /// The flow sensors' crossings in the last drift: (particle, sensor, ±1), particles
+    /// ascending for each sensor.
+    crossed: Vec<(u32, u16, i8)>,
+    /// The positions before the last drift (with flow sensors only).
     previous_position: Vec<DVec3>,
     /// The particle–particle Verlet list.
     pub neighbours: VerletList,
@@ -249,6 +253,7 @@ impl World {
             initial: (0.0, 0),
             sensors: Vec::new(),
             log: Vec::new(),
+            crossed: Vec::new(),
             previous_position: Vec::new(),
             neighbours: VerletList::default(),
             ghosts: Default::default(),
@@ -420,9 +425,6 @@ impl World {
     pub fn advance(&mut self) -> Result<(), Instability> {
         self.prepare();
         let h = 0.5 * self.dt;
-        if !self.sensors.is_empty() {
-            self.previous_position.clone_from(&self.particles.position);
-        }
         let pending = std::mem::take(&mut self.kick_pending);
         if pending && self.overlap_beyond_limit() {
             // Known before the pass: stop where a whole step stops.
@@ -438,14 +440,22 @@ impl World {
         self.time += self.dt;
         self.step += 1;
         self.surfaces.update(self.time);
-        for s in &mut self.sensors {
-            s.update(&self.previous_position, &self.particles.position, &self.particles.mass, self.time);
-        }
+        self.record_crossings();
         self.remove_particles();
         self.insert_particles();
         self.compute_forces();
         self.kick_pending = true;
         Ok(())
+    }
+
+    /// Adds the flow sensors' crossings found by the last drift ([`World::kick`]), each
+    /// sensor's in particle order (the same bits for any number of threads).
+    fn record_crossings(&mut self) {
+        for (k, s) in self.sensors.iter_mut().enumerate() {
+            let of_k = self.crossed.iter().filter(|e| e.1 as usize == k).map(|&(i, _, c)| (i as usize, c));
+            s.record(of_k, &self.particles.mass, self.time);
+        }
+        self.crossed.clear();
     }
 
     /// Applies the pending final half kick of the last [`World::advance`] and its guards
@@ -543,7 +553,7 @@ impl World {
 
     /// The half kicks v += F/m h, ω += T/I h in one pass over the particles: with `FINAL`
     /// the one that ends a step, then its checks; with `FIRST` the one that starts a step,
-    /// then the drift x += v Δt and the ghost copies; with both, the first after the final
+    /// then the drift x += v Δt, the flow sensors' crossings and the ghost copies; with both, the first after the final
     /// (the forces do not change between them). Returns the first particle whose state is
     /// no longer finite and the first one faster than the speed limit after the final kick
     /// (`usize::MAX` for none), and the largest speed of the drift (m/s, 0 without one).
@@ -553,15 +563,25 @@ impl World {
         let (lim2, dt) = (self.speed_limit * self.speed_limit, self.dt);
         // The contact pass's ranges, so that each thread keeps its particles in cache.
         let ranges = self.thread_split();
+        // The flow sensors compare each range's positions before and after its drift,
+        // copied and scanned by the range's own thread (transfer chute, two threads: a
+        // serial copy and scan took 5 % of the run).
+        let (sensors, sense) = (&self.sensors, FIRST && !self.sensors.is_empty());
+        let n = self.particles.len();
+        self.previous_position.resize(if sense { n } else { 0 }, DVec3::ZERO);
+        let previous: Vec<Option<&mut [DVec3]>> = if sense { split_mut(&mut self.previous_position, &ranges).into_iter().map(Some).collect() } else { ranges.iter().map(|_| None).collect() };
         let p = &mut self.particles;
         let (m, inertia, f, t) = (&p.mass, &p.inertia, &p.force, &p.torque);
         let (x, v, w) = (split_mut(&mut p.position, &ranges), split_mut(&mut p.velocity, &ranges), split_mut(&mut p.angular_velocity, &ranges));
         // The ghost copies, written by their owner range when the set fits the coming pass.
         let write_ghosts = FIRST && ranges.len() > 1 && self.ghosts.fits(self.neighbours.version, &ranges);
         let ghosts: Vec<Option<_>> = if write_ghosts { self.ghosts.split_mut().into_iter().map(Some).collect() } else { ranges.iter().map(|_| None).collect() };
-        let parts: Vec<_> = x.into_iter().zip(v).zip(w).zip(ranges).zip(ghosts).collect();
-        let done = on_threads(parts, |_, ((((x, v), w), (o, _)), ghost)| {
-            let (mut bad, mut fast, mut fastest) = (usize::MAX, usize::MAX, 0.0f64);
+        let parts: Vec<_> = x.into_iter().zip(v).zip(w).zip(ranges).zip(ghosts).zip(previous).collect();
+        let done = on_threads(parts, |_, (((((x, v), w), (o, _)), ghost), mut previous)| {
+            let (mut bad, mut fast, mut fastest, mut crossed) = (usize::MAX, usize::MAX, 0.0f64, Vec::new());
+            if let Some(x0) = previous.as_deref_mut() {
+                x0.copy_from_slice(x);
+            }
             let n = x.len();
             let (m, inertia, f, t) = (&m[o..o + n], &inertia[o..o + n], &f[o..o + n], &t[o..o + n]);
             for k in 0..n {
@@ -591,12 +611,20 @@ impl World {
             if let Some(run) = ghost {
                 particle_contacts::write_ghosts(run, o, (x, v, w));
             }
-            (bad, fast, fastest)
+            if let Some(x0) = previous {
+                crate::sensors::crossings(sensors, o, (x0, x), &mut crossed);
+            }
+            (bad, fast, fastest, crossed)
         });
         if write_ghosts {
             self.ghosts.fresh = true;
         }
-        let (bad, fast, fastest) = done.into_iter().fold((usize::MAX, usize::MAX, 0.0f64), |a, b| (a.0.min(b.0), a.1.min(b.1), a.2.max(b.2)));
+        let mut all = (usize::MAX, usize::MAX, 0.0f64);
+        for (bad, fast, fastest, crossed) in done {
+            all = (all.0.min(bad), all.1.min(fast), all.2.max(fastest));
+            self.crossed.extend(crossed);
+        }
+        let (bad, fast, fastest) = all;
         (bad, fast, fastest.sqrt())
     }
 
