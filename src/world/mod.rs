@@ -568,7 +568,9 @@ impl World {
         // serial copy and scan took 5 % of the run).
         let (sensors, sense) = (&self.sensors, FIRST && !self.sensors.is_empty());
         let n = self.particles.len();
-        self.previous_position.resize(if sense { n } else { 0 }, DVec3::ZERO);
+        if sense {
+            self.previous_position.resize(n, DVec3::ZERO);
+        }
         let previous: Vec<Option<&mut [DVec3]>> = if sense { split_mut(&mut self.previous_position, &ranges).into_iter().map(Some).collect() } else { ranges.iter().map(|_| None).collect() };
         let p = &mut self.particles;
         let (m, inertia, f, t) = (&p.mass, &p.inertia, &p.force, &p.torque);
