@@ -553,8 +553,9 @@ impl World {
 
     /// The half kicks v += F/m h, ω += T/I h in one pass over the particles: with `FINAL`
     /// the one that ends a step, then its checks; with `FIRST` the one that starts a step,
-    /// then the drift x += v Δt, the flow sensors' crossings and the ghost copies; with both, the first after the final
-    /// (the forces do not change between them). Returns the first particle whose state is
+    /// then the drift x += v Δt, the ghost copies and the flow sensors' crossings (kept for
+    /// [`World::record_crossings`]); with both, the first after the final (the forces do
+    /// not change between them). Returns the first particle whose state is
     /// no longer finite and the first one faster than the speed limit after the final kick
     /// (`usize::MAX` for none), and the largest speed of the drift (m/s, 0 without one).
     /// The first half kick needs no check: what it could spoil (v from F, x from v) the
