@@ -20,6 +20,7 @@ if [ -z "${SYPKA:-}" ]; then
   SYPKA=target/release/sypka
 fi
 LOG="$(mktemp)"
+ERR="$(mktemp)"
 steal() { awk '/^cpu /{print $9}' /proc/stat; }
 echo "start $(date -u +%T) UTC; $(uptime | sed 's/.*load/load/'); steal ticks $(steal)"
 for bed in "10000 ${R10:-6} 2000" "50000 ${R50:-4} 1000"; do
@@ -27,7 +28,13 @@ for bed in "10000 ${R10:-6} 2000" "50000 ${R50:-4} 1000"; do
   for _ in $(seq 1 "$rounds"); do
     REPS=1 bash "$SHARED/anchors/run_throughput.sh" "$WORK" "$n" 2>&1 | grep '^LIGGGHTS' | tee -a "$LOG"
     for t in 1 2; do
-      echo "SYPKA $("$SYPKA" bench --particles "$n" --steps "$steps" --threads "$t" 2>/dev/null | tail -1)" | tee -a "$LOG"
+      # The bench's progress lines go to a file, shown only when it fails.
+      if ! out=$("$SYPKA" bench --particles "$n" --steps "$steps" --threads "$t" 2>"$ERR"); then
+        echo "sypka bench --particles $n --threads $t failed:" >&2
+        cat "$ERR" >&2
+        exit 1
+      fi
+      echo "SYPKA $(tail -1 <<< "$out")" | tee -a "$LOG"
     done
   done
 done
