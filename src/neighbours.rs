@@ -275,7 +275,7 @@ mod tests {
                     r.push(ri);
                     v.push(vi);
                 }
-                appended += list.append(first, &x, &r, &v, dt) as usize;
+                appended += list.append(first, &x, &r, &v, dt).is_some() as usize;
             }
             let n = x.len();
             if list.stale(&x, &[(0, n)]) {
@@ -485,19 +485,20 @@ impl VerletList {
     /// s/2), found in the grid of the build and among those appended since. A pair left
     /// out cannot touch before the list is stale: each of j and k moves less than its s/2
     /// from its reference until then. Each row's new partners go at its end (they are the
-    /// highest indices), so the rows stay as a rebuild would order them. Returns false
-    /// (nothing changed) when the list is not in step with particles 0..first (it was
+    /// highest indices), so the rows stay as a rebuild would order them. Returns the row
+    /// starts from before (where the old entries were), or `None` (nothing changed) when
+    /// the list is not in step with particles 0..first (it was
     /// invalidated; one made stale by the drifts is fine: the next check rebuilds it), or
     /// when more than a quarter of the build's particles (and 256) have been appended since
     /// it: then it must be rebuilt. Transfer chute resumed at 1.9 s: 66 of its 69 rebuilds
     /// in 395 steps came from the inlet.
-    pub fn append(&mut self, first: usize, pos: &[DVec3], radius: &[f64], velocity: &[DVec3], dt: f64) -> bool {
+    pub fn append(&mut self, first: usize, pos: &[DVec3], radius: &[f64], velocity: &[DVec3], dt: f64) -> Option<Vec<u32>> {
         let n = pos.len();
         // Past a quarter of the build appended, the search among those appended (quadratic)
         // would cost more than a rebuild.
         let out_of_step = self.reference.len() != first || self.start.len() != first + 1;
         if out_of_step || first == 0 || n <= first || n - self.in_grid > self.in_grid / 4 + 256 {
-            return false;
+            return None;
         }
         let half_skin: Vec<f64> = velocity[first..].iter().map(|&v| self.half_skin_of(v, dt)).collect();
         self.half_skin.extend(half_skin);
@@ -535,7 +536,7 @@ impl VerletList {
         self.moved = self.moved.max(0.0);
         self.version += 1;
         self.updates += 1;
-        true
+        Some(old_start)
     }
 
     /// Drops the particles with `keep[i]` false from a list that is valid for them all,

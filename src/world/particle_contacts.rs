@@ -887,12 +887,11 @@ impl World {
     /// moved with their entries, and their surface candidates appended; else leaves the
     /// list to be rebuilt.
     pub(super) fn extend_neighbours(&mut self, first: usize) {
-        let old_start = self.neighbours.start.clone();
         let p = &self.particles;
-        if !self.neighbours.append(first, &p.position, &p.radius, &p.velocity, self.dt) {
+        let Some(old_start) = self.neighbours.append(first, &p.position, &p.radius, &p.velocity, self.dt) else {
             self.neighbours.invalidate();
             return;
-        }
+        };
         let (start, h) = (&self.neighbours.start, &mut self.pair_history);
         let (mut state, mut active) = (vec![ContactHistory::default(); self.neighbours.len()], vec![0u8; self.neighbours.len()]);
         for i in 0..first {
