@@ -729,9 +729,7 @@ impl World {
             self.stats.max_overlap_ratio = worst.0;
             self.stats.worst_particle = worst.1;
         }
-        let scratch = std::mem::take(&mut self.surface_scratch);
-        self.merge_surface_chunks(&scratch);
-        self.surface_scratch = scratch;
+        self.merge_surface_chunks();
     }
 
     /// The rows' split into one range per thread: last step's, or equal numbers of entries

@@ -60,13 +60,13 @@ impl World {
         }
     }
 
-    /// Adds the chunks' loads, wear and statistics, in chunk order.
-    pub(super) fn merge_surface_chunks(&mut self, scratch: &[CachePadded<SurfaceScratch>]) {
+    /// Adds the ranges' chunks' loads, wear and statistics, in chunk order.
+    pub(super) fn merge_surface_chunks(&mut self) {
         for l in &mut self.surface_loads {
             l.normal_force = 0.0;
             l.tangential_force = 0.0;
         }
-        for ch in scratch.iter().flat_map(|s| &s.chunks) {
+        for ch in self.surface_scratch.iter().flat_map(|s| &s.chunks) {
             for (l, x) in self.surface_loads.iter_mut().zip(&ch.loads) {
                 l.normal_force += x.normal_force;
                 l.tangential_force += x.tangential_force;
