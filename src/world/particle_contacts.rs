@@ -127,17 +127,21 @@ impl Ghosts {
         for &(lo, hi) in ranges.iter().filter(|r| r.1 < n) {
             for i in lo..hi {
                 let row = &list.partner[list.start[i] as usize..list.start[i + 1] as usize];
-                let cross = &row[row.partition_point(|&j| (j as usize) < hi)..];
-                if !cross.is_empty() {
-                    self.rows.push(i as u32);
+                // Partners ascend: most rows end below hi (10k bed, two threads, 2,000 steps:
+                // choosing 33 → 10 perf samples, a third of the serial time between passes).
+                if row.last().is_none_or(|&j| (j as usize) < hi) {
+                    continue;
                 }
-                for &j in cross {
+                self.rows.push(i as u32);
+                for &j in &row[row.partition_point(|&j| (j as usize) < hi)..] {
                     self.slot[j as usize] = 0;
                 }
             }
         }
         self.members.clear();
-        for (j, s) in self.slot.iter_mut().enumerate() {
+        // Members lie above the first range.
+        let above = ranges.first().map_or(n, |r| r.1);
+        for (j, s) in self.slot.iter_mut().enumerate().skip(above) {
             if *s == 0 {
                 *s = self.members.len() as u32;
                 self.members.push(j as u32);
