@@ -85,12 +85,12 @@ impl CellGrid {
         }
     }
 
-    /// Every sphere j > i in the same or an adjacent cell as sphere i (centre `x`, radius
+    /// Every sphere j < i in the same or an adjacent cell as sphere i (centre `x`, radius
     /// `r`, m) whose centre is closer than r + r_j (m), in bucket order,
     /// written at the start of `scratch` (grown to hold every candidate, since each is
     /// written before it is kept or not). The candidates are tested without a branch each.
     #[inline]
-    pub fn partners_above<'s>(&self, i: usize, (x, r): (DVec3, f64), scratch: &'s mut Vec<u32>) -> &'s [u32] {
+    pub fn partners_below<'s>(&self, i: usize, (x, r): (DVec3, f64), scratch: &'s mut Vec<u32>) -> &'s [u32] {
         let c = self.coords[i];
         if scratch.len() < 27 * self.fullest {
             scratch.resize(27 * self.fullest, 0);
@@ -102,9 +102,9 @@ impl CellGrid {
                     let nc = [c[0] + dx, c[1] + dy, c[2] + dz];
                     let (b, k) = (hash(nc, self.mask), key(nc));
                     let bucket = &self.sorted[self.start[b] as usize..self.start[b + 1] as usize];
-                    // A bucket holds its particles in ascending index: those above i are
-                    // its tail.
-                    for e in &bucket[bucket.partition_point(|e| e.index <= i as u64)..] {
+                    // A bucket holds its particles in ascending index: those below i are
+                    // its head.
+                    for e in &bucket[..bucket.partition_point(|e| e.index < i as u64)] {
                         let s = r + e.c[3];
                         let d2 = x.distance_squared(DVec3::new(e.c[0], e.c[1], e.c[2]));
                         out[len] = e.index as u32;
@@ -175,7 +175,7 @@ mod tests {
         let mut found = Vec::new();
         for (i, &p) in pos.iter().enumerate() {
             let mut scratch = Vec::new();
-            found.extend(g.partners_above(i, (p, 0.01), &mut scratch).iter().map(|&j| (i, j as usize)));
+            found.extend(g.partners_below(i, (p, 0.01), &mut scratch).iter().map(|&j| (j as usize, i)));
         }
         found.sort();
         let mut brute = Vec::new();
@@ -275,7 +275,7 @@ mod tests {
                     r.push(ri);
                     v.push(vi);
                 }
-                appended += list.append(first, &x, &r, &v, dt).is_some() as usize;
+                appended += list.append(first, &x, &r, &v, dt) as usize;
             }
             let n = x.len();
             if list.stale(&x, &[(0, n)]) {
@@ -287,7 +287,7 @@ mod tests {
                 for j in i + 1..n {
                     if x[i].distance(x[j]) < r[i] + r[j] {
                         touching += 1;
-                        assert!(listed.contains(&(i, j)), "touching pair ({i}, {j}) not in the list");
+                        assert!(listed.contains(&(j, i)), "touching pair ({i}, {j}) not in the list");
                     }
                 }
             }
@@ -304,7 +304,7 @@ mod tests {
 /// `skin`, grown for particles fast enough to end the list within [`SKIN_STEPS`] steps,
 /// up to [`SKIN_GROWTH`] times the base ([`VerletList::build`]). Stored by rows (compressed
 /// sparse rows): the entries of particle i are `start[i]..start[i + 1]`, each naming a
-/// partner j > i, ascending; contacts are therefore always visited in the same order
+/// partner j < i, ascending; contacts are therefore always visited in the same order
 /// whatever the list holds beyond the touching pairs (the force sums do not depend on
 /// rebuild times or skins).
 #[derive(Clone, Debug, Default)]
@@ -453,7 +453,7 @@ impl VerletList {
             let (mut counts, mut partners, mut scratch) = (Vec::with_capacity(rows.len()), Vec::new(), Vec::new());
             for i in rows {
                 let first = partners.len();
-                partners.extend_from_slice(grid.partners_above(i, (pos[i], grown[i]), &mut scratch));
+                partners.extend_from_slice(grid.partners_below(i, (pos[i], grown[i]), &mut scratch));
                 partners[first..].sort_unstable();
                 counts.push((partners.len() - first) as u32);
             }
@@ -481,53 +481,38 @@ impl VerletList {
     /// Adds particles `first..` (just inserted: `pos`, `radius`, `velocity` hold all
     /// particles) to a list that is valid for the others, without a rebuild: each new
     /// particle k gets its skin as at the build, its reference position where it is, and
-    /// its pairs (j, k) with every j whose reference lies closer than R_j + R_k (R = r +
+    /// its row: every j whose reference lies closer than R_j + R_k (R = r +
     /// s/2), found in the grid of the build and among those appended since. A pair left
     /// out cannot touch before the list is stale: each of j and k moves less than its s/2
-    /// from its reference until then. Each row's new partners go at its end (they are the
-    /// highest indices), so the rows stay as a rebuild would order them. Returns the row
-    /// starts from before (where the old entries were), or `None` (nothing changed) when
-    /// the list is not in step with particles 0..first (it was
+    /// from its reference until then. The new rows go after the others, which do not
+    /// change (their partners are lower), so every entry keeps its place. Returns false
+    /// (nothing changed) when the list is not in step with particles 0..first (it was
     /// invalidated; one made stale by the drifts is fine: the next check rebuilds it), or
     /// when more than a quarter of the build's particles (and 256) have been appended since
     /// it: then it must be rebuilt. Transfer chute resumed at 1.9 s: 66 of its 69 rebuilds
     /// in 395 steps came from the inlet.
-    pub fn append(&mut self, first: usize, pos: &[DVec3], radius: &[f64], velocity: &[DVec3], dt: f64) -> Option<Vec<u32>> {
+    pub fn append(&mut self, first: usize, pos: &[DVec3], radius: &[f64], velocity: &[DVec3], dt: f64) -> bool {
         let n = pos.len();
         // Past a quarter of the build appended, the search among those appended (quadratic)
         // would cost more than a rebuild.
         let out_of_step = self.reference.len() != first || self.start.len() != first + 1;
         if out_of_step || first == 0 || n <= first || n - self.in_grid > self.in_grid / 4 + 256 {
-            return None;
+            return false;
         }
         let half_skin: Vec<f64> = velocity[first..].iter().map(|&v| self.half_skin_of(v, dt)).collect();
         self.half_skin.extend(half_skin);
         self.reference.extend_from_slice(&pos[first..]);
         let (h, reference, in_grid) = (&self.half_skin, &self.reference, self.in_grid);
-        let mut added: Vec<(u32, u32)> = Vec::new();
         for k in first..n {
-            let rk = radius[k] + h[k];
-            self.grid.near(pos[k], rk, |j| added.push((j as u32, k as u32)));
+            let (rk, row) = (radius[k] + h[k], self.partner.len());
+            self.grid.near(pos[k], rk, |j| self.partner.push(j as u32));
             for j in in_grid..k {
                 let s = rk + radius[j] + h[j];
                 if reference[j].distance_squared(pos[k]) < s * s {
-                    added.push((j as u32, k as u32));
+                    self.partner.push(j as u32);
                 }
             }
-        }
-        added.sort_unstable();
-        let (old_start, old_partner) = (std::mem::take(&mut self.start), std::mem::take(&mut self.partner));
-        self.start.reserve(n + 1);
-        self.start.push(0);
-        self.partner.reserve(old_partner.len() + added.len());
-        let mut new = added.iter().peekable();
-        for i in 0..n {
-            if i < first {
-                self.partner.extend_from_slice(&old_partner[old_start[i] as usize..old_start[i + 1] as usize]);
-            }
-            while let Some(&(_, k)) = new.next_if(|e| e.0 as usize == i) {
-                self.partner.push(k);
-            }
+            self.partner[row..].sort_unstable();
             self.start.push(self.partner.len() as u32);
         }
         self.rounding = self.rounding.max(self.rounding_of(&pos[first..]));
@@ -536,7 +521,7 @@ impl VerletList {
         self.moved = self.moved.max(0.0);
         self.version += 1;
         self.updates += 1;
-        Some(old_start)
+        true
     }
 
     /// Drops the particles with `keep[i]` false from a list that is valid for them all,

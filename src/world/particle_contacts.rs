@@ -2,15 +2,21 @@
 //! entries, the contact law on each entry and the per-particle sums.
 //!
 //! Sum order, the same for any number of threads and whatever the rebuild schedule:
-//! particle q's force is (m_q g + the entries of q's own row, partners ascending) +
-//! (0 + the entries naming q as partner, rows ascending), each sum taken left to right
-//! (torques alike, from 0). One thread adds the partner sums as it goes (into arrays zeroed
-//! first). Several threads each own a range of rows [lo, hi) and the particles in it: first
-//! every thread evaluates its *cross* entries (partner ≥ hi) and keeps what they exert;
-//! then every thread sums, for its particles, the cross entries of lower ranges naming them
-//! (rows ascending: they all come before its own rows) and runs the one-thread pass on its
-//! rows' other entries, adding each row's cross entries (its last partners) at the row's
-//! end. Both give the one-thread order, whatever the ranges.
+//! particle q's force is 0 + (m_q g + the entries of q's own row, partners ascending) − (the
+//! entries naming q as partner, rows ascending), taken left to right (torques alike, from
+//! 0). The list names lower partners, so the rows, visited in order, find each partner's
+//! row finished: a row's own sum is added (to the zeroed force) as soon as the row is done,
+//! and every partner term is subtracted as it comes. Several threads each own a range of
+//! rows [lo, hi) and the particles in it. A thread first evaluates its *cross* entries
+//! (partner < lo, read from its ghost copy; a row's first entries) and publishes what they
+//! exert; its pass over its rows then takes each row's cross entries at the row's start
+//! and the other entries as one thread does; once done, it subtracts the higher ranges'
+//! cross entries naming its particles (ranges ascending, each in row order). Both give the
+//! one-thread order, whatever the ranges, and a thread waits for others only at its end.
+//! (With the partners above, as before 2026-12-18, the range above waited at its start for
+//! the lower range's cross entries, and an append moved every entry: the transfer chute
+//! resumed at 3.5 s, two threads, 2.41–2.46 s against 2.23–2.33 s now; the 10k bed on one
+//! thread 7.11–7.44 against 7.25–7.54 M, a partner's force line being one just written.)
 
 use super::surface_contacts::{HistoryPart, SurfaceScratch, SURFACE_CHUNK};
 use super::World;
@@ -75,7 +81,7 @@ pub(super) struct Ghosts {
     members: Vec<u32>,
     /// First slot of each range, and the total.
     first: Vec<usize>,
-    /// The rows that have cross entries, ascending (all ranges but the last).
+    /// The rows that have cross entries, ascending (all ranges but the first).
     rows: Vec<u32>,
     /// Positions, velocities and angular velocities by slot (m, m/s, rad/s).
     x: Vec<DVec3>,
@@ -118,30 +124,30 @@ impl Ghosts {
         self.fresh = false;
     }
 
-    /// Chooses the set: every partner of a cross entry (in a higher range than its row),
+    /// Chooses the set: every partner of a cross entry (in a lower range than its row),
     /// and the rows that have cross entries.
     fn choose(&mut self, list: &VerletList, ranges: &[(usize, usize)], n: usize) {
         self.slot.clear();
         self.slot.resize(n, u32::MAX);
         self.rows.clear();
-        for &(lo, hi) in ranges.iter().filter(|r| r.1 < n) {
+        for &(lo, hi) in ranges.iter().filter(|r| r.0 > 0) {
             for i in lo..hi {
                 let row = &list.partner[list.start[i] as usize..list.start[i + 1] as usize];
-                // Partners ascend: most rows end below hi (10k bed, two threads, 2,000 steps:
-                // choosing 33 → 10 perf samples, a third of the serial time between passes).
-                if row.last().is_none_or(|&j| (j as usize) < hi) {
+                // Partners ascend: most rows start at or above lo (10k bed, two threads, 2,000
+                // steps: choosing 33 → 10 perf samples, a third of the serial time between passes).
+                if row.first().is_none_or(|&j| (j as usize) >= lo) {
                     continue;
                 }
                 self.rows.push(i as u32);
-                for &j in &row[row.partition_point(|&j| (j as usize) < hi)..] {
+                for &j in &row[..row.partition_point(|&j| (j as usize) < lo)] {
                     self.slot[j as usize] = 0;
                 }
             }
         }
         self.members.clear();
-        // Members lie above the first range.
-        let above = ranges.first().map_or(n, |r| r.1);
-        for (j, s) in self.slot.iter_mut().enumerate().skip(above) {
+        // Members lie below the last range.
+        let below = ranges.last().map_or(0, |r| r.0);
+        for (j, s) in self.slot.iter_mut().enumerate().take(below) {
             if *s == 0 {
                 *s = self.members.len() as u32;
                 self.members.push(j as u32);
@@ -162,10 +168,10 @@ impl Ghosts {
         &self.rows[self.rows.partition_point(|&i| (i as usize) < lo)..self.rows.partition_point(|&i| (i as usize) < hi)]
     }
 
-    /// Prefetches the copies of the particles above range r (what its cross entries read),
+    /// Prefetches the copies of the particles below range r (what its cross entries read),
     /// which the streaming stores of [`write_ghosts`] left in memory, not in a cache.
-    fn prefetch_above(&self, r: usize) {
-        let slots = self.first[r + 1]..self.first[self.first.len() - 1];
+    fn prefetch_below(&self, r: usize) {
+        let slots = 0..self.first[r];
         for a in [&self.x[slots.clone()], &self.v[slots.clone()], &self.w[slots]] {
             let bytes = std::mem::size_of_val(a);
             for off in (0..bytes).step_by(64) {
@@ -263,26 +269,33 @@ struct Pass<'a> {
 }
 
 impl Pass<'_> {
-    /// Range r: its cross entries (published), its particles' surface contacts, the wait
-    /// for the lower ranges' cross entries, its pair sums, then the surface forces added.
-    /// Returns its statistics and busy time (s, the wait left out).
+    /// Range r: its cross entries (published), its particles' surface contacts, its pair
+    /// sums, the wait for the higher ranges' cross entries, those subtracted, then the
+    /// surface forces added. Returns its statistics and busy time (s, the wait left out).
     #[inline(always)]
     fn range<const LAW: usize>(&self, r: usize, (range, f, t, (s, a), sh, mut buf, scratch): Part) -> (RowStats, f64) {
         let (view, list, published) = (&self.view, &self.world.neighbours, &self.published);
         let clock = std::time::Instant::now();
-        if r + 1 < published.len() {
-            view.ghost.prefetch_above(r);
+        if r > 0 {
+            view.ghost.prefetch_below(r);
         }
         let first = view.cross_rows_best::<LAW>(list, range, (&mut *s, &mut *a), &mut buf, self.dt);
         let _ = published[r].set(buf);
         self.world.surface_range::<LAW>(sh, scratch);
-        let mut busy = clock.elapsed().as_secs_f64();
-        // Only the lower ranges' cross entries are awaited, and each range publishes
-        // before it waits: no cycle (each range on a thread of its own: `on_threads`).
-        wait_for(|| published[..r].iter().all(|p| p.get().is_some()));
-        let clock = std::time::Instant::now();
         let own = published[r].get().map_or(&[][..], |v| &v[..]);
-        let second = view.own_rows_best::<LAW>(list, range, (f, t), (s, a), (&published[..r], own), self.dt, self.g);
+        let second = view.own_rows_best::<LAW>(list, range, (&mut *f, &mut *t), (s, a), own, self.dt, self.g);
+        let mut busy = clock.elapsed().as_secs_f64();
+        // Each range publishes before it waits, and waits only for higher ones: no cycle
+        // (each range on a thread of its own: `on_threads`).
+        wait_for(|| published[r + 1..].iter().all(|p| p.get().is_some()));
+        let clock = std::time::Instant::now();
+        for c in published[r + 1..].iter().filter_map(OnceLock::get).flatten() {
+            let j = c.j as usize;
+            if (range.0..range.1).contains(&j) {
+                f[j - range.0] -= c.c[0];
+                t[j - range.0] += c.c[2];
+            }
+        }
         for &(i, fi, ti) in &scratch.forces {
             f[i as usize - range.0] += fi;
             t[i as usize - range.0] += ti;
@@ -431,24 +444,23 @@ impl<'a> View<'a> {
         }
     }
 
-    /// The cross entries of rows lo..hi (partner ≥ hi) into `cross`, in row order; `state`
+    /// The cross entries of rows lo..hi (partner < lo) into `cross`, in row order; `state`
     /// holds the rows' histories. Only the rows that have some are visited (chosen with
     /// the ghost set): a tenth of the range's rows on the 10k bed.
     #[inline(always)]
     fn cross_rows<const LAW: usize>(&self, list: &VerletList, (lo, hi): (usize, usize), state: Slots, cross: &mut Vec<Cross>, dt: f64) -> RowStats {
         let mut stats: RowStats = (0, (0.0, usize::MAX));
         cross.clear();
-        let n = self.x.len();
-        if hi < n {
+        if lo > 0 {
             let s = (state, list.start[lo] as usize);
-            self.rows_in_lanes::<LAW, true, true>(lo..hi, hi as u32..n as u32, list, s, dt, &mut stats, cross);
+            self.rows_in_lanes::<LAW, true, true>(lo..hi, 0..lo as u32, list, s, dt, &mut stats, cross);
         }
         stats
     }
 
-    /// Rows lo..hi without their cross entries, writing (force, torque) of particles lo..hi:
-    /// first the cross entries of lower ranges naming them (`cross.0`, rows ascending), then
-    /// the rows in order, each row's own cross entries (`cross.1`) added at its end.
+    /// Rows lo..hi, writing (force, torque) of particles lo..hi but for the higher ranges'
+    /// cross entries naming them: the rows in order, each one's cross entries (`cross`, row
+    /// order) taken at its start.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     fn own_rows<const LAW: usize>(
@@ -457,29 +469,27 @@ impl<'a> View<'a> {
         (lo, hi): (usize, usize),
         (f, t): (&mut [DVec3], &mut [DVec3]),
         state: Slots,
-        cross: (&[OnceLock<Vec<Cross>>], &[Cross]),
+        cross: &[Cross],
         dt: f64,
         g: DVec3,
     ) -> RowStats {
         let mut stats: RowStats = (0, (0.0, usize::MAX));
         f.fill(DVec3::ZERO);
         t.fill(DVec3::ZERO);
-        for c in cross.0.iter().filter_map(OnceLock::get).flatten() {
-            let j = c.j as usize;
-            if (lo..hi).contains(&j) {
-                f[j - lo] -= c.c[0];
-                t[j - lo] += c.c[2];
-            }
+        if lo == hi {
+            return stats;
         }
         let s = (state, list.start[lo] as usize);
-        let mut sink = RowSums::new(lo, (f, t), self.m, g, cross.1);
-        // The last range has no cross entries: its rows are not bounded.
-        if hi == self.x.len() {
+        // The first range has no cross entries: its rows are not bounded.
+        if lo == 0 {
+            let mut sink = RowSums::<false>::new(lo, (f, t), self.m, g, cross);
             self.rows_in_lanes::<LAW, false, false>(lo..hi, 0..hi as u32, list, s, dt, &mut stats, &mut sink);
+            sink.finish();
         } else {
-            self.rows_in_lanes::<LAW, true, false>(lo..hi, 0..hi as u32, list, s, dt, &mut stats, &mut sink);
+            let mut sink = RowSums::<true>::new(lo, (f, t), self.m, g, cross);
+            self.rows_in_lanes::<LAW, true, false>(lo..hi, lo as u32..hi as u32, list, s, dt, &mut stats, &mut sink);
+            sink.finish();
         }
-        sink.finish_to(hi);
         stats
     }
 
@@ -513,7 +523,7 @@ impl<'a> View<'a> {
         range: (usize, usize),
         ft: (&mut [DVec3], &mut [DVec3]),
         state: Slots,
-        cross: (&[OnceLock<Vec<Cross>>], &[Cross]),
+        cross: &[Cross],
         dt: f64,
         g: DVec3,
     ) -> RowStats {
@@ -534,7 +544,7 @@ impl<'a> View<'a> {
         range: (usize, usize),
         ft: (&mut [DVec3], &mut [DVec3]),
         state: Slots,
-        cross: (&[OnceLock<Vec<Cross>>], &[Cross]),
+        cross: &[Cross],
         dt: f64,
         g: DVec3,
     ) -> RowStats {
@@ -635,10 +645,11 @@ trait Sink {
     fn add(&mut self, i: usize, k: usize, j: usize, c: [DVec3; 3]);
 }
 
-/// Rows `row..` of a range starting at `lo`: partner sums added into (force, torque)
-/// (indexed from `lo`) as they come; row `row`'s own sum (from m g and 0) is kept until the
-/// row is finished, with its cross entries (`cross`, row order) added last.
-struct RowSums<'a> {
+/// Rows `lo..` of a range: a row's own sum (from m g and 0; with `CROSS`, its cross
+/// entries, in `cross` in row order, taken first) is added to its (zeroed) force and torque
+/// when the row is finished, and each partner term (partners are lower rows, finished
+/// first) is subtracted as it comes.
+struct RowSums<'a, const CROSS: bool> {
     force: &'a mut [DVec3],
     torque: &'a mut [DVec3],
     lo: usize,
@@ -650,34 +661,49 @@ struct RowSums<'a> {
     cross: &'a [Cross],
 }
 
-impl<'a> RowSums<'a> {
+impl<'a, const CROSS: bool> RowSums<'a, CROSS> {
+    /// For a range lo.. that holds at least one row.
     fn new(lo: usize, (force, torque): (&'a mut [DVec3], &'a mut [DVec3]), m: &'a [f64], g: DVec3, cross: &'a [Cross]) -> Self {
-        let f = g * m.get(lo).copied().unwrap_or(0.0);
-        RowSums { force, torque, lo, m, g, row: lo, f, t: DVec3::ZERO, cross }
+        let mut sums = RowSums { force, torque, lo, m, g, row: lo, f: g * m[lo], t: DVec3::ZERO, cross };
+        sums.take_cross();
+        sums
     }
 
-    /// Finishes the rows before `i`: adds each one's own sum to its partner sums.
+    /// Adds the cross entries of the current row.
+    #[inline(always)]
+    fn take_cross(&mut self) {
+        while let Some((c, rest)) = if CROSS { self.cross.split_first() } else { None } {
+            if c.i as usize != self.row {
+                break;
+            }
+            self.f += c.c[0];
+            self.t += c.c[1];
+            self.cross = rest;
+        }
+    }
+
+    /// Finishes the rows before `i`.
     #[inline(always)]
     fn finish_to(&mut self, i: usize) {
         while self.row < i {
-            while let Some((c, rest)) = self.cross.split_first() {
-                if c.i as usize != self.row {
-                    break;
-                }
-                self.f += c.c[0];
-                self.t += c.c[1];
-                self.cross = rest;
-            }
             self.force[self.row - self.lo] += self.f;
             self.torque[self.row - self.lo] += self.t;
             self.row += 1;
-            self.f = self.g * self.m.get(self.row).copied().unwrap_or(0.0);
+            self.f = self.g * self.m[self.row];
             self.t = DVec3::ZERO;
+            self.take_cross();
         }
+    }
+
+    /// Finishes the remaining rows.
+    fn finish(mut self) {
+        self.finish_to(self.lo + self.force.len() - 1);
+        self.force[self.row - self.lo] += self.f;
+        self.torque[self.row - self.lo] += self.t;
     }
 }
 
-impl Sink for RowSums<'_> {
+impl<const CROSS: bool> Sink for RowSums<'_, CROSS> {
     #[inline(always)]
     fn add(&mut self, i: usize, _: usize, j: usize, [f, t_i, t_j]: [DVec3; 3]) {
         self.finish_to(i);
@@ -801,8 +827,8 @@ impl World {
 
     /// The force pass over the thread ranges (one range: the one-thread pass). Each range
     /// evaluates and publishes its cross entries, computes its particles' surface contacts,
-    /// waits for the lower ranges' cross entries (running other work meanwhile), sums its
-    /// particles' pair forces and adds the surface ones. Returns the pair statistics (the
+    /// sums its rows, waits for the higher ranges' cross entries and subtracts those naming
+    /// its particles, then adds the surface forces. Returns the pair statistics (the
     /// surface chunks are left in each range's [`SurfaceScratch`]).
     fn contact_pass<const LAW: usize>(&mut self) -> (usize, (f64, usize)) {
         let (dt, g) = (self.dt, self.gravity);
@@ -885,23 +911,19 @@ impl World {
     }
 
     /// Takes particles `first..` (just inserted) into the Verlet list without a rebuild
-    /// where it can ([`VerletList::append`]), their histories fresh and the others'
-    /// moved with their entries, and their surface candidates appended; else leaves the
+    /// where it can ([`VerletList::append`]: new rows at the end, with fresh histories; the
+    /// others keep theirs in place), and their surface candidates appended; else leaves the
     /// list to be rebuilt.
     pub(super) fn extend_neighbours(&mut self, first: usize) {
         let p = &self.particles;
-        let Some(old_start) = self.neighbours.append(first, &p.position, &p.radius, &p.velocity, self.dt) else {
+        if !self.neighbours.append(first, &p.position, &p.radius, &p.velocity, self.dt) {
             self.neighbours.invalidate();
             return;
-        };
-        let (start, h) = (&self.neighbours.start, &mut self.pair_history);
-        let (mut state, mut active) = (vec![ContactHistory::default(); self.neighbours.len()], vec![0u8; self.neighbours.len()]);
-        for i in 0..first {
-            let (a, b, to) = (old_start[i] as usize, old_start[i + 1] as usize, start[i] as usize);
-            state[to..to + b - a].copy_from_slice(&h.state[a..b]);
-            active[to..to + b - a].copy_from_slice(&h.active[a..b]);
         }
-        (h.state, h.active) = (state, active);
+        // The new rows come after the others, whose entries keep their places.
+        let (len, h) = (self.neighbours.len(), &mut self.pair_history);
+        h.state.resize(len, ContactHistory::default());
+        h.active.resize(len, 0);
         self.append_surface_candidates(first);
     }
 
@@ -939,7 +961,7 @@ impl World {
     pub(super) fn set_pair_entries(&mut self, n: usize, mut entries: Vec<(u32, u32, ContactHistory)>) {
         entries.retain(|e| e.0 != u32::MAX && e.1 != u32::MAX && e.0 != e.1 && (e.0 as usize) < n && (e.1 as usize) < n);
         for e in &mut entries {
-            if e.0 > e.1 {
+            if e.0 < e.1 {
                 *e = (e.1, e.0, e.2.seen_from_other_side());
             }
         }
