@@ -157,6 +157,9 @@ pub struct World {
     /// The flow sensors' crossings in the last drift: (particle, sensor, ±1), particles
     /// ascending for each sensor.
     crossed: Vec<(u32, u16, i8)>,
+    /// The particles that the last drift took into a sink or out of the domain: (particle,
+    /// sink, `u16::MAX` for the domain bounds), ascending.
+    leaving: Vec<(u32, u16)>,
     /// The positions before the last drift (with flow sensors only).
     previous_position: Vec<DVec3>,
     /// The particle–particle Verlet list.
@@ -254,6 +257,7 @@ impl World {
             sensors: Vec::new(),
             log: Vec::new(),
             crossed: Vec::new(),
+            leaving: Vec::new(),
             previous_position: Vec::new(),
             neighbours: VerletList::default(),
             ghosts: Default::default(),
@@ -469,44 +473,34 @@ impl World {
     }
 
     /// Removes particles that left the domain or entered a sink, keeping the order of the rest.
+    /// Removes the particles that the last drift took into a sink or out of the domain
+    /// (found by each thread range in [`World::kick`]), counting them in particle order.
     fn remove_particles(&mut self) {
-        if self.sinks.is_empty() && self.domain.is_none() {
+        if self.leaving.is_empty() {
             return;
         }
         let p = &self.particles;
         let mut keep = vec![true; p.len()];
-        let mut any = false;
-        // i indexes position, mass and keep alike.
-        #[allow(clippy::needless_range_loop)]
-        for i in 0..p.len() {
-            let x = p.position[i];
-            if let Some(s) = self.sinks.iter_mut().find(|s| x.cmpge(s.min).all() && x.cmple(s.max).all()) {
-                s.removed += 1;
-                s.removed_mass += p.mass[i];
-                keep[i] = false;
-                any = true;
-            } else if let Some((lo, hi)) = self.domain {
-                if !(x.cmpge(lo).all() && x.cmple(hi).all()) {
-                    self.domain_removed.0 += 1;
-                    self.domain_removed.1 += p.mass[i];
-                    keep[i] = false;
-                    any = true;
-                }
+        for &(i, s) in &self.leaving {
+            let (i, s) = (i as usize, s as usize);
+            keep[i] = false;
+            match self.sinks.get_mut(s) {
+                Some(s) => (s.removed, s.removed_mass) = (s.removed + 1, s.removed_mass + p.mass[i]),
+                None => self.domain_removed = (self.domain_removed.0 + 1, self.domain_removed.1 + p.mass[i]),
             }
         }
-        if any {
-            self.particles.retain(&keep);
-            self.surface_history.retain(&keep);
-            let mut next = 0u32;
-            let new_index: Vec<u32> = keep
-                .iter()
-                .map(|&kept| {
-                    next += kept as u32;
-                    if kept { next - 1 } else { u32::MAX }
-                })
-                .collect();
-            self.retain_neighbours(&keep, &new_index);
-        }
+        self.leaving.clear();
+        self.particles.retain(&keep);
+        self.surface_history.retain(&keep);
+        let mut next = 0u32;
+        let new_index: Vec<u32> = keep
+            .iter()
+            .map(|&kept| {
+                next += kept as u32;
+                if kept { next - 1 } else { u32::MAX }
+            })
+            .collect();
+        self.retain_neighbours(&keep, &new_index);
     }
 
     fn insert_particles(&mut self) {
@@ -568,6 +562,10 @@ impl World {
         // copied and scanned by the range's own thread (transfer chute, two threads: a
         // serial copy and scan took 5 % of the run).
         let (sensors, sense) = (&self.sensors, FIRST && !self.sensors.is_empty());
+        // So are the sinks and the domain bounds (transfer chute, two threads: a serial scan
+        // took 2 % of the caller's samples).
+        let (sinks, domain) = (&self.sinks, self.domain);
+        let leave = FIRST && (!sinks.is_empty() || domain.is_some());
         let n = self.particles.len();
         if sense {
             self.previous_position.resize(n, DVec3::ZERO);
@@ -581,7 +579,7 @@ impl World {
         let ghosts: Vec<Option<_>> = if write_ghosts { self.ghosts.split_mut().into_iter().map(Some).collect() } else { ranges.iter().map(|_| None).collect() };
         let parts: Vec<_> = x.into_iter().zip(v).zip(w).zip(ranges).zip(ghosts).zip(previous).collect();
         let done = on_threads(parts, |_, (((((x, v), w), (o, _)), ghost), mut previous)| {
-            let (mut bad, mut fast, mut fastest, mut crossed) = (usize::MAX, usize::MAX, 0.0f64, Vec::new());
+            let (mut bad, mut fast, mut fastest, mut crossed, mut left) = (usize::MAX, usize::MAX, 0.0f64, Vec::new(), Vec::new());
             if let Some(x0) = previous.as_deref_mut() {
                 x0.copy_from_slice(x);
             }
@@ -617,15 +615,19 @@ impl World {
             if let Some(x0) = previous {
                 crate::sensors::crossings(sensors, o, (x0, x), &mut crossed);
             }
-            (bad, fast, fastest, crossed)
+            if leave {
+                leaving(sinks, domain, o, x, &mut left);
+            }
+            (bad, fast, fastest, crossed, left)
         });
         if write_ghosts {
             self.ghosts.fresh = true;
         }
         let mut all = (usize::MAX, usize::MAX, 0.0f64);
-        for (bad, fast, fastest, crossed) in done {
+        for (bad, fast, fastest, crossed, left) in done {
             all = (all.0.min(bad), all.1.min(fast), all.2.max(fastest));
             self.crossed.extend(crossed);
+            self.leaving.extend(left);
         }
         let (bad, fast, fastest) = all;
         (bad, fast, fastest.sqrt())
@@ -730,6 +732,18 @@ impl World {
         self.particles.permute(&order);
         self.surface_history.permute(&order);
         self.renumber_pairs(&new_index);
+    }
+}
+
+/// Particles `first..` at `x` inside a sink (the first that holds them) or else outside the
+/// `domain` box: (particle, sink or `u16::MAX`) appended to `found`, ascending.
+fn leaving(sinks: &[Sink], domain: Option<(DVec3, DVec3)>, first: usize, x: &[DVec3], found: &mut Vec<(u32, u16)>) {
+    for (k, x) in x.iter().enumerate() {
+        let sink = sinks.iter().position(|s| x.cmpge(s.min).all() && x.cmple(s.max).all());
+        let out = domain.is_some_and(|(lo, hi)| !(x.cmpge(lo).all() && x.cmple(hi).all()));
+        if sink.is_some() || out {
+            found.push(((first + k) as u32, sink.map_or(u16::MAX, |s| s as u16)));
+        }
     }
 }
 
