@@ -65,9 +65,9 @@ pub(super) struct PairHistories {
     split: Vec<usize>,
 }
 
-/// Copies (x, v, ω) of the particles that lower thread ranges' cross entries read (like
+/// Copies (x, v, ω) of the particles that higher thread ranges' cross entries read (like
 /// MPI halos), one contiguous run per owner range, written by the owner range in its drift
-/// kick (else before the pass): the lower range reads the copies, so the owner's arrays
+/// kick (else before the pass): the higher range reads the copies, so the owner's arrays
 /// stay in its core's cache alone and its kicks do not wait for the other core to give up
 /// their lines. Chosen again when the list or the split changes. 10k bed, two threads:
 /// +3.5 % (9.62 → 9.95 M, median of 3); 50k +1 %.
@@ -201,8 +201,9 @@ pub(super) type GhostRun<'a> = (&'a [u32], &'a mut [DVec3], &'a mut [DVec3], &'a
 /// Copies the run's particles from (x, v, ω), arrays that start at particle `o`, with
 /// streaming stores: the lines go to memory without being read first, and so without
 /// waiting for the other core, which read them the step before, to give them up; that
-/// core prefetches them before its cross entries ([`Ghosts::prefetch`]). 10k bed, two
-/// threads: the upper range's drift kick 0.080–0.083 → 0.054–0.055 s per 2,000 steps, the
+/// core prefetches them before its cross entries ([`Ghosts::prefetch_below`]). 10k bed, two
+/// threads (measured when the owner was the upper range): its drift kick 0.080–0.083 →
+/// 0.054–0.055 s per 2,000 steps, the
 /// waits in the kicks halved, 9.76 → 10.05 M particle-steps/s (median of 5).
 #[inline]
 pub(super) fn write_ghosts((members, gx, gv, gw): GhostRun, o: usize, (x, v, w): (&[DVec3], &[DVec3], &[DVec3])) {
