@@ -77,12 +77,13 @@ pub(super) struct Ghosts {
     key: (u64, Vec<usize>),
     /// Per particle, its slot (`u32::MAX`: none).
     slot: Vec<u32>,
-    /// The particle of each slot, ascending.
+    /// The particle of each slot.
     members: Vec<u32>,
     /// First slot of each range, and the total.
     first: Vec<usize>,
-    /// The rows that have cross entries, ascending (all ranges but the first).
-    rows: Vec<u32>,
+    /// The cross entries (row, list entry, the partner's slot), in row order (all ranges
+    /// but the first).
+    entries: Vec<[u32; 3]>,
     /// Positions, velocities and angular velocities by slot (m, m/s, rad/s).
     x: Vec<DVec3>,
     v: Vec<DVec3>,
@@ -124,36 +125,44 @@ impl Ghosts {
         self.fresh = false;
     }
 
-    /// Chooses the set: every partner of a cross entry (in a lower range than its row),
-    /// and the rows that have cross entries.
+    /// Chooses the set: every partner of a cross entry (an entry whose partner lies in a
+    /// lower range than its row), the cross entries themselves, listed so that a pass
+    /// visits them without searching its rows for them (10k bed, two threads: their share
+    /// of the samples 3.1–4.3 → 2.1–2.7 %), and the copies' slots: one run per owner range,
+    /// each in the order the cross entries first read them.
     fn choose(&mut self, list: &VerletList, ranges: &[(usize, usize)], n: usize) {
         self.slot.clear();
         self.slot.resize(n, u32::MAX);
-        self.rows.clear();
+        self.entries.clear();
         for &(lo, hi) in ranges.iter().filter(|r| r.0 > 0) {
             for i in lo..hi {
-                let row = &list.partner[list.start[i] as usize..list.start[i + 1] as usize];
-                // Partners ascend: most rows start at or above lo (10k bed, two threads, 2,000
-                // steps: choosing 33 → 10 perf samples, a third of the serial time between passes).
-                if row.first().is_none_or(|&j| (j as usize) >= lo) {
-                    continue;
-                }
-                self.rows.push(i as u32);
-                for &j in &row[..row.partition_point(|&j| (j as usize) < lo)] {
-                    self.slot[j as usize] = 0;
+                // Partners ascend: a row's cross entries are its first ones (most rows have
+                // none).
+                for k in list.start[i] as usize..list.start[i + 1] as usize {
+                    let j = list.partner[k];
+                    if j as usize >= lo {
+                        break;
+                    }
+                    self.entries.push([i as u32, k as u32, j]);
                 }
             }
         }
         self.members.clear();
-        // Members lie below the last range.
-        let below = ranges.last().map_or(0, |r| r.0);
-        for (j, s) in self.slot.iter_mut().enumerate().take(below) {
-            if *s == 0 {
-                *s = self.members.len() as u32;
-                self.members.push(j as u32);
+        self.first.clear();
+        for &(lo, hi) in ranges {
+            self.first.push(self.members.len());
+            for e in &self.entries {
+                let j = e[2] as usize;
+                if (lo..hi).contains(&j) && self.slot[j] == u32::MAX {
+                    self.slot[j] = self.members.len() as u32;
+                    self.members.push(j as u32);
+                }
             }
         }
-        self.first = ranges.iter().map(|r| self.members.partition_point(|&j| (j as usize) < r.0)).chain([self.members.len()]).collect();
+        self.first.push(self.members.len());
+        for e in &mut self.entries {
+            e[2] = self.slot[e[2] as usize];
+        }
         let k = self.members.len();
         self.x.resize(k, DVec3::ZERO);
         self.v.resize(k, DVec3::ZERO);
@@ -162,10 +171,9 @@ impl Ghosts {
         self.fresh = false;
     }
 
-    /// The rows in lo..hi that have cross entries.
-    #[inline(never)]
-    fn rows_in(&self, lo: usize, hi: usize) -> &[u32] {
-        &self.rows[self.rows.partition_point(|&i| (i as usize) < lo)..self.rows.partition_point(|&i| (i as usize) < hi)]
+    /// The cross entries of rows lo..hi.
+    fn entries_in(&self, lo: usize, hi: usize) -> &[[u32; 3]] {
+        &self.entries[self.entries.partition_point(|e| (e[0] as usize) < lo)..self.entries.partition_point(|e| (e[0] as usize) < hi)]
     }
 
     /// Prefetches the copies of the particles below range r (what its cross entries read),
@@ -360,7 +368,7 @@ impl<'a> View<'a> {
     /// time, the last group padded with copies of its last contact.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    fn rows<const LAW: usize, T: Lanes, const BOUNDED: bool, const GHOST: bool>(
+    fn rows<const LAW: usize, T: Lanes, const BOUNDED: bool>(
         &self,
         rows: std::ops::Range<usize>,
         partners: std::ops::Range<u32>,
@@ -373,9 +381,7 @@ impl<'a> View<'a> {
         let Some(first_pair) = self.pairs.first() else { return };
         let mut queue = [Queued { i: 0, k: 0, pair: first_pair }; QUEUE];
         let mut len = 0;
-        // The cross entries visit only the rows that have some.
-        let (mut all, mut some) = (rows.clone(), if GHOST { self.ghost.rows_in(rows.start, rows.end).iter() } else { [].iter() });
-        while let Some(i) = if GHOST { some.next().map(|&i| i as usize) } else { all.next() } {
+        for i in rows {
             let (mut a, mut b) = (list.start[i] as usize, list.start[i + 1] as usize);
             if BOUNDED && a < b {
                 // Partners ascend: the bounded ones are a slice of the row (most rows lie
@@ -397,8 +403,7 @@ impl<'a> View<'a> {
                 for k in first..(first + FILTER).min(b) {
                     let j = list.partner[k] as usize;
                     let s = ri + self.r[j];
-                    let xj = if GHOST { self.ghost.x[self.ghost.slot[j] as usize] } else { self.x[j] };
-                    let d2 = (xj - xi).length_squared();
+                    let d2 = (self.x[j] - xi).length_squared();
                     let pair = self.pairs.get(mi, self.material[j] as usize);
                     let touching = (d2 < s * s) & (d2 > 0.0) & pair.is_some();
                     queue[len] = Queued { i: i as u32, k: k as u32, pair: pair.unwrap_or(first_pair) };
@@ -412,7 +417,7 @@ impl<'a> View<'a> {
                 if len >= FILTER {
                     let done = len - len % T::LANES;
                     for g in (0..done).step_by(T::LANES) {
-                        self.group::<LAW, T, GHOST>(&queue[g..g + T::LANES], list, (state, base), dt, stats, sink);
+                        self.group::<LAW, T, false>(&queue[g..g + T::LANES], list, (state, base), dt, stats, sink);
                     }
                     queue.copy_within(done..len, 0);
                     len -= done;
@@ -420,7 +425,51 @@ impl<'a> View<'a> {
             }
         }
         for g in (0..len).step_by(T::LANES) {
-            self.group::<LAW, T, GHOST>(&queue[g..len.min(g + T::LANES)], list, (state, base), dt, stats, sink);
+            self.group::<LAW, T, false>(&queue[g..len.min(g + T::LANES)], list, (state, base), dt, stats, sink);
+        }
+    }
+
+    /// The cross entries `entries` (row, entry, partner's slot; in row order), as
+    /// [`View::rows`] does them.
+    #[inline(always)]
+    fn ghost_entries<const LAW: usize, T: Lanes>(
+        &self,
+        entries: &[[u32; 3]],
+        list: &VerletList,
+        ((state, active), base): (Slots, usize),
+        dt: f64,
+        stats: &mut RowStats,
+        sink: &mut impl Sink,
+    ) {
+        let Some(first_pair) = self.pairs.first() else { return };
+        let mut queue = [Queued { i: 0, k: 0, pair: first_pair }; QUEUE];
+        let mut len = 0;
+        for chunk in entries.chunks(FILTER) {
+            for &[i, k, slot] in chunk {
+                let (i, k) = (i as usize, k as usize);
+                let j = list.partner[k] as usize;
+                let s = self.r[i] + self.r[j];
+                let d2 = (self.ghost.x[slot as usize] - self.x[i]).length_squared();
+                let pair = self.pairs.get(self.material[i] as usize, self.material[j] as usize);
+                let touching = (d2 < s * s) & (d2 > 0.0) & pair.is_some();
+                queue[len] = Queued { i: i as u32, k: k as u32, pair: pair.unwrap_or(first_pair) };
+                len += touching as usize;
+                let was_active = std::mem::replace(&mut active[k - base], touching as u8) != 0;
+                if !touching & was_active {
+                    state[k - base] = ContactHistory::default();
+                }
+            }
+            if len >= FILTER {
+                let done = len - len % T::LANES;
+                for g in (0..done).step_by(T::LANES) {
+                    self.group::<LAW, T, true>(&queue[g..g + T::LANES], list, (state, base), dt, stats, sink);
+                }
+                queue.copy_within(done..len, 0);
+                len -= done;
+            }
+        }
+        for g in (0..len).step_by(T::LANES) {
+            self.group::<LAW, T, true>(&queue[g..len.min(g + T::LANES)], list, (state, base), dt, stats, sink);
         }
     }
 
@@ -428,7 +477,7 @@ impl<'a> View<'a> {
     /// read at run time (lanes may not mix laws).
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    fn rows_in_lanes<const LAW: usize, const BOUNDED: bool, const GHOST: bool>(
+    fn rows_in_lanes<const LAW: usize, const BOUNDED: bool>(
         &self,
         rows: std::ops::Range<usize>,
         partners: std::ops::Range<u32>,
@@ -439,22 +488,27 @@ impl<'a> View<'a> {
         sink: &mut impl Sink,
     ) {
         if LAW == 0 {
-            self.rows::<LAW, f64, BOUNDED, GHOST>(rows, partners, list, state, dt, stats, sink)
+            self.rows::<LAW, f64, BOUNDED>(rows, partners, list, state, dt, stats, sink)
         } else {
-            self.rows::<LAW, Simd, BOUNDED, GHOST>(rows, partners, list, state, dt, stats, sink)
+            self.rows::<LAW, Simd, BOUNDED>(rows, partners, list, state, dt, stats, sink)
         }
     }
 
     /// The cross entries of rows lo..hi (partner < lo) into `cross`, in row order; `state`
-    /// holds the rows' histories. Only the rows that have some are visited (chosen with
-    /// the ghost set): a tenth of the range's rows on the 10k bed.
+    /// holds the rows' histories. They are listed with the ghost set (about 900 on the
+    /// 10k bed, in 400 of the upper range's 5,000 rows).
     #[inline(always)]
     fn cross_rows<const LAW: usize>(&self, list: &VerletList, (lo, hi): (usize, usize), state: Slots, cross: &mut Vec<Cross>, dt: f64) -> RowStats {
         let mut stats: RowStats = (0, (0.0, usize::MAX));
         cross.clear();
         if lo > 0 {
             let s = (state, list.start[lo] as usize);
-            self.rows_in_lanes::<LAW, true, true>(lo..hi, 0..lo as u32, list, s, dt, &mut stats, cross);
+            let entries = self.ghost.entries_in(lo, hi);
+            if LAW == 0 {
+                self.ghost_entries::<LAW, f64>(entries, list, s, dt, &mut stats, cross);
+            } else {
+                self.ghost_entries::<LAW, Simd>(entries, list, s, dt, &mut stats, cross);
+            }
         }
         stats
     }
@@ -484,11 +538,11 @@ impl<'a> View<'a> {
         // The first range has no cross entries: its rows are not bounded.
         if lo == 0 {
             let mut sink = RowSums::<false>::new(lo, (f, t), self.m, g, cross);
-            self.rows_in_lanes::<LAW, false, false>(lo..hi, 0..hi as u32, list, s, dt, &mut stats, &mut sink);
+            self.rows_in_lanes::<LAW, false>(lo..hi, 0..hi as u32, list, s, dt, &mut stats, &mut sink);
             sink.finish();
         } else {
             let mut sink = RowSums::<true>::new(lo, (f, t), self.m, g, cross);
-            self.rows_in_lanes::<LAW, true, false>(lo..hi, lo as u32..hi as u32, list, s, dt, &mut stats, &mut sink);
+            self.rows_in_lanes::<LAW, true>(lo..hi, lo as u32..hi as u32, list, s, dt, &mut stats, &mut sink);
             sink.finish();
         }
         stats
