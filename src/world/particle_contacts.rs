@@ -430,7 +430,9 @@ impl<'a> View<'a> {
     }
 
     /// The cross entries `entries` (row, entry, partner's slot; in row order), as
-    /// [`View::rows`] does them.
+    /// [`View::rows`] does them. Its filter and queue are written out again here: the two
+    /// sharing one queue type made the one-thread kernel's code 0.6 % shorter but the 10k
+    /// bed on two threads 1.3–2 % slower (medians of 5 and 7 alternated runs).
     #[inline(always)]
     fn ghost_entries<const LAW: usize, T: Lanes>(
         &self,
