@@ -2,7 +2,7 @@
 //! count rate and place them (pose, velocity) without overlap — MercuryDPM's
 //! generate/place split, LIGGGHTS' `insert/rate/region` with `particledistribution`.
 
-use crate::math::DVec3;
+use crate::math::{in_box, DVec3};
 use crate::particles::Particles;
 use crate::rng::Rng;
 use serde::{Deserialize, Serialize};
@@ -248,10 +248,7 @@ impl Factory {
         let largest = p.radius.iter().cloned().fold(0.0, f64::max);
         let reach = DVec3::splat(self.radius.max() + largest);
         let mut near: Vec<usize> = (0..p.len())
-            .filter(|&i| {
-                let x = p.position[i];
-                x.cmpge(lo - reach).all() && x.cmple(hi + reach).all()
-            })
+            .filter(|&i| in_box(p.position[i], lo - reach, hi + reach))
             .collect();
         let mut crowded = false;
         while self.behind(t) {

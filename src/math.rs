@@ -30,3 +30,16 @@ pub fn vec3(t: (Real, Real, Real)) -> DVec3 {
 pub fn tangential(v: DVec3, n: DVec3) -> DVec3 {
     v - n * v.dot(n)
 }
+
+/// True when `x` lies in the axis-aligned box from `lo` to `hi` (faces included).
+///
+/// # Example
+/// ```
+/// use sypka::math::{in_box, DVec3};
+/// assert!(in_box(DVec3::ONE, DVec3::ZERO, DVec3::ONE));
+/// assert!(!in_box(DVec3::new(0.5, 0.5, 1.5), DVec3::ZERO, DVec3::ONE));
+/// ```
+#[inline]
+pub fn in_box(x: DVec3, lo: DVec3, hi: DVec3) -> bool {
+    x.cmpge(lo).all() && x.cmple(hi).all()
+}

@@ -6,7 +6,7 @@ mod surface_contacts;
 use crate::checkpoint::{Checkpoint, CHECKPOINT_VERSION};
 use crate::contact::PairTable;
 use crate::materials::Material;
-use crate::math::DVec3;
+use crate::math::{in_box, DVec3};
 use crate::neighbours::VerletList;
 use crate::threads::on_threads;
 use crate::insertion::Factory;
@@ -472,9 +472,9 @@ impl World {
         self.guards((bad, fast), 0.0)
     }
 
-    /// Removes particles that left the domain or entered a sink, keeping the order of the rest.
     /// Removes the particles that the last drift took into a sink or out of the domain
-    /// (found by each thread range in [`World::kick`]), counting them in particle order.
+    /// (found by each thread range in [`World::kick`]), counting them in particle order and
+    /// keeping the order of the rest.
     fn remove_particles(&mut self) {
         if self.leaving.is_empty() {
             return;
@@ -739,8 +739,8 @@ impl World {
 /// `domain` box: (particle, sink or `u16::MAX`) appended to `found`, ascending.
 fn leaving(sinks: &[Sink], domain: Option<(DVec3, DVec3)>, first: usize, x: &[DVec3], found: &mut Vec<(u32, u16)>) {
     for (k, x) in x.iter().enumerate() {
-        let sink = sinks.iter().position(|s| x.cmpge(s.min).all() && x.cmple(s.max).all());
-        let out = domain.is_some_and(|(lo, hi)| !(x.cmpge(lo).all() && x.cmple(hi).all()));
+        let sink = sinks.iter().position(|s| in_box(*x, s.min, s.max));
+        let out = domain.is_some_and(|(lo, hi)| !in_box(*x, lo, hi));
         if sink.is_some() || out {
             found.push(((first + k) as u32, sink.map_or(u16::MAX, |s| s as u16)));
         }
