@@ -357,7 +357,7 @@ impl<'a> View<'a> {
         }
     }
 
-    /// Evaluates the touching entries of `rows` whose partner is in `partners` (all when
+    /// Evaluates the touching entries of `rows` whose partner is `from` or above (all when
     /// not `BOUNDED`), in row order, entries ascending, and calls `sink.add(i, k, j,
     /// forces)` for each (i the row, k the entry, j the partner); resets the histories of
     /// entries that came apart. `state` holds the histories of the rows' entries (entry k
@@ -371,7 +371,7 @@ impl<'a> View<'a> {
     fn rows<const LAW: usize, T: Lanes, const BOUNDED: bool>(
         &self,
         rows: std::ops::Range<usize>,
-        partners: std::ops::Range<u32>,
+        from: u32,
         list: &VerletList,
         ((state, active), base): (Slots, usize),
         dt: f64,
@@ -382,20 +382,16 @@ impl<'a> View<'a> {
         let mut queue = [Queued { i: 0, k: 0, pair: first_pair }; QUEUE];
         let mut len = 0;
         for i in rows {
-            let (mut a, mut b) = (list.start[i] as usize, list.start[i + 1] as usize);
+            let (mut a, b) = (list.start[i] as usize, list.start[i + 1] as usize);
             if BOUNDED && a < b {
-                // Partners ascend: the bounded ones are a slice of the row (most rows lie
-                // wholly inside or outside the bounds).
+                // Partners ascend: those from `from` on are the row's tail (most rows lie
+                // wholly above it).
                 let row = &list.partner[a..b];
-                let (first, last) = (row[0], row[row.len() - 1]);
-                if first >= partners.end || last < partners.start {
+                if row[row.len() - 1] < from {
                     continue;
                 }
-                if last >= partners.end {
-                    b = a + row.partition_point(|&j| j < partners.end);
-                }
-                if first < partners.start {
-                    a += row.partition_point(|&j| j < partners.start);
+                if row[0] < from {
+                    a += row.partition_point(|&j| j < from);
                 }
             }
             let (xi, ri, mi) = (self.x[i], self.r[i], self.material[i] as usize);
@@ -482,7 +478,7 @@ impl<'a> View<'a> {
     fn rows_in_lanes<const LAW: usize, const BOUNDED: bool>(
         &self,
         rows: std::ops::Range<usize>,
-        partners: std::ops::Range<u32>,
+        from: u32,
         list: &VerletList,
         state: (Slots, usize),
         dt: f64,
@@ -490,9 +486,9 @@ impl<'a> View<'a> {
         sink: &mut impl Sink,
     ) {
         if LAW == 0 {
-            self.rows::<LAW, f64, BOUNDED>(rows, partners, list, state, dt, stats, sink)
+            self.rows::<LAW, f64, BOUNDED>(rows, from, list, state, dt, stats, sink)
         } else {
-            self.rows::<LAW, Simd, BOUNDED>(rows, partners, list, state, dt, stats, sink)
+            self.rows::<LAW, Simd, BOUNDED>(rows, from, list, state, dt, stats, sink)
         }
     }
 
@@ -540,11 +536,11 @@ impl<'a> View<'a> {
         // The first range has no cross entries: its rows are not bounded.
         if lo == 0 {
             let mut sink = RowSums::<false>::new(lo, (f, t), self.m, g, cross);
-            self.rows_in_lanes::<LAW, false>(lo..hi, 0..hi as u32, list, s, dt, &mut stats, &mut sink);
+            self.rows_in_lanes::<LAW, false>(lo..hi, 0, list, s, dt, &mut stats, &mut sink);
             sink.finish();
         } else {
             let mut sink = RowSums::<true>::new(lo, (f, t), self.m, g, cross);
-            self.rows_in_lanes::<LAW, true>(lo..hi, lo as u32..hi as u32, list, s, dt, &mut stats, &mut sink);
+            self.rows_in_lanes::<LAW, true>(lo..hi, lo as u32, list, s, dt, &mut stats, &mut sink);
             sink.finish();
         }
         stats
