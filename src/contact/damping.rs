@@ -1,6 +1,7 @@
 //! Damping slot: the velocity-independent viscous term of Tsuji et al. (1992),
 //! `P = P_el − α √(m* k_H) δ^(1/4) v_n` with `k_H = (4/3) E* √R*`
-//! (Antypov & Elliott, EPL 94 (2011) 50004), and the calibration of α (`PHYSICS.md` §2).
+//! (Antypov & Elliott, EPL 94 (2011) 50004), the calibration of α, and the step that
+//! applies it without ever overshooting (`docs/physics.md` §2).
 
 use crate::lanes::Lanes;
 use serde::{Deserialize, Serialize};
@@ -10,11 +11,14 @@ use std::sync::Mutex;
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub enum DampingModel {
     /// α calibrated so that the clamped contact (P ≥ 0) returns the requested restitution
-    /// exactly; never attractive. The default: it is the only form that is both exact and
-    /// physical (no pull at the end of contact).
+    /// exactly; never attractive. Applied as the fraction [`removed_fraction`] of the
+    /// predicted approach rate that the dashpot takes away over one step, with the force
+    /// averaged over the step ([`crate::contact::swept_means`]): stable for any α and step,
+    /// and within ±0.01 of the requested restitution at 10 steps per contact. The default.
     #[default]
     Calibrated,
-    /// LIGGGHTS/EDEM form (`limitForce off`): α = √5 β, β = −ln e / √(π² + ln² e), no clamp.
+    /// LIGGGHTS/EDEM form (`limitForce off`): α = √5 β, β = −ln e / √(π² + ln² e), no clamp,
+    /// evaluated as they do (at the step's point, with the half-step velocity), to match them.
     Unclamped,
     /// No normal damping (e = 1).
     None,
@@ -27,6 +31,26 @@ pub enum DampingModel {
 #[inline(always)]
 pub fn damping_force<T: Lanes>(alpha: T, root_mk: T, v_n: T) -> T {
     -alpha * root_mk * v_n
+}
+
+/// The fraction of its approach rate that a dashpot of rate `s` = c Δt / m* (−) takes
+/// from a contact in one step: `φ = 1 − 1/(1 + s + s²/2 + s³/6 + s⁴/24)`, which is
+/// `1 − e^(−s)` (the exact decay of u̇ = −(c/m*) u over Δt) to O(s⁵) and, unlike the explicit
+/// `φ = s`, stays below 1 for every s: the damper never reverses the approach it brakes, so
+/// a large α (e → 0) or a coarse step cannot make it overshoot and create energy (the
+/// explicit form returned a 1 m/s drop at 1.69 m/s with e = 0).
+///
+/// # Example
+/// ```
+/// use sypka::contact::removed_fraction;
+/// assert!((removed_fraction(1e-3) - (1.0 - (-1e-3f64).exp())).abs() < 1e-15);
+/// assert!(removed_fraction(1e6) < 1.0 && removed_fraction(1e6) > 0.999_999);
+/// ```
+#[inline(always)]
+pub fn removed_fraction<T: Lanes>(s: T) -> T {
+    let one = T::splat(1.0);
+    let t = one + s * (one + s * (T::splat(0.5) + s * (T::splat(1.0 / 6.0) + s * T::splat(1.0 / 24.0))));
+    one - one / t
 }
 
 /// α of the unclamped form: √5 β with β = −ln e / √(π² + ln² e) (β = 1 at e = 0).

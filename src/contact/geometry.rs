@@ -67,7 +67,9 @@ impl From<&Body> for BodyLanes<f64> {
 /// The geometry of one contact (or of one per lane) between body i (a sphere,
 /// K_i = 1/R_i) and body j (a sphere or a working surface).
 ///
-/// `n` points from i to j; `delta` is the overlap (m); `l_i`, `l_j` are the lengths of
+/// `n` points from i to j; `delta` is the overlap (m; negative for a contact about to
+/// start or just ended within the step's kick interval, which the normal force's step mean
+/// reads; a = 0 there); `l_i`, `l_j` are the lengths of
 /// the branch vectors from the centres to the contact point, r_i = l_i n and
 /// r_j = −l_j n (m; l = R − δ/2, and l_j = 0 for a surface); `v_n` is
 /// the normal velocity of j's contact point seen from i (m/s, negative while
@@ -162,7 +164,7 @@ impl<T: Lanes> Geometry<T> {
             delta,
             r_star,
             m_star,
-            a: (r_star * delta).sqrt(),
+            a: (r_star * delta.max(T::splat(0.0))).sqrt(),
             l_i,
             l_j,
             v_n,

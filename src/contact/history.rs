@@ -7,9 +7,11 @@ use serde::{Deserialize, Serialize};
 ///
 /// `spring` ξ (m) is the tangential Mindlin spring, kept in the current tangent plane;
 /// `twist` θ_tw (rad) the twisting angle; `rolling` M_k (N·m) the EPSD rolling spring
-/// moment; `contact_radius` a (m) of the previous step (for `MindlinRescaled`); `normal`
-/// the contact normal of the previous step (surface contacts are matched by it across
-/// mesh triangles).
+/// moment; `contact_radius` a (m) of the previous step (for `MindlinRescaled`);
+/// `unforced_rate` z (m/s) the approach rate −v_n of the previous step less what this
+/// contact's own normal force did to it over that step, z = −v_n − Δt P/m* (so that
+/// (−v_n − z)/Δt next step is the relative normal acceleration from everything else: gravity
+/// and the other contacts; 0 marks a contact seen for the first time).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct ContactHistory {
     /// Tangential spring ξ, m.
@@ -20,6 +22,8 @@ pub struct ContactHistory {
     pub rolling: [f64; 3],
     /// Contact radius a of the last step, m.
     pub contact_radius: f64,
+    /// Approach rate of the last step without this contact's own normal force, m/s.
+    pub unforced_rate: f64,
 }
 
 impl ContactHistory {
@@ -34,11 +38,11 @@ impl ContactHistory {
         DVec3::from_array(self.rolling)
     }
 
-    /// True while the contact lasts (it has a contact radius); false for a fresh or
-    /// reset history.
+    /// True while the contact lasts (it touched, or was about to, at the last step); false
+    /// for a fresh or reset history.
     #[inline]
     pub fn is_active(&self) -> bool {
-        self.contact_radius > 0.0
+        self.contact_radius > 0.0 || self.unforced_rate != 0.0
     }
 
     /// The same history seen from the other body (i and j swapped, n reversed): the spring

@@ -2,8 +2,8 @@
 //! tangential → twisting → rolling → patch shift.
 
 use super::{
-    cdt_moment, damping::damping_force, epsd_moment, mindlin_force, patch_shift_moment, twisting_moment,
-    ContactGeometry, ContactHistory, DampingModel, Geometry, NormalModel, PairProperties, RollingModel,
+    cdt_moment, damping::damping_force, epsd_moment, mindlin_force, patch_shift_moment, removed_fraction,
+    swept_means, twisting_moment, ContactGeometry, ContactHistory, DampingModel, Geometry, NormalModel, PairProperties, RollingModel,
     TangentialModel, TwistingModel,
 };
 use crate::lanes::{Lanes, V3};
@@ -119,6 +119,8 @@ pub struct HistoryLanes<T> {
     pub rolling: V3<T>,
     /// Contact radius a of the last step, m.
     pub contact_radius: T,
+    /// Approach rate of the last step without this contact's normal force, m/s.
+    pub unforced_rate: T,
 }
 
 /// The run-time parameters of [`PairProperties`] the law reads, as lanes.
@@ -172,28 +174,62 @@ impl ContactLaw {
     /// ```
     #[inline(always)]
     pub fn evaluate(&self, g: &ContactGeometry, pair: &PairProperties, h: &mut ContactHistory, dt: f64) -> ContactForces {
-        let mut hl = HistoryLanes { spring: h.spring.into(), twist: h.twist, rolling: h.rolling.into(), contact_radius: h.contact_radius };
+        let mut hl = HistoryLanes {
+            spring: h.spring.into(),
+            twist: h.twist,
+            rolling: h.rolling.into(),
+            contact_radius: h.contact_radius,
+            unforced_rate: h.unforced_rate,
+        };
         let f = self.evaluate_lanes(g, &PairLanes::gather(|_| pair), &mut hl, dt);
-        *h = ContactHistory { spring: hl.spring.to_array(), twist: hl.twist, rolling: hl.rolling.to_array(), contact_radius: hl.contact_radius };
+        *h = ContactHistory {
+            spring: hl.spring.to_array(),
+            twist: hl.twist,
+            rolling: hl.rolling.to_array(),
+            contact_radius: hl.contact_radius,
+            unforced_rate: hl.unforced_rate,
+        };
         ContactForces { force: f.force.into(), torque_i: f.torque_i.into(), torque_j: f.torque_j.into(), normal: f.normal, tangential: f.tangential }
     }
 
     /// Evaluates one contact per lane (the physics of [`ContactLaw::evaluate`], written once).
     #[inline(always)]
     pub fn evaluate_lanes<T: Lanes>(&self, g: &Geometry<T>, pair: &PairLanes<T>, h: &mut HistoryLanes<T>, dt: f64) -> ForcesLanes<T> {
-        let (zero, dt) = (T::splat(0.0), T::splat(dt));
+        let (zero, half, dt) = (T::splat(0.0), T::splat(0.5 * dt), T::splat(dt));
+        // δ < 0: a contact about to start within the coming half step (or just ended).
+        let touching = g.delta.gt(zero);
         // Hertz: P = (4/3) E* √R* δ^1.5 = k_n δ with the secant stiffness k_n = (4/3) E* a.
         let k_n = T::splat(4.0 / 3.0) * pair.e_star * g.a;
-        let p_el = match self.normal {
-            NormalModel::Hertz => k_n * g.delta,
-            NormalModel::None => zero,
-        };
-        // √(m* k_n) scales both the normal and the tangential damper.
+        let hertz = self.normal == NormalModel::Hertz;
+        // √(m* k_n) scales the tangential damper (and LIGGGHTS' normal one).
         let root_mk = (g.m_star * k_n).sqrt();
-        let p = match self.damping {
-            DampingModel::None => p_el,
-            DampingModel::Calibrated => (p_el + damping_force(pair.alpha, root_mk, g.v_n)).max(zero),
-            DampingModel::Unclamped => p_el + damping_force(pair.alpha, root_mk, g.v_n),
+        let p = if self.damping == DampingModel::Unclamped {
+            // LIGGGHTS' form, at the step's point with the half-step velocity.
+            let p_el = if hertz { k_n * g.delta.max(zero) } else { zero };
+            p_el + damping_force(pair.alpha, root_mk, g.v_n)
+        } else {
+            // The force averaged over the kick interval [t − Δt/2, t + Δt/2] along the overlap's
+            // predicted path δ + u τ, u the approach rate at t predicted from the half-step one
+            // (−v_n), this contact's own elastic force and what the rest did last step.
+            let u = -g.v_n;
+            let z = h.unforced_rate;
+            let others = T::select(z.eq(zero), zero, u - z);
+            let p_point = if hertz { k_n * g.delta.max(zero) } else { zero };
+            let u_hat = u + T::splat(0.5) * others - half * p_point / g.m_star;
+            let sweep = half * u_hat.abs();
+            let (mean_32, mean_14) = swept_means(g.delta - sweep, g.delta + sweep);
+            let k_h = T::splat(4.0 / 3.0) * pair.e_star * g.r_star.sqrt();
+            let p_el = if hertz { k_h * mean_32 } else { zero };
+            let p = match self.damping {
+                DampingModel::Calibrated => {
+                    // Rate of the dashpot α √(m* k_H) ⟨δ^¼⟩ over m*, times Δt.
+                    let s = pair.alpha * dt * (k_h / g.m_star).sqrt() * mean_14;
+                    (p_el + g.m_star / dt * removed_fraction(s) * u_hat).max(zero)
+                }
+                _ => p_el,
+            };
+            h.unforced_rate = u - dt * p / g.m_star;
+            p
         };
         let f_cap = pair.friction * p.max(zero);
         let k_t = T::splat(8.0) * pair.g_star * g.a;
@@ -207,7 +243,7 @@ impl ContactLaw {
                     xi = V3::select(g.a.lt(h.contact_radius), xi * (g.a / h.contact_radius), xi);
                 }
                 let f = mindlin_force(&mut xi, g.n, g.v_t, dt, k_t, gamma_t, f_cap);
-                h.spring = xi;
+                h.spring = V3::select(touching, xi, V3::zero());
                 f
             }
         };
@@ -223,6 +259,7 @@ impl ContactLaw {
             let a2 = T::splat(0.5) * g.a * g.a;
             let cap = T::splat(self.twisting.cap_factor()) * f_cap * g.a;
             let t = twisting_moment(&mut h.twist, w_tw, dt, k_t * a2, gamma_t * a2, cap);
+            h.twist = T::select(touching, h.twist, zero);
             torque_i += g.n * t;
             torque_j -= g.n * t;
         }
@@ -235,7 +272,9 @@ impl ContactLaw {
                 let mu_r = pair.rolling_friction * g.r_star;
                 let k_r = T::splat(2.25) * k_n * (mu_r * mu_r);
                 let c_r = pair.rolling_damping * T::splat(2.0) * (g.rolling_inertia * k_r).sqrt();
-                Some(epsd_moment(&mut h.rolling, g.n, w_r, dt, k_r, c_r, mu_r * p.max(zero)))
+                let m = epsd_moment(&mut h.rolling, g.n, w_r, dt, k_r, c_r, mu_r * p.max(zero));
+                h.rolling = V3::select(touching, h.rolling, V3::zero());
+                Some(m)
             }
         };
         if let Some(m) = m_roll {

@@ -1,5 +1,6 @@
 //! Normal slot: Hertz's elastic force from the surface curvatures (the paper's eq. 1).
 
+use crate::lanes::Lanes;
 use serde::{Deserialize, Serialize};
 
 /// Normal-force model.
@@ -44,4 +45,48 @@ pub fn hertz_contact_time(m_star: f64, r_star: f64, e_star: f64, v: f64) -> f64 
 /// Peak overlap of an elastic Hertz impact, m: `δ_max = (15 m* v² / (16 E* √R*))^(2/5)`.
 pub fn hertz_peak_overlap(m_star: f64, r_star: f64, e_star: f64, v: f64) -> f64 {
     (15.0 * m_star * v * v / (16.0 * e_star * r_star.sqrt())).powf(0.4)
+}
+
+/// The means of δ^(3/2) and of δ^(1/4) over the overlaps a contact sweeps in one kick
+/// interval, δ from `lo` to `hi` (m; `lo` ≤ `hi`, overlaps below 0 counting as no contact),
+/// in m^(3/2) and m^(1/4):
+///
+/// `⟨δ^(3/2)⟩ = (2/5) (hi^(5/2) − lo^(5/2)) / (hi − lo)`, `⟨δ^(1/4)⟩ = (4/5) (hi^(5/4) − lo^(5/4)) / (hi − lo)`.
+///
+/// Written with x = √δ and y = δ^(1/4) as sums of positive terms, so that a nearly resting
+/// contact (hi → lo) loses no digits: x₂⁵ − x₁⁵ = (x₂ − x₁)(x₂⁴ + x₂³x₁ + … + x₁⁴) and
+/// hi − lo = (x₂ − x₁)(x₂ + x₁) = (y₂ − y₁)(y₂ + y₁)(y₂² + y₁²). At hi = lo they are the
+/// point values δ^(3/2) and δ^(1/4). Why a mean: the force of a step acts over the whole
+/// kick interval, and a contact that starts or ends inside it (or whose damper grows as
+/// δ^(1/4) from nothing) is otherwise sampled at one point, which made the restitution
+/// depend on where in a step the contact began (e 0.3: 0.27–0.31 at 10 steps per contact).
+///
+/// # Example
+/// ```
+/// use sypka::contact::swept_means;
+/// let (p, d) = swept_means(4e-6, 4e-6);
+/// assert!((p - 8e-9).abs() < 1e-22 && (d - 4e-6f64.powf(0.25)).abs() < 1e-15);
+/// // Half the interval outside the contact: ∫₀^h δ^(3/2) dδ / (2h).
+/// let (p, _) = swept_means(-1e-6, 1e-6);
+/// assert!((p - 0.4 * 1e-15 / 2e-6).abs() < 1e-22);
+/// ```
+#[inline(always)]
+pub fn swept_means<T: Lanes>(lo: T, hi: T) -> (T, T) {
+    let zero = T::splat(0.0);
+    let (x1, x2) = (lo.max(zero).sqrt(), hi.max(zero).sqrt());
+    let (y1, y2) = (x1.sqrt(), x2.sqrt());
+    let inside = zero.le(lo);
+    let fifth = |a: T, b: T| {
+        let (a2, b2) = (a * a, b * b);
+        a2 * a2 + a2 * a * b + a2 * b2 + a * b2 * b + b2 * b2
+    };
+    let (x2_2, y2_2) = (x2 * x2, y2 * y2);
+    let span = hi - lo;
+    // Nothing swept inside the contact: both means are 0 (the numerators are).
+    let one = T::splat(1.0);
+    let den_x = T::select(x2.gt(zero), T::select(inside, x2 + x1, span), one);
+    let den_y = T::select(x2.gt(zero), T::select(inside, (y2 + y1) * (y2_2 + y1 * y1), span), one);
+    let num_x = T::select(inside, fifth(x2, x1), x2_2 * x2_2 * x2);
+    let num_y = T::select(inside, fifth(y2, y1), y2_2 * y2_2 * y2);
+    (T::splat(0.4) * num_x / den_x, T::splat(0.8) * num_y / den_y)
 }

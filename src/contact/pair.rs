@@ -10,7 +10,11 @@ use crate::materials::Material;
 /// E* (Pa), `g_star` G* (Pa), `alpha` the normal damping factor α (−), `tangential_damping`
 /// c_t (−) of the tangential and twisting dampers, with γ_t = 2√(5/6) β √(k_t m*) =
 /// c_t √(k_n m*) for β = α/√5 (k_t/k_n = 6G*/E*, so c_t = 2α√(G*/E*)),
-/// `rolling_damping` η_r (−, 0.3 as in Ai et al. 2011).
+/// `rolling_damping` η_r (−, 0.3 as in Ai et al. 2011). β is capped where the tangential
+/// dashpot would pass critical damping: the contact point's tangential effective mass
+/// with the rolling of both spheres is (2/7) m*, so γ_t ≤ 2 √(k_t (2/7) m*), i.e.
+/// c_t ≤ 2 √(12 G*/(7 E*)) (α ≤ √(12/7), e ≳ 0.27 for the calibrated α): an over-critical
+/// dashpot stops a contact point from ever sticking.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PairProperties {
     /// Coefficient of restitution, −.
@@ -59,11 +63,15 @@ impl PairProperties {
             e_star,
             g_star,
             alpha,
-            tangential_damping: 2.0 * alpha * (g_star / e_star).sqrt(),
+            tangential_damping: 2.0 * alpha.min(CRITICAL_TANGENTIAL_ALPHA) * (g_star / e_star).sqrt(),
             rolling_damping: 0.3,
         }
     }
 }
+
+/// The α at which the tangential dashpot c_t = 2α√(G*/E*) is critical for a sphere's
+/// contact point: √(12/7).
+pub const CRITICAL_TANGENTIAL_ALPHA: f64 = 1.309_307_341_415_954_3;
 
 /// The symmetric table of pair properties over `n` materials.
 #[derive(Clone, Debug, Default)]

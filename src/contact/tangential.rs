@@ -19,8 +19,14 @@ pub enum TangentialModel {
 /// One step of the tangential spring; returns the force on i (N) and updates `xi` (m).
 ///
 /// 1. rotate ξ into the plane ⟂ `n`, keeping its length; 2. ξ ← ξ + v_t Δt;
-///    3. F* = k_t ξ + γ_t v_t; 4. if ‖F*‖ > `f_max` (= μ P): F = f_max F*/‖F*‖ and ξ
-///    truncated so that k_t ξ + γ_t v_t = F.
+///    3. F* = k_t ξ + γ_t v_t; 4. if ‖F*‖ > `f_max` (= μ P): F = f_max F*/‖F*‖ and
+///    ξ = F/k_t, the spring that alone carries the sliding force.
+///
+/// The slip rule stores no dashpot part: truncating ξ so that k_t ξ + γ_t v_t = F (the
+/// LIGGGHTS/LAMMPS rule) leaves a spring pointing *against* the slip whenever γ_t v_t > μP
+/// (at first touch, where P grows as δ^1.5 and γ_t only as δ^¼), and as k_t grows with a
+/// that spring then pushes with the slip: an e = 0.5 sphere sliding onto a plane at 65°
+/// received 0.76 of the Coulomb impulse μ ∫P dt. With ξ = F/k_t it receives all of it.
 ///
 /// `k_t` N/m, `gamma_t` N·s/m, `v_t` m/s, `dt` s, `f_max` N.
 ///
@@ -32,6 +38,8 @@ pub enum TangentialModel {
 /// assert!((f.x - 100.0).abs() < 1e-9); // stick: k_t v_t Δt
 /// let f = mindlin_force(&mut xi, z, v, 1e-3, 1e5, 0.0, 150.0);
 /// assert!((f.x - 150.0).abs() < 1e-9 && (xi.x - 1.5e-3).abs() < 1e-15); // slip at μP
+/// let f = mindlin_force(&mut xi, z, v, 1e-3, 1e5, 1e4, 150.0);
+/// assert!((f.x - 150.0).abs() < 1e-9 && (xi.x - 1.5e-3).abs() < 1e-15); // no dashpot part kept
 /// ```
 #[inline(always)]
 pub fn mindlin_force<T: Lanes>(xi: &mut V3<T>, n: V3<T>, v_t: V3<T>, dt: T, k_t: T, gamma_t: T, f_max: T) -> V3<T> {
@@ -44,6 +52,6 @@ pub fn mindlin_force<T: Lanes>(xi: &mut V3<T>, n: V3<T>, v_t: V3<T>, dt: T, k_t:
     }
     let zero = T::splat(0.0);
     let f = V3::select(t2.gt(zero), trial * (f_max / t2.sqrt()), V3::zero());
-    *xi = V3::select(slip, V3::select(k_t.gt(zero), (f - v_t * gamma_t) / k_t, V3::zero()), *xi);
+    *xi = V3::select(slip, V3::select(k_t.gt(zero), f / k_t, V3::zero()), *xi);
     V3::select(slip, f, trial)
 }

@@ -29,7 +29,8 @@ impl TwistingModel {
 
 /// One step of the twisting spring; returns the moment on i about n (N·m, a scalar along
 /// n) and updates `theta` (rad): θ ← θ + ω_tw Δt; T = k_tw θ + γ_tw ω_tw, capped at
-/// `t_max` with θ truncated at the cap. `w_tw = (ω_j − ω_i)·n` rad/s.
+/// `t_max` with θ = T_max/k_tw at the cap (no dashpot part kept, as in
+/// [`crate::contact::mindlin_force`]). `w_tw = (ω_j − ω_i)·n` rad/s.
 ///
 /// # Example
 /// ```
@@ -49,6 +50,6 @@ pub fn twisting_moment<T: Lanes>(theta: &mut T, w_tw: T, dt: T, k_tw: T, gamma_t
     }
     let capped = t_max.copysign(t);
     let zero = T::splat(0.0);
-    *theta = T::select(slip, T::select(k_tw.gt(zero), (capped - gamma_tw * w_tw) / k_tw, zero), *theta);
+    *theta = T::select(slip, T::select(k_tw.gt(zero), capped / k_tw, zero), *theta);
     T::select(slip, capped, t)
 }

@@ -102,6 +102,19 @@ impl SurfaceSet {
         self.surfaces.len() - 1
     }
 
+    /// The fastest point of any surface, m/s (a rotating one's at the farthest corner of its
+    /// bounding box from the axis point; an unbounded rotating plane counts as still).
+    pub fn fastest_speed(&self) -> f64 {
+        let speed = |s: &WorkingSurface| {
+            let reach = match (s.motion, s.aabb) {
+                (Motion::Rotating { axis_point, .. }, Some((lo, hi))) => (lo - axis_point).abs().max((hi - axis_point).abs()).length(),
+                _ => 0.0,
+            };
+            s.motion.max_speed(reach)
+        };
+        self.surfaces.iter().map(speed).fold(0.0, f64::max)
+    }
+
     /// Number of surfaces.
     pub fn len(&self) -> usize {
         self.surfaces.len()
@@ -172,6 +185,24 @@ impl SurfaceSet {
     /// surface `s` to `out` (normals rotated to world, points transformed).
     #[inline]
     pub fn contacts(&self, s: usize, c: DVec3, r: f64, scratch: &mut MeshScratch, out: &mut Vec<SurfaceContact>) {
+        self.contacts_within(s, c, r, 0.0, scratch, out);
+    }
+
+    /// [`SurfaceSet::contacts`] also for the patches up to `margin` (m) beyond the sphere,
+    /// their overlap `delta` negative (the sphere's gap to them).
+    #[inline]
+    pub fn contacts_within(&self, s: usize, c: DVec3, r: f64, margin: f64, scratch: &mut MeshScratch, out: &mut Vec<SurfaceContact>) {
+        let start = out.len();
+        self.contacts_of_sphere(s, c, r + margin, scratch, out);
+        if margin > 0.0 {
+            for k in &mut out[start..] {
+                k.delta -= margin;
+            }
+        }
+    }
+
+    #[inline]
+    fn contacts_of_sphere(&self, s: usize, c: DVec3, r: f64, scratch: &mut MeshScratch, out: &mut Vec<SurfaceContact>) {
         let surf = &self.surfaces[s];
         if !surf.present {
             return;

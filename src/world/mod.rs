@@ -177,6 +177,10 @@ pub struct World {
     /// Each thread range's buffers for the surface stage.
     surface_scratch: Vec<crossbeam_utils::CachePadded<surface_contacts::SurfaceScratch>>,
     forces_ready: bool,
+    /// The fastest particle's speed in the last drift, m/s (with the surfaces' own speed it
+    /// bounds how far apart two bodies may be and still touch within the coming half step,
+    /// which the normal force's mean over the step reads).
+    drift_speed: f64,
     /// The last step's final half kick is still to be applied (see [`World::advance`]).
     kick_pending: bool,
 }
@@ -269,6 +273,7 @@ impl World {
             surface_scratch: Vec::new(),
             forces_ready: false,
             kick_pending: false,
+            drift_speed: 0.0,
         }
     }
 
@@ -293,6 +298,7 @@ impl World {
     pub fn prepare(&mut self) {
         if !self.forces_ready {
             self.surfaces.update(self.time);
+            self.drift_speed = self.particles.velocity.iter().map(|v| v.length()).fold(0.0, f64::max);
             self.compute_forces();
             self.forces_ready = true;
         }
@@ -438,6 +444,7 @@ impl World {
         let (bad, fast, fastest) = if pending { self.kick::<true, true>(h) } else { self.kick::<false, true>(h) };
         // Counted before anything can return: the particles have drifted.
         self.neighbours.drifted(fastest, self.dt);
+        self.drift_speed = fastest;
         if pending {
             self.guards((bad, fast), h)?;
         }
@@ -645,6 +652,14 @@ impl World {
             }
         }
         "; or use a smaller time step".into()
+    }
+
+    /// How far apart (m) two particles, or a particle and a surface, may be and still touch
+    /// within the coming half step: half a step at the fastest closing speed (2 × the
+    /// fastest particle, or it and the fastest surface), with a quarter to spare.
+    pub(super) fn approach_margins(&self) -> (f64, f64) {
+        let (h, v) = (0.5 * self.dt * 1.25, self.drift_speed);
+        (h * 2.0 * v, h * (v + self.surfaces.fastest_speed()))
     }
 
     /// True when the last force evaluation found an overlap beyond `max_overlap_ratio`.

@@ -21,7 +21,7 @@
 use super::surface_contacts::{HistoryPart, SurfaceScratch, SURFACE_CHUNK};
 use super::World;
 use crate::contact::{
-    BodyLanes, ContactHistory, ContactLaw, Geometry, HistoryLanes, PairLanes, PairProperties, PairTable, RollingModel,
+    BodyLanes, ContactHistory, ContactLaw, DampingModel, Geometry, HistoryLanes, PairLanes, PairProperties, PairTable, RollingModel,
     TangentialModel, TwistingModel,
 };
 use crate::lanes::{Lanes, F2, V3};
@@ -337,6 +337,8 @@ pub(super) struct View<'a> {
     pairs: &'a PairTable,
     /// The ghost copies (read by the cross entries).
     ghost: &'a Ghosts,
+    /// How far apart two particles may be and still touch within the coming half step, m.
+    margin: f64,
 }
 
 impl<'a> View<'a> {
@@ -354,6 +356,7 @@ impl<'a> View<'a> {
             patch: &world.patch_factor,
             pairs: &world.pairs,
             ghost: &world.ghosts,
+            margin: world.approach_margins().0,
         }
     }
 
@@ -394,7 +397,7 @@ impl<'a> View<'a> {
                     a += row.partition_point(|&j| j < from);
                 }
             }
-            let (xi, ri, mi) = (self.x[i], self.r[i], self.material[i] as usize);
+            let (xi, ri, mi) = (self.x[i], self.r[i] + self.margin, self.material[i] as usize);
             for first in (a..b).step_by(FILTER) {
                 for k in first..(first + FILTER).min(b) {
                     let j = list.partner[k] as usize;
@@ -446,7 +449,7 @@ impl<'a> View<'a> {
             for &[i, k, slot] in chunk {
                 let (i, k) = (i as usize, k as usize);
                 let j = list.partner[k] as usize;
-                let s = self.r[i] + self.r[j];
+                let s = self.r[i] + self.r[j] + self.margin;
                 let d2 = (self.ghost.x[slot as usize] - self.x[i]).length_squared();
                 let pair = self.pairs.get(self.material[i] as usize, self.material[j] as usize);
                 let touching = (d2 < s * s) & (d2 > 0.0) & pair.is_some();
@@ -650,6 +653,7 @@ impl<'a> View<'a> {
         // Only the history slots the law reads and writes are moved.
         let spring = law.tangential != TangentialModel::None;
         let twist = law.twisting != TwistingModel::None;
+        let stepped = law.damping != DampingModel::Unclamped;
         let hist = |l: usize| &state[kk[l] - base];
         let arr = |v: fn(&ContactHistory) -> [f64; 3]| V3 {
             x: T::gather(|l| v(hist(l))[0]),
@@ -661,6 +665,7 @@ impl<'a> View<'a> {
             twist: if twist { T::gather(|l| hist(l).twist) } else { zero },
             rolling: if rolling { arr(|h| h.rolling) } else { V3::zero() },
             contact_radius: if law.tangential == TangentialModel::MindlinRescaled { T::gather(|l| hist(l).contact_radius) } else { zero },
+            unforced_rate: if stepped { T::gather(|l| hist(l).unforced_rate) } else { zero },
         };
         let f = law.evaluate_lanes(&g, &pair, &mut h, dt);
         let r_min = bi.radius.min(bj.radius);
@@ -677,7 +682,10 @@ impl<'a> View<'a> {
                 s.rolling = h.rolling.lane_array(l);
             }
             s.contact_radius = h.contact_radius.lane(l);
-            stats.0 += 1;
+            if stepped {
+                s.unforced_rate = h.unforced_rate.lane(l);
+            }
+            stats.0 += (delta.lane(l) > 0.0) as usize;
             note_overlap(&mut stats.1, delta.lane(l), r_min.lane(l), ii[l]);
             sink.add(ii[l], k, jj[l], [f.force.lane(l), f.torque_i.lane(l), f.torque_j.lane(l)]);
         }

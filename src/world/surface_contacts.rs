@@ -43,6 +43,7 @@ impl World {
         let chunks = if ns == 0 { 0 } else { runs.len().div_ceil(SURFACE_CHUNK) };
         scratch.chunks.resize_with(chunks, SurfaceChunk::default);
         scratch.forces.clear();
+        let margin = self.approach_margins().1;
         for (c, (runs, out)) in runs.chunks_mut(SURFACE_CHUNK).zip(&mut scratch.chunks).enumerate() {
             out.clear(ns);
             for (k, run) in runs.iter_mut().enumerate() {
@@ -51,7 +52,7 @@ impl World {
                     continue;
                 }
                 let start = new.len();
-                let found = self.surface_contacts_of::<LAW>(i, run.of(done), new, (&mut scratch.contacts, &mut scratch.mesh), out);
+                let found = self.surface_contacts_of::<LAW>(i, margin, run.of(done), new, (&mut scratch.contacts, &mut scratch.mesh), out);
                 *run = Run { start: start as u32, buf, len: (new.len() - start) as u16 };
                 if let Some((fi, ti)) = found {
                     scratch.forces.push((i as u32, fi, ti));
@@ -164,12 +165,14 @@ impl World {
         self.candidates_build == self.neighbours.version && self.candidate_start.len() == self.particles.len() + 1
     }
 
-    /// The surface contacts of particle `i`: its total force and torque (`None` without
-    /// contacts). Its histories of the last step are `old`; this step's are appended to
-    /// `fresh`; the chunk's loads and statistics are updated.
+    /// The surface contacts of particle `i`, and those it may make within the coming half
+    /// step (up to `margin` m away): its total force and torque (`None` without contacts).
+    /// Its histories of the last step are `old`; this step's are appended to `fresh`; the
+    /// chunk's loads and statistics are updated.
     fn surface_contacts_of<const LAW: usize>(
         &self,
         i: usize,
+        margin: f64,
         old: &[SurfaceHistory],
         fresh: &mut Vec<SurfaceHistory>,
         (contacts, mesh): (&mut Vec<SurfaceContact>, &mut MeshScratch),
@@ -201,7 +204,7 @@ impl World {
         };
         for s in list {
             contacts.clear();
-            self.surfaces.contacts(s, c, r, mesh, contacts);
+            self.surfaces.contacts_within(s, c, r, margin, mesh, contacts);
             if contacts.is_empty() {
                 continue;
             }
@@ -253,7 +256,7 @@ impl World {
                     out.wear.push((s as u16, k.feature, shear, impact));
                 }
                 note_overlap(&mut out.worst, k.delta, r, i);
-                out.count += 1;
+                out.count += (k.delta > 0.0) as usize;
                 fresh.push(SurfaceHistory { surface: s as u16, normal: k.normal.to_array(), state: h });
             }
         }
