@@ -5,7 +5,7 @@
 
 use std::hint::black_box;
 use std::time::Instant;
-use sypka::contact::{Body, ContactGeometry, ContactHistory, ContactLaw, DampingModel, PairProperties, TwistingModel};
+use sypka::contact::{Body, ContactGeometry, ContactHistory, ContactLaw, DampingModel, PairProperties, TwistingModel, Velocities};
 use sypka::materials::Material;
 use sypka::math::DVec3;
 
@@ -42,6 +42,6 @@ fn main() {
         let pair = PairProperties::new(&m, &m, 0.5, 0.5, 0.0, law);
         let g = geom(0);
         let mut h = ContactHistory::default();
-        time(name, |_| law.evaluate(black_box(&g), &pair, &mut h, 4.3e-5).normal);
+        time(name, |_| law.evaluate(black_box(&g), &pair, &mut h, 4.3e-5, Velocities::HalfStep).normal);
     }
 }

@@ -11,7 +11,7 @@
 
 mod common;
 use common::*;
-use sypka::contact::{Body, ContactGeometry, ContactHistory, ContactLaw, PairProperties, TwistingModel};
+use sypka::contact::{Body, ContactGeometry, ContactHistory, ContactLaw, PairProperties, TwistingModel, Velocities};
 use sypka::materials::Material;
 use sypka::math::DVec3;
 
@@ -40,7 +40,7 @@ fn stick_then_slip_at_mu_p() {
     let p = sypka::contact::hertz_force(pair.e_star, r, delta);
     let mut slipped = false;
     for step in 1..=20_000 {
-        let f = law.evaluate(&g, &pair, &mut h, dt);
+        let f = law.evaluate(&g, &pair, &mut h, dt, Velocities::AtState);
         assert!(rel(f.normal, p) < 1e-12);
         let stick = k_t * u * dt * step as f64;
         if stick < 0.3 * p {
@@ -64,7 +64,7 @@ fn twisting_moment_caps() {
         let mut h = ContactHistory::default();
         let mut t = 0.0;
         for _ in 0..100_000 {
-            t = law.evaluate(&g, &pair, &mut h, 1e-7).torque_i.z;
+            t = law.evaluate(&g, &pair, &mut h, 1e-7, Velocities::AtState).torque_i.z;
         }
         let p = sypka::contact::hertz_force(pair.e_star, 0.005, 1e-6);
         let cap = c * 0.4 * p * g.a;
@@ -178,7 +178,7 @@ fn patch_shift_between_unlike_particles_conserves_and_dissipates() {
             let i = particle(&soft, 0.005, DVec3::ZERO, DVec3::new(0.0, wi, 0.0));
             let j = particle(&hard, 0.005, DVec3::new(0.01, 0.0, 0.0), DVec3::new(0.0, wj, 0.0));
             let g = ContactGeometry::new(-DVec3::Z, 1e-5, &i, &j);
-            law.evaluate(&g, &pair, &mut ContactHistory::default(), 1e-6)
+            law.evaluate(&g, &pair, &mut ContactHistory::default(), 1e-6, Velocities::AtState)
         };
         let (on, off) = (run(true), run(false));
         let (di, dj) = (on.torque_i - off.torque_i, on.torque_j - off.torque_j);

@@ -36,7 +36,7 @@ pub fn damping_force<T: Lanes>(alpha: T, root_mk: T, v_n: T) -> T {
 /// The fraction of its approach rate that a dashpot of rate `s` = c Δt / m* (−) takes
 /// from a contact in one step: `φ = 1 − 1/(1 + s + s²/2 + s³/6 + s⁴/24)`, which is
 /// `1 − e^(−s)` (the exact decay of u̇ = −(c/m*) u over Δt) to O(s⁵) and, unlike the explicit
-/// `φ = s`, stays below 1 for every s: the damper never reverses the approach it brakes, so
+/// `φ = s`, never exceeds 1 for any s: the damper never reverses the approach it brakes, so
 /// a large α (e → 0) or a coarse step cannot make it overshoot and create energy (the
 /// explicit form returned a 1 m/s drop at 1.69 m/s with e = 0).
 ///
@@ -44,7 +44,7 @@ pub fn damping_force<T: Lanes>(alpha: T, root_mk: T, v_n: T) -> T {
 /// ```
 /// use sypka::contact::removed_fraction;
 /// assert!((removed_fraction(1e-3) - (1.0 - (-1e-3f64).exp())).abs() < 1e-15);
-/// assert!(removed_fraction(1e6) < 1.0 && removed_fraction(1e6) > 0.999_999);
+/// assert!(removed_fraction(1e6) <= 1.0 && removed_fraction(10.0) > 0.998);
 /// ```
 #[inline(always)]
 pub fn removed_fraction<T: Lanes>(s: T) -> T {

@@ -76,6 +76,17 @@ impl ContactLaw {
     }
 }
 
+/// When the velocities a contact is evaluated with were taken.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Velocities {
+    /// Half a step before the positions (a step under way, after its first half kick): the
+    /// normal force carries the approach rate to the step's point by the predicted
+    /// acceleration.
+    HalfStep,
+    /// At the positions' own time (the first evaluation of a run, a state read as it is).
+    AtState,
+}
+
 /// What a contact exerts: `force` on i (N; j gets −force), `torque_i` and `torque_j`
 /// about each body's centre (N·m), and the magnitudes of the normal force P and the
 /// tangential force ‖F_t‖ (N) for sensors and statistics.
@@ -159,7 +170,8 @@ impl<T: Lanes> PairLanes<T> {
 }
 
 impl ContactLaw {
-    /// Evaluates one contact for one time step `dt` (s); only `history` is mutated.
+    /// Evaluates one contact for one time step `dt` (s) with `velocities` taken as said;
+    /// only `history` is mutated.
     ///
     /// # Example
     /// ```
@@ -169,11 +181,11 @@ impl ContactLaw {
     /// let b = Body { velocity: DVec3::ZERO, angular_velocity: DVec3::ZERO, radius: 0.005, curvature: 200.0,
     ///     mass: 1e-3, inertia: 1e-8, patch_shift: m.patch_shift_factor() };
     /// let g = ContactGeometry::new(DVec3::X, 1e-5, &b, &b);
-    /// let f = pair.law.evaluate(&g, &pair, &mut ContactHistory::default(), 1e-6);
+    /// let f = pair.law.evaluate(&g, &pair, &mut ContactHistory::default(), 1e-6, Velocities::AtState);
     /// assert!(f.force.x < 0.0 && (f.normal - hertz_force(pair.e_star, 0.0025, 1e-5)).abs() < 1e-12);
     /// ```
     #[inline(always)]
-    pub fn evaluate(&self, g: &ContactGeometry, pair: &PairProperties, h: &mut ContactHistory, dt: f64) -> ContactForces {
+    pub fn evaluate(&self, g: &ContactGeometry, pair: &PairProperties, h: &mut ContactHistory, dt: f64, velocities: Velocities) -> ContactForces {
         let mut hl = HistoryLanes {
             spring: h.spring.into(),
             twist: h.twist,
@@ -181,7 +193,7 @@ impl ContactLaw {
             contact_radius: h.contact_radius,
             unforced_rate: h.unforced_rate,
         };
-        let f = self.evaluate_lanes(g, &PairLanes::gather(|_| pair), &mut hl, dt);
+        let f = self.evaluate_lanes(g, &PairLanes::gather(|_| pair), &mut hl, dt, velocities);
         *h = ContactHistory {
             spring: hl.spring.to_array(),
             twist: hl.twist,
@@ -194,7 +206,7 @@ impl ContactLaw {
 
     /// Evaluates one contact per lane (the physics of [`ContactLaw::evaluate`], written once).
     #[inline(always)]
-    pub fn evaluate_lanes<T: Lanes>(&self, g: &Geometry<T>, pair: &PairLanes<T>, h: &mut HistoryLanes<T>, dt: f64) -> ForcesLanes<T> {
+    pub fn evaluate_lanes<T: Lanes>(&self, g: &Geometry<T>, pair: &PairLanes<T>, h: &mut HistoryLanes<T>, dt: f64, velocities: Velocities) -> ForcesLanes<T> {
         let (zero, half, dt) = (T::splat(0.0), T::splat(0.5 * dt), T::splat(dt));
         // δ < 0: a contact about to start within the coming half step (or just ended).
         let touching = g.delta.gt(zero);
@@ -215,7 +227,10 @@ impl ContactLaw {
             let z = h.unforced_rate;
             let others = T::select(z.eq(zero), zero, u - z);
             let p_point = if hertz { k_n * g.delta.max(zero) } else { zero };
-            let u_hat = u + T::splat(0.5) * others - half * p_point / g.m_star;
+            let u_hat = match velocities {
+                Velocities::HalfStep => u + T::splat(0.5) * others - half * p_point / g.m_star,
+                Velocities::AtState => u,
+            };
             let sweep = half * u_hat.abs();
             let (mean_32, mean_14) = swept_means(g.delta - sweep, g.delta + sweep);
             let k_h = T::splat(4.0 / 3.0) * pair.e_star * g.r_star.sqrt();

@@ -19,7 +19,7 @@ mod twisting;
 pub use damping::{alpha_for_restitution, removed_fraction, restitution_for_alpha, unclamped_alpha, DampingModel};
 pub use geometry::{Body, BodyLanes, ContactGeometry, Geometry};
 pub use history::{ContactHistory, SurfaceHistory};
-pub use law::{ContactForces, ContactLaw, ForcesLanes, HistoryLanes, PairLanes};
+pub use law::{ContactForces, ContactLaw, ForcesLanes, HistoryLanes, PairLanes, Velocities};
 pub use normal::{hertz_contact_time, hertz_force, hertz_peak_overlap, swept_means, NormalModel};
 pub use pair::{PairProperties, PairTable};
 pub use patch_shift::patch_shift_moment;

@@ -4,7 +4,7 @@ mod particle_contacts;
 mod surface_contacts;
 
 use crate::checkpoint::{Checkpoint, CHECKPOINT_VERSION};
-use crate::contact::PairTable;
+use crate::contact::{PairTable, Velocities};
 use crate::materials::Material;
 use crate::math::{in_box, DVec3};
 use crate::neighbours::VerletList;
@@ -181,6 +181,8 @@ pub struct World {
     /// bounds how far apart two bodies may be and still touch within the coming half step,
     /// which the normal force's mean over the step reads).
     drift_speed: f64,
+    /// When the velocities the force evaluation under way reads were taken.
+    velocities: Velocities,
     /// The last step's final half kick is still to be applied (see [`World::advance`]).
     kick_pending: bool,
 }
@@ -274,6 +276,7 @@ impl World {
             forces_ready: false,
             kick_pending: false,
             drift_speed: 0.0,
+            velocities: Velocities::AtState,
         }
     }
 
@@ -454,7 +457,9 @@ impl World {
         self.record_crossings();
         self.remove_particles();
         self.insert_particles();
+        self.velocities = Velocities::HalfStep;
         self.compute_forces();
+        self.velocities = Velocities::AtState;
         self.kick_pending = true;
         Ok(())
     }

@@ -22,7 +22,7 @@ use super::surface_contacts::{HistoryPart, SurfaceScratch, SURFACE_CHUNK};
 use super::World;
 use crate::contact::{
     BodyLanes, ContactHistory, ContactLaw, DampingModel, Geometry, HistoryLanes, PairLanes, PairProperties, PairTable, RollingModel,
-    TangentialModel, TwistingModel,
+    TangentialModel, TwistingModel, Velocities,
 };
 use crate::lanes::{Lanes, F2, V3};
 use crate::math::DVec3;
@@ -339,6 +339,8 @@ pub(super) struct View<'a> {
     ghost: &'a Ghosts,
     /// How far apart two particles may be and still touch within the coming half step, m.
     margin: f64,
+    /// When the velocities were taken.
+    velocities: Velocities,
 }
 
 impl<'a> View<'a> {
@@ -357,6 +359,7 @@ impl<'a> View<'a> {
             pairs: &world.pairs,
             ghost: &world.ghosts,
             margin: world.approach_margins().0,
+            velocities: world.velocities,
         }
     }
 
@@ -667,7 +670,7 @@ impl<'a> View<'a> {
             contact_radius: if law.tangential == TangentialModel::MindlinRescaled { T::gather(|l| hist(l).contact_radius) } else { zero },
             unforced_rate: if stepped { T::gather(|l| hist(l).unforced_rate) } else { zero },
         };
-        let f = law.evaluate_lanes(&g, &pair, &mut h, dt);
+        let f = law.evaluate_lanes(&g, &pair, &mut h, dt, self.velocities);
         let r_min = bi.radius.min(bj.radius);
         for (l, c) in q.iter().enumerate() {
             let k = c.k as usize;

@@ -242,7 +242,7 @@ impl World {
                 let law = ContactLaw::for_kernel::<LAW>(pair.law);
                 let rolling = law.rolling == RollingModel::Epsd;
                 let g = Geometry::with_surface(k.normal.into(), k.delta, &(&bi).into(), &(&bj).into(), rolling);
-                let f = law.evaluate(&g, pair, &mut h, dt);
+                let f = law.evaluate(&g, pair, &mut h, dt, self.velocities);
                 force += f.force;
                 torque += f.torque_i;
                 let load = &mut out.loads[s];
