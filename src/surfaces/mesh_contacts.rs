@@ -12,12 +12,16 @@ use parry3d_f64::shape::TriMesh;
 /// Reusable buffers for [`sphere_mesh_contacts`].
 #[derive(Clone, Debug, Default)]
 pub struct MeshScratch {
+    /// Triangle, its closest point to the centre, distance (m).
     cand: Vec<(u32, DVec3, f64)>,
-    cluster: Vec<u32>,
 }
 
 /// Appends to `out` one contact per locally closest patch of `mesh` within `r` of the
-/// centre `c` (both in the mesh's local frame). The normal points from the sphere into
+/// centre `c` (both in the mesh's local frame): the candidates taken closest first, each
+/// kept unless an earlier one's triangle holds its closest point (within 1e-7 r). Clusters
+/// of nearby closest points, each skipped when another triangle held its point, lost every
+/// contact of a sphere resting 4.5e-10 m off a vertex shared by 8 triangles (each cluster
+/// skipped for the other) and dropped it through the plate. The normal points from the sphere into
 /// the mesh, `(q − c)/|q − c|`, so the mesh is two-sided; curvature 0 (flat facets).
 pub fn sphere_mesh_contacts(mesh: &TriMesh, c: DVec3, r: f64, s: &mut MeshScratch, out: &mut Vec<SurfaceContact>) {
     s.cand.clear();
@@ -33,47 +37,16 @@ pub fn sphere_mesh_contacts(mesh: &TriMesh, c: DVec3, r: f64, s: &mut MeshScratc
             s.cand.push((id, proj.point, d2.sqrt()));
         }
     }
-    if s.cand.is_empty() {
-        return;
-    }
-    if s.cand.len() == 1 {
-        let (tri, q, d) = s.cand[0];
-        if d > 0.0 {
-            out.push(SurfaceContact { normal: (q - c) / d, delta: r - d, point: q, curvature: 0.0, feature: tri });
-        }
-        return;
-    }
+    // Closest first (ties by triangle): a point on a triangle that an earlier candidate's
+    // triangle also holds belongs to that candidate's patch (the distance to a triangle is
+    // convex, so a triangle holding q reaches at least as close as q).
+    s.cand.sort_unstable_by(|a, b| a.2.total_cmp(&b.2).then(a.0.cmp(&b.0)));
     let tol2 = (1e-7 * r).powi(2);
-    let n = s.cand.len();
-    s.cluster.clear();
-    s.cluster.resize(n, u32::MAX);
-    let mut nclu = 0u32;
-    for i in 0..n {
-        if s.cluster[i] != u32::MAX {
-            continue;
-        }
-        s.cluster[i] = nclu;
-        for j in i + 1..n {
-            if s.cluster[j] == u32::MAX && (s.cand[j].1 - s.cand[i].1).length_squared() < tol2 {
-                s.cluster[j] = nclu;
-            }
-        }
-        nclu += 1;
-    }
-    'k: for k in 0..nclu {
-        let mut rep = usize::MAX;
-        for i in 0..n {
-            if s.cluster[i] == k && (rep == usize::MAX || s.cand[i].2 < s.cand[rep].2) {
-                rep = i;
-            }
-        }
-        let (tri, q, d) = s.cand[rep];
-        for j in 0..n {
-            if s.cluster[j] != k {
-                let pj = mesh.triangle(s.cand[j].0).project_local_point(q, false).point;
-                if (pj - q).length_squared() < tol2 {
-                    continue 'k;
-                }
+    'k: for k in 0..s.cand.len() {
+        let (tri, q, d) = s.cand[k];
+        for &(earlier, _, _) in &s.cand[..k] {
+            if (mesh.triangle(earlier).project_local_point(q, false).point - q).length_squared() < tol2 {
+                continue 'k;
             }
         }
         if d > 0.0 {
