@@ -30,6 +30,7 @@ macro_rules! each_array {
         { let $v = $($b)* $p.id; $e; }
         { let $v = $($b)* $p.force; $e; }
         { let $v = $($b)* $p.torque; $e; }
+        { let $v = $($b)* $p.contact_load; $e; }
     }};
 }
 
@@ -85,6 +86,11 @@ pub struct Particles {
     pub force: Vec<DVec3>,
     /// Sum of torques about the centre of the last evaluation, N·m.
     pub torque: Vec<DVec3>,
+    /// Each particle's contact load L (−) of the last force evaluation: Σ over its contacts
+    /// of m*/m (a particle partner) or ½ (a surface). A contact's damper takes at most
+    /// 1/max(1, L_i, L_j) of its approach rate in a step, which keeps the dampers of a
+    /// particle with many contacts passive together (`docs/physics.md` §2).
+    pub contact_load: Vec<f64>,
     /// The id the next particle gets (ids are never reused).
     pub next_id: u32,
 }
@@ -115,6 +121,7 @@ impl Particles {
         self.id.push(id);
         self.force.push(DVec3::ZERO);
         self.torque.push(DVec3::ZERO);
+        self.contact_load.push(0.0);
         self.len() - 1
     }
 

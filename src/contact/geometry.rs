@@ -104,6 +104,10 @@ pub struct Geometry<T> {
     pub patch_j: T,
     /// Rolling inertia I_r (EPSD only), kg·m².
     pub rolling_inertia: T,
+    /// The largest share of the approach rate the normal damper may take in one step, −
+    /// (1/max(1, L_i, L_j) of the bodies' contact loads, [`crate::particles::Particles::contact_load`];
+    /// 1 as built).
+    pub damping_share: T,
 }
 
 /// One contact's geometry.
@@ -136,6 +140,14 @@ impl Geometry<f64> {
 }
 
 impl<T: Lanes> Geometry<T> {
+    /// The damping share for bodies of contact loads `l_i` and `l_j` (−): 1/max(1, L_i, L_j).
+    #[inline(always)]
+    pub fn with_loads(mut self, l_i: T, l_j: T) -> Self {
+        let one = T::splat(1.0);
+        self.damping_share = one / one.max(l_i).max(l_j);
+        self
+    }
+
     /// Two spheres: R* = R_i R_j/(R_i + R_j), m* = m_i m_j/(m_i + m_j) (one division for
     /// both). `rolling` whether to compute I_r.
     #[inline(always)]
@@ -173,6 +185,7 @@ impl<T: Lanes> Geometry<T> {
             patch_i: i.patch_shift,
             patch_j: j.patch_shift,
             rolling_inertia: if rolling { rolling_inertia(i, j) } else { T::splat(0.0) },
+            damping_share: T::splat(1.0),
         }
     }
 }

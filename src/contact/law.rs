@@ -239,7 +239,8 @@ impl ContactLaw {
                 DampingModel::Calibrated => {
                     // Rate of the dashpot α √(m* k_H) ⟨δ^¼⟩ over m*, times Δt.
                     let s = pair.alpha * dt * (k_h / g.m_star).sqrt() * mean_14;
-                    (p_el + g.m_star / dt * removed_fraction(s) * u_hat).max(zero)
+                    let phi = removed_fraction(s).min(g.damping_share);
+                    (p_el + g.m_star / dt * phi * u_hat).max(zero)
                 }
                 _ => p_el,
             };

@@ -183,6 +183,9 @@ pub struct World {
     drift_speed: f64,
     /// When the velocities the force evaluation under way reads were taken.
     velocities: Velocities,
+    /// The buffer the next contact pass writes the contact loads into (then traded with
+    /// the particles' own).
+    load_next: Vec<f64>,
     /// The last step's final half kick is still to be applied (see [`World::advance`]).
     kick_pending: bool,
 }
@@ -277,6 +280,7 @@ impl World {
             kick_pending: false,
             drift_speed: 0.0,
             velocities: Velocities::AtState,
+            load_next: Vec::new(),
         }
     }
 

@@ -265,7 +265,15 @@ type Slots<'a> = (&'a mut [ContactHistory], &'a mut [u8]);
 
 /// One range's share of the contact pass: its rows, forces, torques, pair and surface
 /// histories, its cross buffer and its surface-stage buffers.
-type Part<'a> = ((usize, usize), &'a mut [DVec3], &'a mut [DVec3], Slots<'a>, HistoryPart<'a>, Vec<Cross>, &'a mut SurfaceScratch);
+type Part<'a> = ((usize, usize), Sums<'a>, Slots<'a>, HistoryPart<'a>, Vec<Cross>, &'a mut SurfaceScratch);
+
+/// What a range's pass writes for its particles: force (N), torque (N·m) and contact load
+/// (−, [`crate::particles::Particles::contact_load`]).
+pub(super) struct Sums<'a> {
+    force: &'a mut [DVec3],
+    torque: &'a mut [DVec3],
+    load: &'a mut [f64],
+}
 
 /// What the thread ranges of one contact pass share.
 struct Pass<'a> {
@@ -282,7 +290,8 @@ impl Pass<'_> {
     /// sums, the wait for the higher ranges' cross entries, those subtracted, then the
     /// surface forces added. Returns its statistics and busy time (s, the wait left out).
     #[inline(always)]
-    fn range<const LAW: usize>(&self, r: usize, (range, f, t, (s, a), sh, mut buf, scratch): Part) -> (RowStats, f64) {
+    fn range<const LAW: usize>(&self, r: usize, (range, sums, (s, a), sh, mut buf, scratch): Part) -> (RowStats, f64) {
+        let Sums { force: f, torque: t, load: ld } = sums;
         let (view, list, published) = (&self.view, &self.world.neighbours, &self.published);
         let clock = std::time::Instant::now();
         if r > 0 {
@@ -292,7 +301,7 @@ impl Pass<'_> {
         let _ = published[r].set(buf);
         self.world.surface_range::<LAW>(sh, scratch);
         let own = published[r].get().map_or(&[][..], |v| &v[..]);
-        let second = view.own_rows_best::<LAW>(list, range, (&mut *f, &mut *t), (s, a), own, self.dt, self.g);
+        let second = view.own_rows_best::<LAW>(list, range, Sums { force: &mut *f, torque: &mut *t, load: &mut *ld }, (s, a), own, self.dt, self.g);
         let mut busy = clock.elapsed().as_secs_f64();
         // Each range publishes before it waits, and waits only for higher ones: no cycle
         // (each range on a thread of its own: `on_threads`).
@@ -303,11 +312,13 @@ impl Pass<'_> {
             if (range.0..range.1).contains(&j) {
                 f[j - range.0] -= c.c[0];
                 t[j - range.0] += c.c[2];
+                ld[j - range.0] += c.l[1];
             }
         }
-        for &(i, fi, ti) in &scratch.forces {
+        for &(i, fi, ti, li) in &scratch.forces {
             f[i as usize - range.0] += fi;
             t[i as usize - range.0] += ti;
+            ld[i as usize - range.0] += li;
         }
         busy += clock.elapsed().as_secs_f64();
         ((first.0 + second.0, worse(first.1, second.1)), busy)
@@ -321,6 +332,8 @@ struct Cross {
     i: u32,
     j: u32,
     c: [DVec3; 3],
+    /// The contact's load on i and on j, −.
+    l: [f64; 2],
 }
 
 /// The particles as the contact kernel reads them: every slice cut to the same length,
@@ -339,6 +352,8 @@ pub(super) struct View<'a> {
     ghost: &'a Ghosts,
     /// How far apart two particles may be and still touch within the coming half step, m.
     margin: f64,
+    /// The contact loads of the last evaluation, −.
+    load: &'a [f64],
     /// When the velocities were taken.
     velocities: Velocities,
 }
@@ -359,6 +374,7 @@ impl<'a> View<'a> {
             pairs: &world.pairs,
             ghost: &world.ghosts,
             margin: world.approach_margins().0,
+            load: &p.contact_load[..n],
             velocities: world.velocities,
         }
     }
@@ -526,26 +542,27 @@ impl<'a> View<'a> {
         &self,
         list: &VerletList,
         (lo, hi): (usize, usize),
-        (f, t): (&mut [DVec3], &mut [DVec3]),
+        sums: Sums,
         state: Slots,
         cross: &[Cross],
         dt: f64,
         g: DVec3,
     ) -> RowStats {
         let mut stats: RowStats = (0, (0.0, usize::MAX));
-        f.fill(DVec3::ZERO);
-        t.fill(DVec3::ZERO);
+        sums.force.fill(DVec3::ZERO);
+        sums.torque.fill(DVec3::ZERO);
+        sums.load.fill(0.0);
         if lo == hi {
             return stats;
         }
         let s = (state, list.start[lo] as usize);
         // The first range has no cross entries: its rows are not bounded.
         if lo == 0 {
-            let mut sink = RowSums::<false>::new(lo, (f, t), self.m, g, cross);
+            let mut sink = RowSums::<false>::new(lo, sums, self.m, g, cross);
             self.rows_in_lanes::<LAW, false>(lo..hi, 0, list, s, dt, &mut stats, &mut sink);
             sink.finish();
         } else {
-            let mut sink = RowSums::<true>::new(lo, (f, t), self.m, g, cross);
+            let mut sink = RowSums::<true>::new(lo, sums, self.m, g, cross);
             self.rows_in_lanes::<LAW, true>(lo..hi, lo as u32, list, s, dt, &mut stats, &mut sink);
             sink.finish();
         }
@@ -580,7 +597,7 @@ impl<'a> View<'a> {
         &self,
         list: &VerletList,
         range: (usize, usize),
-        ft: (&mut [DVec3], &mut [DVec3]),
+        sums: Sums,
         state: Slots,
         cross: &[Cross],
         dt: f64,
@@ -589,9 +606,9 @@ impl<'a> View<'a> {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx") {
             // SAFETY: the CPU has AVX (checked just above).
-            return unsafe { self.own_rows_avx::<LAW>(list, range, ft, state, cross, dt, g) };
+            return unsafe { self.own_rows_avx::<LAW>(list, range, sums, state, cross, dt, g) };
         }
-        self.own_rows::<LAW>(list, range, ft, state, cross, dt, g)
+        self.own_rows::<LAW>(list, range, sums, state, cross, dt, g)
     }
 
     #[cfg(target_arch = "x86_64")]
@@ -601,13 +618,13 @@ impl<'a> View<'a> {
         &self,
         list: &VerletList,
         range: (usize, usize),
-        ft: (&mut [DVec3], &mut [DVec3]),
+        sums: Sums,
         state: Slots,
         cross: &[Cross],
         dt: f64,
         g: DVec3,
     ) -> RowStats {
-        self.own_rows::<LAW>(list, range, ft, state, cross, dt, g)
+        self.own_rows::<LAW>(list, range, sums, state, cross, dt, g)
     }
 
     /// Particles `idx` as lanes; ν/G only when `patch`, the inertia only when `rolling`.
@@ -651,7 +668,8 @@ impl<'a> View<'a> {
         let d_vec = V3::<T>::gather_from(xj, &gj) - V3::gather_from(self.x, &ii);
         let d = d_vec.length();
         let delta = bi.radius + bj.radius - d;
-        let g = Geometry::between_spheres(d_vec * (T::splat(1.0) / d), delta, &bi, &bj, rolling);
+        let (li, lj) = (T::gather(|l| self.load[ii[l]]), T::gather(|l| self.load[jj[l]]));
+        let g = Geometry::between_spheres(d_vec * (T::splat(1.0) / d), delta, &bi, &bj, rolling).with_loads(li, lj);
         let pair = PairLanes::gather(|l| e[l].pair);
         // Only the history slots the law reads and writes are moved.
         let spring = law.tangential != TangentialModel::None;
@@ -671,6 +689,9 @@ impl<'a> View<'a> {
             unforced_rate: if stepped { T::gather(|l| hist(l).unforced_rate) } else { zero },
         };
         let f = law.evaluate_lanes(&g, &pair, &mut h, dt, self.velocities);
+        // This contact's share of each body's load, where it pushes.
+        let pushes = f.normal.gt(zero);
+        let (load_i, load_j) = (T::select(pushes, g.m_star / bi.mass, zero), T::select(pushes, g.m_star / bj.mass, zero));
         let r_min = bi.radius.min(bj.radius);
         for (l, c) in q.iter().enumerate() {
             let k = c.k as usize;
@@ -690,7 +711,7 @@ impl<'a> View<'a> {
             }
             stats.0 += (delta.lane(l) > 0.0) as usize;
             note_overlap(&mut stats.1, delta.lane(l), r_min.lane(l), ii[l]);
-            sink.add(ii[l], k, jj[l], [f.force.lane(l), f.torque_i.lane(l), f.torque_j.lane(l)]);
+            sink.add(ii[l], k, jj[l], [f.force.lane(l), f.torque_i.lane(l), f.torque_j.lane(l)], [load_i.lane(l), load_j.lane(l)]);
         }
     }
 }
@@ -705,8 +726,9 @@ struct Queued<'p> {
 
 /// Where the evaluated contacts go, in row order, entries ascending.
 trait Sink {
-    /// Entry k of row i, partner j, exerts the force on i and the torques on i and j.
-    fn add(&mut self, i: usize, k: usize, j: usize, c: [DVec3; 3]);
+    /// Entry k of row i, partner j, exerts the force on i and the torques on i and j, and
+    /// adds `l` to the contact loads of i and j.
+    fn add(&mut self, i: usize, k: usize, j: usize, c: [DVec3; 3], l: [f64; 2]);
 }
 
 /// Rows `lo..` of a range: a row's own sum (from m g and 0; with `CROSS`, its cross
@@ -716,19 +738,21 @@ trait Sink {
 struct RowSums<'a, const CROSS: bool> {
     force: &'a mut [DVec3],
     torque: &'a mut [DVec3],
+    load: &'a mut [f64],
     lo: usize,
     m: &'a [f64],
     g: DVec3,
     row: usize,
     f: DVec3,
     t: DVec3,
+    l: f64,
     cross: &'a [Cross],
 }
 
 impl<'a, const CROSS: bool> RowSums<'a, CROSS> {
     /// For a range lo.. that holds at least one row.
-    fn new(lo: usize, (force, torque): (&'a mut [DVec3], &'a mut [DVec3]), m: &'a [f64], g: DVec3, cross: &'a [Cross]) -> Self {
-        let mut sums = RowSums { force, torque, lo, m, g, row: lo, f: g * m[lo], t: DVec3::ZERO, cross };
+    fn new(lo: usize, Sums { force, torque, load }: Sums<'a>, m: &'a [f64], g: DVec3, cross: &'a [Cross]) -> Self {
+        let mut sums = RowSums { force, torque, load, lo, m, g, row: lo, f: g * m[lo], t: DVec3::ZERO, l: 0.0, cross };
         sums.take_cross();
         sums
     }
@@ -742,6 +766,7 @@ impl<'a, const CROSS: bool> RowSums<'a, CROSS> {
             }
             self.f += c.c[0];
             self.t += c.c[1];
+            self.l += c.l[0];
             self.cross = rest;
         }
     }
@@ -752,9 +777,11 @@ impl<'a, const CROSS: bool> RowSums<'a, CROSS> {
         while self.row < i {
             self.force[self.row - self.lo] += self.f;
             self.torque[self.row - self.lo] += self.t;
+            self.load[self.row - self.lo] += self.l;
             self.row += 1;
             self.f = self.g * self.m[self.row];
             self.t = DVec3::ZERO;
+            self.l = 0.0;
             self.take_cross();
         }
     }
@@ -764,24 +791,27 @@ impl<'a, const CROSS: bool> RowSums<'a, CROSS> {
         self.finish_to(self.lo + self.force.len() - 1);
         self.force[self.row - self.lo] += self.f;
         self.torque[self.row - self.lo] += self.t;
+        self.load[self.row - self.lo] += self.l;
     }
 }
 
 impl<const CROSS: bool> Sink for RowSums<'_, CROSS> {
     #[inline(always)]
-    fn add(&mut self, i: usize, _: usize, j: usize, [f, t_i, t_j]: [DVec3; 3]) {
+    fn add(&mut self, i: usize, _: usize, j: usize, [f, t_i, t_j]: [DVec3; 3], [l_i, l_j]: [f64; 2]) {
         self.finish_to(i);
         self.f += f;
         self.t += t_i;
+        self.l += l_i;
         self.force[j - self.lo] -= f;
         self.torque[j - self.lo] += t_j;
+        self.load[j - self.lo] += l_j;
     }
 }
 
 impl Sink for Vec<Cross> {
     #[inline(always)]
-    fn add(&mut self, i: usize, _: usize, j: usize, c: [DVec3; 3]) {
-        self.push(Cross { i: i as u32, j: j as u32, c });
+    fn add(&mut self, i: usize, _: usize, j: usize, c: [DVec3; 3], l: [f64; 2]) {
+        self.push(Cross { i: i as u32, j: j as u32, c, l });
     }
 }
 
@@ -902,6 +932,8 @@ impl World {
         }
         let mut force = std::mem::take(&mut self.particles.force);
         let mut torque = std::mem::take(&mut self.particles.torque);
+        let mut load = std::mem::take(&mut self.load_next);
+        load.resize(force.len(), 0.0);
         let mut hist = std::mem::take(&mut self.pair_history);
         let mut surface_history = std::mem::take(&mut self.surface_history);
         let mut histories = surface_history.split(&ranges).into_iter();
@@ -913,15 +945,16 @@ impl World {
         hist.cross.resize_with(ranges.len(), Vec::new);
         let mut parts = Vec::with_capacity(ranges.len());
         {
-            let (mut f, mut t, mut s, mut a) = (&mut force[..], &mut torque[..], &mut hist.state[..], &mut hist.active[..]);
+            let (mut f, mut t, mut l, mut s, mut a) = (&mut force[..], &mut torque[..], &mut load[..], &mut hist.state[..], &mut hist.active[..]);
             for ((&(lo, hi), buf), sc) in ranges.iter().zip(hist.cross.drain(..)).zip(&mut scratch) {
                 let entries = (list.start[hi] - list.start[lo]) as usize;
                 let (f0, f1) = std::mem::take(&mut f).split_at_mut(hi - lo);
                 let (t0, t1) = std::mem::take(&mut t).split_at_mut(hi - lo);
+                let (l0, l1) = std::mem::take(&mut l).split_at_mut(hi - lo);
                 let (s0, s1) = std::mem::take(&mut s).split_at_mut(entries);
                 let (a0, a1) = std::mem::take(&mut a).split_at_mut(entries);
-                (f, t, s, a) = (f1, t1, s1, a1);
-                parts.push(((lo, hi), f0, t0, (s0, a0), histories.next().expect("one per range"), buf, &mut **sc));
+                (f, t, l, s, a) = (f1, t1, l1, s1, a1);
+                parts.push(((lo, hi), Sums { force: f0, torque: t0, load: l0 }, (s0, a0), histories.next().expect("one per range"), buf, &mut **sc));
             }
         }
         let pass = Pass { world: self, view, published: ranges.iter().map(|_| OnceLock::new()).collect(), dt, g };
@@ -930,6 +963,7 @@ impl World {
         hist.cross = published.into_iter().map(|p| p.into_inner().unwrap_or_default()).collect();
         self.particles.force = force;
         self.particles.torque = torque;
+        self.load_next = std::mem::replace(&mut self.particles.contact_load, load);
         self.pair_history = hist;
         surface_history.passed();
         self.surface_history = surface_history;

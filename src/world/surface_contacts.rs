@@ -54,8 +54,8 @@ impl World {
                 let start = new.len();
                 let found = self.surface_contacts_of::<LAW>(i, margin, run.of(done), new, (&mut scratch.contacts, &mut scratch.mesh), out);
                 *run = Run { start: start as u32, buf, len: (new.len() - start) as u16 };
-                if let Some((fi, ti)) = found {
-                    scratch.forces.push((i as u32, fi, ti));
+                if let Some((fi, ti, li)) = found {
+                    scratch.forces.push((i as u32, fi, ti, li));
                 }
             }
         }
@@ -177,9 +177,10 @@ impl World {
         fresh: &mut Vec<SurfaceHistory>,
         (contacts, mesh): (&mut Vec<SurfaceContact>, &mut MeshScratch),
         out: &mut SurfaceChunk,
-    ) -> Option<(DVec3, DVec3)> {
+    ) -> Option<(DVec3, DVec3, f64)> {
         let (c, r) = (self.particles.position[i], self.particles.radius[i]);
-        let (mut force, mut torque) = (DVec3::ZERO, DVec3::ZERO);
+        let (mut force, mut torque, mut load) = (DVec3::ZERO, DVec3::ZERO, 0.0);
+        let load_before = self.particles.contact_load[i];
         let first = fresh.len();
         // Old entries already matched (bit m: entry m; entries past the 64th are not
         // matched, and their contacts start afresh).
@@ -241,10 +242,13 @@ impl World {
                 };
                 let law = ContactLaw::for_kernel::<LAW>(pair.law);
                 let rolling = law.rolling == RollingModel::Epsd;
-                let g = Geometry::with_surface(k.normal.into(), k.delta, &(&bi).into(), &(&bj).into(), rolling);
+                let g = Geometry::with_surface(k.normal.into(), k.delta, &(&bi).into(), &(&bj).into(), rolling).with_loads(load_before, 0.0);
                 let f = law.evaluate(&g, pair, &mut h, dt, self.velocities);
                 force += f.force;
                 torque += f.torque_i;
+                if f.normal > 0.0 {
+                    load += 0.5;
+                }
                 let load = &mut out.loads[s];
                 load.normal_force += f.normal;
                 load.tangential_force += f.tangential;
@@ -260,7 +264,7 @@ impl World {
                 fresh.push(SurfaceHistory { surface: s as u16, normal: k.normal.to_array(), state: h });
             }
         }
-        (fresh.len() > first).then_some((force, torque))
+        (fresh.len() > first).then_some((force, torque, load))
     }
 }
 
@@ -298,8 +302,9 @@ pub(super) struct SurfaceScratch {
     mesh: MeshScratch,
     /// The range's chunks of particles, in order: loads, wear and statistics.
     chunks: Vec<SurfaceChunk>,
-    /// Each particle of the range with contacts: index, total force (N) and torque (N m).
-    pub(super) forces: Vec<(u32, DVec3, DVec3)>,
+    /// Each particle of the range with contacts: index, total force (N), torque (N m) and
+    /// contact load (−).
+    pub(super) forces: Vec<(u32, DVec3, DVec3, f64)>,
 }
 
 /// Where a particle's surface-contact histories lie: entries `start..start + len` of
