@@ -225,26 +225,38 @@ impl ContactLaw {
             // (−v_n), this contact's own elastic force and what the rest did last step.
             let u = -g.v_n;
             let z = h.unforced_rate;
-            let others = T::select(z.eq(zero), zero, u - z);
+            let fresh = z.eq(zero);
+            let others = if T::any(fresh) { T::select(fresh, zero, u - z) } else { u - z };
+            let inv_m = T::splat(1.0) / g.m_star;
             let p_point = if hertz { k_n * g.delta.max(zero) } else { zero };
             let u_hat = match velocities {
-                Velocities::HalfStep => u + T::splat(0.5) * others - half * p_point / g.m_star,
+                Velocities::HalfStep => u + T::splat(0.5) * others - half * p_point * inv_m,
                 Velocities::AtState => u,
             };
             let sweep = half * u_hat.abs();
-            let (mean_32, mean_14) = swept_means(g.delta - sweep, g.delta + sweep);
-            let k_h = T::splat(4.0 / 3.0) * pair.e_star * g.r_star.sqrt();
-            let p_el = if hertz { k_h * mean_32 } else { zero };
+            // k_H ⟨δ^1.5⟩ and √(k_H/m*) ⟨δ^¼⟩ (the dashpot's rate over m*).
+            let (p_el, rate) = if T::any(!(sweep.lt(T::splat(0.1) * g.delta))) {
+                let (mean_32, mean_14) = swept_means(g.delta - sweep, g.delta + sweep);
+                let k_h = T::splat(4.0 / 3.0) * pair.e_star * g.r_star.sqrt();
+                (k_h * mean_32, (k_h * inv_m).sqrt() * mean_14)
+            } else {
+                // A contact well inside its overlap in every lane (most of a resting bed's):
+                // the means to O((sweep/δ)⁴) (below 1e-6), δ^1.5 (1 + r²/8) and
+                // δ^¼ (1 − 3r²/32) with r = sweep/δ, from the point values k_n δ and
+                // √(k_n/m*) that need no root of their own.
+                let r = sweep / g.delta;
+                let r2 = r * r;
+                (p_point * (T::splat(1.0) + T::splat(0.125) * r2), root_mk * inv_m * (T::splat(1.0) - T::splat(3.0 / 32.0) * r2))
+            };
+            let p_el = if hertz { p_el } else { zero };
             let p = match self.damping {
                 DampingModel::Calibrated => {
-                    // Rate of the dashpot α √(m* k_H) ⟨δ^¼⟩ over m*, times Δt.
-                    let s = pair.alpha * dt * (k_h / g.m_star).sqrt() * mean_14;
-                    let phi = removed_fraction(s).min(g.damping_share);
+                    let phi = removed_fraction(pair.alpha * dt * rate).min(g.damping_share);
                     (p_el + g.m_star / dt * phi * u_hat).max(zero)
                 }
                 _ => p_el,
             };
-            h.unforced_rate = u - dt * p / g.m_star;
+            h.unforced_rate = u - dt * p * inv_m;
             p
         };
         let f_cap = pair.friction * p.max(zero);
@@ -259,7 +271,7 @@ impl ContactLaw {
                     xi = V3::select(g.a.lt(h.contact_radius), xi * (g.a / h.contact_radius), xi);
                 }
                 let f = mindlin_force(&mut xi, g.n, g.v_t, dt, k_t, gamma_t, f_cap);
-                h.spring = V3::select(touching, xi, V3::zero());
+                h.spring = xi;
                 f
             }
         };
@@ -275,7 +287,6 @@ impl ContactLaw {
             let a2 = T::splat(0.5) * g.a * g.a;
             let cap = T::splat(self.twisting.cap_factor()) * f_cap * g.a;
             let t = twisting_moment(&mut h.twist, w_tw, dt, k_t * a2, gamma_t * a2, cap);
-            h.twist = T::select(touching, h.twist, zero);
             torque_i += g.n * t;
             torque_j -= g.n * t;
         }
@@ -288,9 +299,7 @@ impl ContactLaw {
                 let mu_r = pair.rolling_friction * g.r_star;
                 let k_r = T::splat(2.25) * k_n * (mu_r * mu_r);
                 let c_r = pair.rolling_damping * T::splat(2.0) * (g.rolling_inertia * k_r).sqrt();
-                let m = epsd_moment(&mut h.rolling, g.n, w_r, dt, k_r, c_r, mu_r * p.max(zero));
-                h.rolling = V3::select(touching, h.rolling, V3::zero());
-                Some(m)
+                Some(epsd_moment(&mut h.rolling, g.n, w_r, dt, k_r, c_r, mu_r * p.max(zero)))
             }
         };
         if let Some(m) = m_roll {
@@ -309,6 +318,12 @@ impl ContactLaw {
             torque_j -= m;
         }
 
+        // Nothing is stored before the contact starts (rare in a lane: a branch).
+        if T::any(!touching) {
+            h.spring = V3::select(touching, h.spring, V3::zero());
+            h.twist = T::select(touching, h.twist, zero);
+            h.rolling = V3::select(touching, h.rolling, V3::zero());
+        }
         ForcesLanes { force: -g.n * p + f_t, torque_i, torque_j, normal: p, tangential: f_t_len }
     }
 }

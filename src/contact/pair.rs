@@ -98,6 +98,13 @@ impl PairTable {
         self.pairs[a * self.n + b].as_ref()
     }
 
+    /// True when some pair's normal force is the step mean (every damping model but
+    /// LIGGGHTS' `Unclamped`, which is evaluated at the step's point): only then do contacts
+    /// about to start within the step need evaluating.
+    pub fn has_step_means(&self) -> bool {
+        self.pairs.iter().flatten().any(|p| p.law.damping != DampingModel::Unclamped)
+    }
+
     /// The first pair given, if any.
     pub fn first(&self) -> Option<&PairProperties> {
         self.pairs.iter().flatten().next()

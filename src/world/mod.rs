@@ -665,8 +665,12 @@ impl World {
 
     /// How far apart (m) two particles, or a particle and a surface, may be and still touch
     /// within the coming half step: half a step at the fastest closing speed (2 × the
-    /// fastest particle, or it and the fastest surface), with a quarter to spare.
+    /// fastest particle, or it and the fastest surface), with a quarter to spare; 0 when no
+    /// pair's force is a step mean.
     pub(super) fn approach_margins(&self) -> (f64, f64) {
+        if !self.pairs.has_step_means() {
+            return (0.0, 0.0);
+        }
         let (h, v) = (0.5 * self.dt * 1.25, self.drift_speed);
         (h * 2.0 * v, h * (v + self.surfaces.fastest_speed()))
     }

@@ -668,13 +668,13 @@ impl<'a> View<'a> {
         let d_vec = V3::<T>::gather_from(xj, &gj) - V3::gather_from(self.x, &ii);
         let d = d_vec.length();
         let delta = bi.radius + bj.radius - d;
-        let (li, lj) = (T::gather(|l| self.load[ii[l]]), T::gather(|l| self.load[jj[l]]));
-        let g = Geometry::between_spheres(d_vec * (T::splat(1.0) / d), delta, &bi, &bj, rolling).with_loads(li, lj);
+        let g = Geometry::between_spheres(d_vec * (T::splat(1.0) / d), delta, &bi, &bj, rolling);
+        let (stepped, shared) = (law.damping != DampingModel::Unclamped, law.damping == DampingModel::Calibrated);
+        let g = if shared { g.with_loads(T::gather(|l| self.load[ii[l]]), T::gather(|l| self.load[jj[l]])) } else { g };
         let pair = PairLanes::gather(|l| e[l].pair);
         // Only the history slots the law reads and writes are moved.
         let spring = law.tangential != TangentialModel::None;
         let twist = law.twisting != TwistingModel::None;
-        let stepped = law.damping != DampingModel::Unclamped;
         let hist = |l: usize| &state[kk[l] - base];
         let arr = |v: fn(&ContactHistory) -> [f64; 3]| V3 {
             x: T::gather(|l| v(hist(l))[0]),
@@ -690,8 +690,9 @@ impl<'a> View<'a> {
         };
         let f = law.evaluate_lanes(&g, &pair, &mut h, dt, self.velocities);
         // This contact's share of each body's load, where it pushes.
-        let pushes = f.normal.gt(zero);
-        let (load_i, load_j) = (T::select(pushes, g.m_star / bi.mass, zero), T::select(pushes, g.m_star / bj.mass, zero));
+        // (m*/m_i = m_j/(m_i + m_j), and the two add up to 1.)
+        let load_i = if shared { T::select(f.normal.gt(zero), bj.mass / (bi.mass + bj.mass), zero) } else { zero };
+        let load_j = T::select(load_i.gt(zero), T::splat(1.0) - load_i, zero);
         let r_min = bi.radius.min(bj.radius);
         for (l, c) in q.iter().enumerate() {
             let k = c.k as usize;
@@ -709,9 +710,10 @@ impl<'a> View<'a> {
             if stepped {
                 s.unforced_rate = h.unforced_rate.lane(l);
             }
-            stats.0 += (delta.lane(l) > 0.0) as usize;
+            stats.0 += 1;
             note_overlap(&mut stats.1, delta.lane(l), r_min.lane(l), ii[l]);
-            sink.add(ii[l], k, jj[l], [f.force.lane(l), f.torque_i.lane(l), f.torque_j.lane(l)], [load_i.lane(l), load_j.lane(l)]);
+            let loads = if shared { Some([load_i.lane(l), load_j.lane(l)]) } else { None };
+            sink.add(ii[l], k, jj[l], [f.force.lane(l), f.torque_i.lane(l), f.torque_j.lane(l)], loads);
         }
     }
 }
@@ -727,8 +729,8 @@ struct Queued<'p> {
 /// Where the evaluated contacts go, in row order, entries ascending.
 trait Sink {
     /// Entry k of row i, partner j, exerts the force on i and the torques on i and j, and
-    /// adds `l` to the contact loads of i and j.
-    fn add(&mut self, i: usize, k: usize, j: usize, c: [DVec3; 3], l: [f64; 2]);
+    /// adds `l` to the contact loads of i and j (`None`: the law reads no loads).
+    fn add(&mut self, i: usize, k: usize, j: usize, c: [DVec3; 3], l: Option<[f64; 2]>);
 }
 
 /// Rows `lo..` of a range: a row's own sum (from m g and 0; with `CROSS`, its cross
@@ -797,21 +799,23 @@ impl<'a, const CROSS: bool> RowSums<'a, CROSS> {
 
 impl<const CROSS: bool> Sink for RowSums<'_, CROSS> {
     #[inline(always)]
-    fn add(&mut self, i: usize, _: usize, j: usize, [f, t_i, t_j]: [DVec3; 3], [l_i, l_j]: [f64; 2]) {
+    fn add(&mut self, i: usize, _: usize, j: usize, [f, t_i, t_j]: [DVec3; 3], l: Option<[f64; 2]>) {
         self.finish_to(i);
         self.f += f;
         self.t += t_i;
-        self.l += l_i;
         self.force[j - self.lo] -= f;
         self.torque[j - self.lo] += t_j;
-        self.load[j - self.lo] += l_j;
+        if let Some([l_i, l_j]) = l {
+            self.l += l_i;
+            self.load[j - self.lo] += l_j;
+        }
     }
 }
 
 impl Sink for Vec<Cross> {
     #[inline(always)]
-    fn add(&mut self, i: usize, _: usize, j: usize, c: [DVec3; 3], l: [f64; 2]) {
-        self.push(Cross { i: i as u32, j: j as u32, c, l });
+    fn add(&mut self, i: usize, _: usize, j: usize, c: [DVec3; 3], l: Option<[f64; 2]>) {
+        self.push(Cross { i: i as u32, j: j as u32, c, l: l.unwrap_or_default() });
     }
 }
 
