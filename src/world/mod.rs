@@ -177,15 +177,14 @@ pub struct World {
     /// Each thread range's buffers for the surface stage.
     surface_scratch: Vec<crossbeam_utils::CachePadded<surface_contacts::SurfaceScratch>>,
     forces_ready: bool,
-    /// The fastest particle's speed in the last drift, m/s (with the surfaces' own speed it
-    /// bounds how far apart two bodies may be and still touch within the coming half step,
-    /// which the normal force's mean over the step reads).
-    drift_speed: f64,
     /// When the velocities the force evaluation under way reads were taken.
     velocities: Velocities,
     /// The buffer the next contact pass writes the contact loads into (then traded with
     /// the particles' own).
     load_next: Vec<f64>,
+    /// Per particle, its radius and how far it may move in the coming half step, m
+    /// ([`World::fill_reach`]; empty when no force is a step mean).
+    reach: Vec<f64>,
     /// The last step's final half kick is still to be applied (see [`World::advance`]).
     kick_pending: bool,
 }
@@ -278,9 +277,9 @@ impl World {
             surface_scratch: Vec::new(),
             forces_ready: false,
             kick_pending: false,
-            drift_speed: 0.0,
             velocities: Velocities::AtState,
             load_next: Vec::new(),
+            reach: Vec::new(),
         }
     }
 
@@ -305,7 +304,6 @@ impl World {
     pub fn prepare(&mut self) {
         if !self.forces_ready {
             self.surfaces.update(self.time);
-            self.drift_speed = self.particles.velocity.iter().map(|v| v.length()).fold(0.0, f64::max);
             self.compute_forces();
             self.forces_ready = true;
         }
@@ -451,7 +449,6 @@ impl World {
         let (bad, fast, fastest) = if pending { self.kick::<true, true>(h) } else { self.kick::<false, true>(h) };
         // Counted before anything can return: the particles have drifted.
         self.neighbours.drifted(fastest, self.dt);
-        self.drift_speed = fastest;
         if pending {
             self.guards((bad, fast), h)?;
         }
@@ -663,16 +660,24 @@ impl World {
         "; or use a smaller time step".into()
     }
 
-    /// How far apart (m) two particles, or a particle and a surface, may be and still touch
-    /// within the coming half step: half a step at the fastest closing speed (2 × the
-    /// fastest particle, or it and the fastest surface), with a quarter to spare; 0 when no
-    /// pair's force is a step mean.
-    pub(super) fn approach_margins(&self) -> (f64, f64) {
-        if !self.pairs.has_step_means() {
-            return (0.0, 0.0);
+    /// How far beyond its radius (m) particle i may reach within the coming half step,
+    /// with a quarter to spare: 0.625 Δt |v_i|; two particles whose reaches overlap may
+    /// touch before the step's kick interval ends, which the normal force's step mean
+    /// reads. Beside a surface its fastest point's speed is added. 0 when no pair's force
+    /// is a step mean.
+    pub(super) fn fill_reach(&mut self) {
+        let p = &self.particles;
+        self.reach.clear();
+        if self.pairs.has_step_means() {
+            let k = 0.625 * self.dt;
+            self.reach.extend(p.radius.iter().zip(&p.velocity).map(|(r, v)| r + k * v.length()));
         }
-        let (h, v) = (0.5 * self.dt * 1.25, self.drift_speed);
-        (h * 2.0 * v, h * (v + self.surfaces.fastest_speed()))
+    }
+
+    /// The margin (m) beyond particle i's reach to a surface: 0.625 Δt times the fastest
+    /// surface speed (0 without step means).
+    pub(super) fn surface_margin(&self) -> f64 {
+        if self.pairs.has_step_means() { 0.625 * self.dt * self.surfaces.fastest_speed() } else { 0.0 }
     }
 
     /// True when the last force evaluation found an overlap beyond `max_overlap_ratio`.

@@ -350,8 +350,11 @@ pub(super) struct View<'a> {
     pairs: &'a PairTable,
     /// The ghost copies (read by the cross entries).
     ghost: &'a Ghosts,
-    /// How far apart two particles may be and still touch within the coming half step, m.
-    margin: f64,
+    /// Radius plus the reach of the coming half step, m ([`World::fill_reach`]; empty
+    /// when no force is a step mean).
+    reach: &'a [f64],
+    /// 0.625 Δt, s: how soon two particles must meet to be evaluated before they touch.
+    soon: f64,
     /// The contact loads of the last evaluation, −.
     load: &'a [f64],
     /// When the velocities were taken.
@@ -373,7 +376,8 @@ impl<'a> View<'a> {
             patch: &world.patch_factor,
             pairs: &world.pairs,
             ghost: &world.ghosts,
-            margin: world.approach_margins().0,
+            reach: if world.reach.len() == n { &world.reach[..n] } else { &[] },
+            soon: 0.625 * world.dt,
             load: &p.contact_load[..n],
             velocities: world.velocities,
         }
@@ -416,14 +420,14 @@ impl<'a> View<'a> {
                     a += row.partition_point(|&j| j < from);
                 }
             }
-            let (xi, ri, mi) = (self.x[i], self.r[i] + self.margin, self.material[i] as usize);
+            let (xi, ri, mi) = (self.x[i], self.r[i], self.material[i] as usize);
             for first in (a..b).step_by(FILTER) {
                 for k in first..(first + FILTER).min(b) {
                     let j = list.partner[k] as usize;
                     let s = ri + self.r[j];
                     let d2 = (self.x[j] - xi).length_squared();
                     let pair = self.pairs.get(mi, self.material[j] as usize);
-                    let touching = (d2 < s * s) & (d2 > 0.0) & pair.is_some();
+                    let touching = ((d2 < s * s) | self.meet_soon(i, j, self.x[j], self.v[j], d2)) & (d2 > 0.0) & pair.is_some();
                     queue[len] = Queued { i: i as u32, k: k as u32, pair: pair.unwrap_or(first_pair) };
                     len += touching as usize;
                     // Almost never true, so the branch is predicted.
@@ -468,10 +472,11 @@ impl<'a> View<'a> {
             for &[i, k, slot] in chunk {
                 let (i, k) = (i as usize, k as usize);
                 let j = list.partner[k] as usize;
-                let s = self.r[i] + self.r[j] + self.margin;
-                let d2 = (self.ghost.x[slot as usize] - self.x[i]).length_squared();
+                let s = self.r[i] + self.r[j];
+                let (xj, vj) = (self.ghost.x[slot as usize], self.ghost.v[slot as usize]);
+                let d2 = (xj - self.x[i]).length_squared();
                 let pair = self.pairs.get(self.material[i] as usize, self.material[j] as usize);
-                let touching = (d2 < s * s) & (d2 > 0.0) & pair.is_some();
+                let touching = ((d2 < s * s) | self.meet_soon(i, j, xj, vj, d2)) & (d2 > 0.0) & pair.is_some();
                 queue[len] = Queued { i: i as u32, k: k as u32, pair: pair.unwrap_or(first_pair) };
                 len += touching as usize;
                 let was_active = std::mem::replace(&mut active[k - base], touching as u8) != 0;
@@ -625,6 +630,24 @@ impl<'a> View<'a> {
         g: DVec3,
     ) -> RowStats {
         self.own_rows::<LAW>(list, range, sums, state, cross, dt, g)
+    }
+
+    /// True when particles i and j (at `xj` with `vj`, `d2` m² apart), not touching, may
+    /// touch within the coming half step: their gap closes at their approach rate within
+    /// 0.625 Δt (a half step and a quarter to spare). Read only where their reaches
+    /// ([`World::fill_reach`]) overlap, which few of a bed's pairs do.
+    #[inline(always)]
+    fn meet_soon(&self, i: usize, j: usize, xj: DVec3, vj: DVec3, d2: f64) -> bool {
+        if self.reach.is_empty() {
+            return false;
+        }
+        let s = self.reach[i] + self.reach[j];
+        if d2 >= s * s {
+            return false;
+        }
+        let (d_vec, d) = (xj - self.x[i], d2.sqrt());
+        let closing = -(vj - self.v[i]).dot(d_vec) / d;
+        d - self.r[i] - self.r[j] < self.soon * closing
     }
 
     /// Particles `idx` as lanes; ν/G only when `patch`, the inertia only when `rolling`.
@@ -930,6 +953,7 @@ impl World {
     /// surface chunks are left in each range's [`SurfaceScratch`]).
     fn contact_pass<const LAW: usize>(&mut self) -> (usize, (f64, usize)) {
         let (dt, g) = (self.dt, self.gravity);
+        self.fill_reach();
         let ranges = self.thread_ranges();
         if ranges.len() > 1 {
             self.ghosts.ready(&self.neighbours, &ranges, &self.particles);

@@ -43,7 +43,7 @@ impl World {
         let chunks = if ns == 0 { 0 } else { runs.len().div_ceil(SURFACE_CHUNK) };
         scratch.chunks.resize_with(chunks, SurfaceChunk::default);
         scratch.forces.clear();
-        let margin = self.approach_margins().1;
+        let margin = self.surface_margin();
         for (c, (runs, out)) in runs.chunks_mut(SURFACE_CHUNK).zip(&mut scratch.chunks).enumerate() {
             out.clear(ns);
             for (k, run) in runs.iter_mut().enumerate() {
@@ -166,7 +166,8 @@ impl World {
     }
 
     /// The surface contacts of particle `i`, and those it may make within the coming half
-    /// step (up to `margin` m away): its total force and torque (`None` without contacts).
+    /// step (up to its reach and `margin` m away, [`World::fill_reach`]): its total force and
+    /// torque (`None` without contacts).
     /// Its histories of the last step are `old`; this step's are appended to `fresh`; the
     /// chunk's loads and statistics are updated.
     fn surface_contacts_of<const LAW: usize>(
@@ -181,6 +182,7 @@ impl World {
         let (c, r) = (self.particles.position[i], self.particles.radius[i]);
         let (mut force, mut torque, mut load) = (DVec3::ZERO, DVec3::ZERO, 0.0);
         let load_before = self.particles.contact_load[i];
+        let reach = self.reach.get(i).map_or(0.0, |&x| x - r + margin);
         let first = fresh.len();
         // Old entries already matched (bit m: entry m; entries past the 64th are not
         // matched, and their contacts start afresh).
@@ -205,7 +207,7 @@ impl World {
         };
         for s in list {
             contacts.clear();
-            self.surfaces.contacts_within(s, c, r, margin, mesh, contacts);
+            self.surfaces.contacts_within(s, c, r, reach, mesh, contacts);
             if contacts.is_empty() {
                 continue;
             }
@@ -240,6 +242,11 @@ impl World {
                     inertia: f64::INFINITY,
                     patch_shift: 0.0,
                 };
+                // A patch not touched yet that the particle does not reach within the coming
+                // half step (0.625 Δt at its approach rate) is left out.
+                if k.delta <= 0.0 && k.delta + 0.625 * dt * (bi.velocity - bj.velocity).dot(k.normal) <= 0.0 {
+                    continue;
+                }
                 let law = ContactLaw::for_kernel::<LAW>(pair.law);
                 let rolling = law.rolling == RollingModel::Epsd;
                 let g = Geometry::with_surface(k.normal.into(), k.delta, &(&bi).into(), &(&bj).into(), rolling).with_loads(load_before, 0.0);
