@@ -215,6 +215,9 @@ impl ContactLaw {
         let hertz = self.normal == NormalModel::Hertz;
         // √(m* k_n) scales the tangential damper (and LIGGGHTS' normal one).
         let root_mk = (g.m_star * k_n).sqrt();
+        // The contact radius the tangential slots use: the point value, or where the contact
+        // has not started at the step's point, the step mean √R* ⟨δ^½⟩.
+        let mut a_t = g.a;
         let p = if self.damping == DampingModel::Unclamped {
             // LIGGGHTS' form, at the step's point with the half-step velocity.
             let p_el = if hertz { k_n * g.delta.max(zero) } else { zero };
@@ -236,8 +239,10 @@ impl ContactLaw {
             let sweep = half * u_hat.abs();
             // k_H ⟨δ^1.5⟩ and √(k_H/m*) ⟨δ^¼⟩ (the dashpot's rate over m*).
             let (p_el, rate) = if T::any(!(sweep.lt(T::splat(0.1) * g.delta))) {
-                let (mean_32, mean_14) = swept_means(g.delta - sweep, g.delta + sweep);
-                let k_h = T::splat(4.0 / 3.0) * pair.e_star * g.r_star.sqrt();
+                let (mean_32, mean_14, mean_12) = swept_means(g.delta - sweep, g.delta + sweep);
+                let root_r = g.r_star.sqrt();
+                a_t = T::select(touching, g.a, root_r * mean_12);
+                let k_h = T::splat(4.0 / 3.0) * pair.e_star * root_r;
                 (k_h * mean_32, (k_h * inv_m).sqrt() * mean_14)
             } else {
                 // A contact well inside its overlap in every lane (most of a resting bed's):
@@ -260,8 +265,16 @@ impl ContactLaw {
             p
         };
         let f_cap = pair.friction * p.max(zero);
-        let k_t = T::splat(8.0) * pair.g_star * g.a;
-        let gamma_t = pair.tangential_damping * root_mk;
+        // Before the contact starts at the step's point, its friction acts over the part of
+        // the step it touches: the spring and dashpot of the mean contact radius (in a slide
+        // that gives μ P of the step mean; without it an e = 0.1 impact that started late in
+        // a step got 0.955 of the Coulomb impulse).
+        let (k_t, root_mk_t) = if T::any(!touching) {
+            (T::splat(8.0) * pair.g_star * a_t, (g.m_star * T::splat(4.0 / 3.0) * pair.e_star * a_t).sqrt())
+        } else {
+            (T::splat(8.0) * pair.g_star * g.a, root_mk)
+        };
+        let gamma_t = pair.tangential_damping * root_mk_t;
 
         let f_t = match self.tangential {
             TangentialModel::None => V3::zero(),
@@ -313,7 +326,7 @@ impl ContactLaw {
             // a rigid particle, the mean of both bodies' for two deformable particles.
             let (pi, pj) = (g.patch_i, g.patch_j);
             let factor = T::select(pj.gt(zero), T::splat(0.5) * (pi + pj), pi);
-            let m = V3::select(f_t_len.gt(zero), patch_shift_moment(factor, f_t_len, p, g.a, w_r), V3::zero());
+            let m = V3::select(f_t_len.gt(zero), patch_shift_moment(factor, f_t_len, p.max(zero), a_t, w_r), V3::zero());
             torque_i += m;
             torque_j -= m;
         }

@@ -47,11 +47,12 @@ pub fn hertz_peak_overlap(m_star: f64, r_star: f64, e_star: f64, v: f64) -> f64 
     (15.0 * m_star * v * v / (16.0 * e_star * r_star.sqrt())).powf(0.4)
 }
 
-/// The means of δ^(3/2) and of δ^(1/4) over the overlaps a contact sweeps in one kick
-/// interval, δ from `lo` to `hi` (m; `lo` ≤ `hi`, overlaps below 0 counting as no contact),
-/// in m^(3/2) and m^(1/4):
+/// The means of δ^(3/2), δ^(1/4) and δ^(1/2) over the overlaps a contact sweeps in one
+/// kick interval, δ from `lo` to `hi` (m; `lo` ≤ `hi`, overlaps below 0 counting as no
+/// contact), in m^(3/2), m^(1/4) and m^(1/2):
 ///
-/// `⟨δ^(3/2)⟩ = (2/5) (hi^(5/2) − lo^(5/2)) / (hi − lo)`, `⟨δ^(1/4)⟩ = (4/5) (hi^(5/4) − lo^(5/4)) / (hi − lo)`.
+/// `⟨δ^(3/2)⟩ = (2/5) (hi^(5/2) − lo^(5/2)) / (hi − lo)`, `⟨δ^(1/4)⟩ = (4/5) (hi^(5/4) − lo^(5/4)) / (hi − lo)`,
+/// `⟨δ^(1/2)⟩ = (2/3) (hi^(3/2) − lo^(3/2)) / (hi − lo)`.
 ///
 /// Written with x = √δ and y = δ^(1/4) as sums of positive terms, so that a nearly resting
 /// contact (hi → lo) loses no digits: x₂⁵ − x₁⁵ = (x₂ − x₁)(x₂⁴ + x₂³x₁ + … + x₁⁴) and
@@ -64,14 +65,14 @@ pub fn hertz_peak_overlap(m_star: f64, r_star: f64, e_star: f64, v: f64) -> f64 
 /// # Example
 /// ```
 /// use sypka::contact::swept_means;
-/// let (p, d) = swept_means(4e-6, 4e-6);
-/// assert!((p - 8e-9).abs() < 1e-22 && (d - 4e-6f64.powf(0.25)).abs() < 1e-15);
+/// let (p, d, a) = swept_means(4e-6, 4e-6);
+/// assert!((p - 8e-9).abs() < 1e-22 && (d - 4e-6f64.powf(0.25)).abs() < 1e-15 && (a - 2e-3).abs() < 1e-15);
 /// // Half the interval outside the contact: ∫₀^h δ^(3/2) dδ / (2h).
-/// let (p, _) = swept_means(-1e-6, 1e-6);
+/// let (p, _, _) = swept_means(-1e-6, 1e-6);
 /// assert!((p - 0.4 * 1e-15 / 2e-6).abs() < 1e-22);
 /// ```
 #[inline(always)]
-pub fn swept_means<T: Lanes>(lo: T, hi: T) -> (T, T) {
+pub fn swept_means<T: Lanes>(lo: T, hi: T) -> (T, T, T) {
     let zero = T::splat(0.0);
     let (x1, x2) = (lo.max(zero).sqrt(), hi.max(zero).sqrt());
     let (y1, y2) = (x1.sqrt(), x2.sqrt());
@@ -88,5 +89,7 @@ pub fn swept_means<T: Lanes>(lo: T, hi: T) -> (T, T) {
     let den_y = T::select(x2.gt(zero), T::select(inside, (y2 + y1) * (y2_2 + y1 * y1), span), one);
     let num_x = T::select(inside, fifth(x2, x1), x2_2 * x2_2 * x2);
     let num_y = T::select(inside, fifth(y2, y1), y2_2 * y2_2 * y2);
-    (T::splat(0.4) * num_x / den_x, T::splat(0.8) * num_y / den_y)
+    // x₂³ − x₁³ = (x₂ − x₁)(x₂² + x₂x₁ + x₁²).
+    let num_a = T::select(inside, x2_2 + x2 * x1 + x1 * x1, x2_2 * x2);
+    (T::splat(0.4) * num_x / den_x, T::splat(0.8) * num_y / den_y, T::splat(2.0 / 3.0) * num_a / den_x)
 }
