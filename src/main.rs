@@ -120,10 +120,11 @@ fn cmd_check(path: &std::path::Path, sets: &[String], force: bool) -> i32 {
     println!("rayleigh time step: {:.4e} s", r.rayleigh);
     println!("time step: {:.4e} s   steps: {}   duration: {} s", r.dt, r.steps, built.plan.duration);
     println!("expected impact speed: {:.4} m/s", r.expected_speed);
+    println!("largest stable time step: {:.4e} s", r.largest_stable_step);
     for c in &r.contacts {
         println!(
-            "contact {}–{}: hertz contact time {:.4e} s = {:.1} steps",
-            c.materials.0, c.materials.1, c.contact_time, c.steps_per_contact
+            "contact {}–{}: hertz contact time {:.4e} s = {:.1} steps; stability (≤ 1) normal {:.3}, tangential {:.3}",
+            c.materials.0, c.materials.1, c.contact_time, c.steps_per_contact, c.normal_stability, c.tangential_stability
         );
     }
     println!("estimated peak: {:.0} particles, {:.1} MB", built.peak_particles, built.memory_bytes / 1e6);

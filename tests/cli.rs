@@ -62,9 +62,29 @@ fn check_prints_the_derived_numbers() {
     let o = sypka().args(["check", root("scenarios/rebound.ron").to_str().unwrap()]).output().unwrap();
     assert_eq!(o.status.code(), Some(0));
     let s = String::from_utf8_lossy(&o.stdout);
-    for k in ["rayleigh time step", "time step", "steps", "hertz contact time", "glass–steel"] {
+    for k in ["rayleigh time step", "time step", "steps", "hertz contact time", "glass–steel", "largest stable time step", "stability (≤ 1) normal"] {
         assert!(s.contains(k), "missing `{k}` in:\n{s}");
     }
+}
+
+#[test]
+fn a_step_that_makes_a_dashpot_unstable_is_refused_with_the_stable_step() {
+    // rebound.ron's largest stable step is 6.0e-6 s (the glass–steel tangential spring).
+    let out = tmp("unstable.mcap");
+    for cmd in ["check", "run"] {
+        let mut c = sypka();
+        c.args([cmd, root("scenarios/rebound.ron").to_str().unwrap(), "--set", "time_step=Fixed(1e-5)"]);
+        if cmd == "run" {
+            c.arg("-o").arg(&out);
+        }
+        let o = c.output().unwrap();
+        assert_eq!(o.status.code(), Some(2), "{cmd}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains("time_step") && err.contains("largest stable step is 6.03") && err.contains("Auto(fraction: 0.79"), "{err}");
+    }
+    // Just under it the step is taken.
+    let o = sypka().args(["check", root("scenarios/rebound.ron").to_str().unwrap(), "--set", "time_step=Fixed(6e-6)"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(0));
 }
 
 #[test]

@@ -683,6 +683,11 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
         TimeStepSpec::Fixed(dt) => TimeStepRule::Fixed(dt),
     };
     let report = choose_time_step(rule, &materials, &pairs, &smallest, &partners, speed, s.duration);
+    if let Some(message) = report.instability() {
+        let mut pr = Problems { file, src, list: Vec::new() };
+        pr.add("time_step", message);
+        return Err(Error::Input(pr.list));
+    }
     let dt = if report.dt.is_finite() { report.dt } else { s.duration };
     warnings.extend(report.warnings());
 
