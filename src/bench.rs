@@ -4,7 +4,7 @@
 //!
 //! Bed: radii 2.5 / 3.75 / 5 mm in equal numbers, ρ 2500 kg/m³, E 1e7 Pa, ν 0.3, e 0.5,
 //! μ 0.5 (particles and walls), Hertz–Mindlin with history and the pair model that
-//! matches LIGGGHTS (`PHYSICS.md` §7), Δt 4.3e-5 s, a floor and four side walls; base
+//! matches LIGGGHTS (`docs/physics.md` §7), Δt 4.3e-5 s, a floor and four side walls; base
 //! 0.2 × 0.2 m for 10k particles, scaled as √N for other sizes so the bed height stays
 //! the same (0.45 m at 50k).
 

@@ -1,4 +1,4 @@
-//! Time-step choice and its guards (`PHYSICS.md` §5). The velocity-Verlet step itself is
+//! Time-step choice and its guards (`docs/physics.md` §5). The velocity-Verlet step itself is
 //! [`crate::world::World::step`].
 
 use crate::contact::{hertz_contact_time, hertz_peak_overlap, DampingModel, PairProperties, PairTable, TangentialModel};

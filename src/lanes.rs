@@ -284,7 +284,7 @@ impl<T: Lanes> V3<T> {
     }
 
     /// Rotated into the plane orthogonal to the unit vector `n`, keeping its length (step
-    /// 1 of the tangential and rolling spring updates, `PHYSICS.md` §3); zero when it lies
+    /// 1 of the tangential and rolling spring updates, `docs/physics.md` §3); zero when it lies
     /// along `n`.
     ///
     /// # Example

@@ -4,7 +4,7 @@
 //! velocity and spin, following Newton–Euler under the contact forces of `PHYSICS.md`.
 //!
 //! **Units** are SI everywhere (m, kg, s, N, Pa, rad). **Frame**: one world frame; gravity
-//! is a scenario vector. **Signs** (`PHYSICS.md` §0): a contact is between body i (always
+//! is a scenario vector. **Signs** (`docs/physics.md` §0): a contact is between body i (always
 //! a particle) and body j (a particle or a working surface); the normal `n` points from i
 //! to j; the overlap δ > 0; `v_rel` is j's contact-point velocity seen from i, so
 //! `v_n = v_rel·n < 0` while approaching; forces are those acting on i.

@@ -1,4 +1,4 @@
-//! Bulk materials: density, elasticity and the derived moduli of `PHYSICS.md` §1.
+//! Bulk materials: density, elasticity and the derived moduli of `docs/physics.md` §1.
 
 /// A material of particles or working surfaces.
 ///
@@ -54,7 +54,7 @@ impl Material {
         }
     }
 
-    /// The contact-patch shift factor ν/G, 1/Pa (`PHYSICS.md` §4); 0 when rigid.
+    /// The contact-patch shift factor ν/G, 1/Pa (`docs/physics.md` §4); 0 when rigid.
     pub fn patch_shift_factor(&self) -> f64 {
         if self.rigid {
             0.0
@@ -64,7 +64,7 @@ impl Material {
     }
 
     /// Rayleigh time step of a sphere of radius `r` (m) of this material, s:
-    /// Δt_R = π R √(ρ/G) / (0.1631 ν + 0.8766) (`PHYSICS.md` §5).
+    /// Δt_R = π R √(ρ/G) / (0.1631 ν + 0.8766) (`docs/physics.md` §5).
     ///
     /// # Example
     /// ```

@@ -1,4 +1,4 @@
-//! Chung & Ooi, Granular Matter 13 (2011) 643–656, tests 1–3 (`PHYSICS.md` §8), and an
+//! Chung & Ooi, Granular Matter 13 (2011) 643–656, tests 1–3 (`docs/physics.md` §8), and an
 //! e = 1 bounce series.
 //!
 //! Expected values are the paper's analytic Hertz results. Tolerances: δ_max and F_max

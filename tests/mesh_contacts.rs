@@ -1,4 +1,4 @@
-//! Triangle meshes against the analytic plane they approximate (`PHYSICS.md` §6;
+//! Triangle meshes against the analytic plane they approximate (`docs/physics.md` §6;
 //! `notes/parry-surface-contacts.md` §3–4).
 //!
 //! - A flat mesh gives the same impact as the analytic plane — on a face, exactly on an

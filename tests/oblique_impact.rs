@@ -2,7 +2,7 @@
 //! μ 0.092, e 0.98) on a rigid plane at incidence angles 5–85° from the normal.
 //!
 //! - Sliding regime, tan θ ≥ 3.5 μ (1+e) (θ ≥ 32.5°): rigid-body theory is exact,
-//!   e_t = 1 − μ(1+e)/tan θ and ‖ω‖ = 2.5 μ (1+e) v_n / R, within 1 % (`PHYSICS.md` §8).
+//!   e_t = 1 − μ(1+e)/tan θ and ‖ω‖ = 2.5 μ (1+e) v_n / R, within 1 % (`docs/physics.md` §8).
 //!   Measured: e_t to 1e-5, ω 0.03–0.16 % low (the branch vector is R − δ/2, not R).
 //! - Micro-slip (10–30°): Mindlin's tangential compliance reverses the contact point's
 //!   tangential velocity, so the contact-point rebound angle is negative (Chung & Ooi

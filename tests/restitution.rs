@@ -166,3 +166,24 @@ fn spheres_one_to_three() {
 fn unlike_spheres() {
     table(Target::Sphere { ratio: 1.0, unlike: true });
 }
+
+/// The case: a glass sphere (R 5 mm) dropped at 1 m/s on a steel plane with
+/// e = 0 at the default step (`Auto(fraction: 0.2)`, about 25 steps per contact) comes
+/// back at no more than 0.01 m/s (the explicit damper returned it at 1.69 m/s).
+#[test]
+fn a_zero_restitution_drop_stays_down() {
+    let r = 0.005;
+    let mats = vec![Material::new("glass", 2500.0, 4.8e10, 0.2), Material::new("steel", 7800.0, 2.1e11, 0.29)];
+    let dt = 0.2 * mats[0].rayleigh_time_step(r);
+    for phase in PHASES {
+        let mut w = world(mats.clone(), 0.0, 0.3, ContactLaw::default(), dt, DVec3::ZERO);
+        add_plane(&mut w, 1, DVec3::ZERO, DVec3::Z);
+        w.add_particle(0, r, DVec3::new(0.0, 0.0, r + (1.0 + phase) * dt), DVec3::new(0.0, 0.0, -1.0), DVec3::ZERO);
+        for _ in 0..20_000 {
+            w.step().expect("stable");
+        }
+        let v = w.particles.velocity[0].z;
+        println!("e = 0 drop at 1 m/s, phase {phase}: leaves at {v:.2e} m/s");
+        assert!(v <= 0.01, "came back at {v} m/s");
+    }
+}

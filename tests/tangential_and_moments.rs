@@ -1,6 +1,6 @@
 //! Tangential stick → slip, the twisting cap and the patch shift's dissipation.
 //!
-//! - Stick → slip (Mindlin spring, `PHYSICS.md` §3): a contact held at fixed overlap and
+//! - Stick → slip (Mindlin spring, `docs/physics.md` §3): a contact held at fixed overlap and
 //!   sheared at constant speed u gives F_t = k_t u t (k_t = 8 G* a) until F_t = μ P, then
 //!   exactly μ P. Tolerance 1e-9 relative (closed form, no integration error).
 //! - Twisting (§4): the spin moment saturates at (3π/16) μ P a (`Spin`) and (2/3) μ P a
@@ -125,7 +125,7 @@ fn spin_down(patch_shift: bool) -> (f64, Vec<f64>) {
 
 /// The slip phase lasts (2/7) R ω₀ / (μ g) = 48.6 ms; the shift's moment opposes the
 /// relative rolling rate, so with it on the sphere holds less energy at every sample
-/// (applied along F_t instead, it would hold more: the sign error `PHYSICS.md` §4 warns of).
+/// (applied along F_t instead, it would hold more: the sign error `docs/physics.md` §4 warns of).
 #[test]
 fn spin_down_dissipates_with_patch_shift() {
     let (v_off, e_off) = spin_down(false);
@@ -140,7 +140,7 @@ fn spin_down_dissipates_with_patch_shift() {
     }
 }
 
-/// Rolling resistance (`PHYSICS.md` §4): a sphere rolling on a flat plane with a resisting
+/// Rolling resistance (`docs/physics.md` §4): a sphere rolling on a flat plane with a resisting
 /// moment μ_r R P decelerates at a = (5/7) μ_r g (rigid-body rolling with I = (2/5) m R²),
 /// for both `Cdt` and `Epsd` (whose spring saturates at the same moment while rolling).
 /// Tolerance 1 %: the branch vector R − δ/2 and the static overlap shift it by < 0.1 %.

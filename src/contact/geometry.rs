@@ -1,4 +1,4 @@
-//! Contact geometry and kinematics, computed once per contact (`PHYSICS.md` §0–1).
+//! Contact geometry and kinematics, computed once per contact (`docs/physics.md` §0–1).
 
 use crate::lanes::{Lanes, V3};
 use crate::math::DVec3;

@@ -1,4 +1,4 @@
-//! Per-contact state that lives as long as the contact (`PHYSICS.md` §3–4).
+//! Per-contact state that lives as long as the contact (`docs/physics.md` §3–4).
 
 use crate::math::DVec3;
 use serde::{Deserialize, Serialize};

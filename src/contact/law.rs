@@ -48,7 +48,7 @@ impl ContactLaw {
         patch_shift: true,
     };
 
-    /// LIGGGHTS' `hertz tangential history` (`PHYSICS.md` §7).
+    /// LIGGGHTS' `hertz tangential history` (`docs/physics.md` §7).
     pub const LIGGGHTS: ContactLaw = ContactLaw {
         normal: NormalModel::Hertz,
         damping: DampingModel::Unclamped,

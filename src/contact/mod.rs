@@ -1,5 +1,5 @@
 //! The contact law, composed of fixed slots (normal, damping, tangential, twisting,
-//! rolling) plus the contact-patch shift switch (`PHYSICS.md` §2–4).
+//! rolling) plus the contact-patch shift switch (`docs/physics.md` §2–4).
 //!
 //! Each slot is an enum of models with a `None` variant; its kernels are free functions
 //! in the slot's file. Per-contact state lives in [`ContactHistory`]; run-constant pair

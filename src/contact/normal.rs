@@ -28,7 +28,7 @@ pub fn hertz_force(e_star: f64, r_star: f64, delta: f64) -> f64 {
 }
 
 /// Hertz contact duration of an elastic impact, s:
-/// `t_c = 2.868 (m*² / (R* E*² v))^(1/5)` (`PHYSICS.md` §5). `v` the normal approach speed, m/s.
+/// `t_c = 2.868 (m*² / (R* E*² v))^(1/5)` (`docs/physics.md` §5). `v` the normal approach speed, m/s.
 ///
 /// # Example
 /// ```

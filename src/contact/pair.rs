@@ -38,7 +38,7 @@ pub struct PairProperties {
 }
 
 impl PairProperties {
-    /// Derives E*, G* and α for materials `a`, `b` (`PHYSICS.md` §1–2).
+    /// Derives E*, G* and α for materials `a`, `b` (`docs/physics.md` §1–2).
     ///
     /// # Example
     /// ```

@@ -1,4 +1,4 @@
-//! The contact-patch shift (the paper's δ_ij = F_ij ν_i / (4 a_ij G_i), `PHYSICS.md` §4).
+//! The contact-patch shift (the paper's δ_ij = F_ij ν_i / (4 a_ij G_i), `docs/physics.md` §4).
 
 use crate::lanes::{Lanes, V3};
 
@@ -10,7 +10,7 @@ use crate::lanes::{Lanes, V3};
 /// tangential part of this body's ω minus the partner's) and dissipates. The law applies
 /// it as one couple per contact (the partner gets the opposite moment, so angular
 /// momentum is kept): with i's own ν/G against a surface, and the mean of both bodies'
-/// ν/G between two particles (`PHYSICS.md` §4 takes each body's own; for unlike materials
+/// ν/G between two particles (`docs/physics.md` §4 takes each body's own; for unlike materials
 /// two different shifts would not cancel and could feed energy in). `nu_over_g` 1/Pa,
 /// `f_t` N, `p` N, `a` m.
 ///

@@ -1,4 +1,4 @@
-//! Rolling-resistance slot (`PHYSICS.md` §4).
+//! Rolling-resistance slot (`docs/physics.md` §4).
 
 use crate::lanes::{Lanes, V3};
 use serde::{Deserialize, Serialize};

@@ -1,5 +1,5 @@
 //! Tangential slot: the simplified Mindlin–Deresiewicz spring with history and a Coulomb
-//! cap (`PHYSICS.md` §3).
+//! cap (`docs/physics.md` §3).
 
 use crate::lanes::{Lanes, V3};
 use serde::{Deserialize, Serialize};

@@ -1,4 +1,4 @@
-//! Twisting slot: the spin moment T_ij about the normal (`PHYSICS.md` §4; Marshall 2009
+//! Twisting slot: the spin moment T_ij about the normal (`docs/physics.md` §4; Marshall 2009
 //! stiffness, Lubkin / Deresiewicz 1954 full-slip cap).
 
 use crate::lanes::Lanes;
