@@ -1,7 +1,7 @@
 //! # Sypka — bulk cargo as individual particles
 //!
 //! A discrete-element engine: every particle is a sphere with its own size, mass,
-//! velocity and spin, following Newton–Euler under the contact forces of `PHYSICS.md`.
+//! velocity and spin, following Newton–Euler under the contact forces of `docs/physics.md`.
 //!
 //! **Units** are SI everywhere (m, kg, s, N, Pa, rad). **Frame**: one world frame; gravity
 //! is a scenario vector. **Signs** (`docs/physics.md` §0): a contact is between body i (always

@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 /// A contact law composed of slots; every slot always holds a model (possibly `None`).
 ///
 /// The default (`Hertz`, `Calibrated`, `Mindlin`, `Spin`, no rolling resistance, patch
-/// shift on) is the physically complete law of `PHYSICS.md`; LIGGGHTS' `hertz tangential
+/// shift on) is the physically complete law of `docs/physics.md`; LIGGGHTS' `hertz tangential
 /// history` is `damping: Unclamped, twisting: None, patch_shift: false` (§7).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct ContactLaw {
