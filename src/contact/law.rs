@@ -237,22 +237,25 @@ impl ContactLaw {
                 Velocities::AtState => u,
             };
             let sweep = half * u_hat.abs();
-            // k_H ⟨δ^1.5⟩ and √(k_H/m*) ⟨δ^¼⟩ (the dashpot's rate over m*).
-            let (p_el, rate) = if T::any(!(sweep.lt(T::splat(0.1) * g.delta))) {
+            // k_H ⟨δ^1.5⟩ and √(k_H/m*) ⟨δ^¼⟩ (the dashpot's rate over m*). A contact well
+            // inside its overlap (most of a resting bed's): the means to O((sweep/δ)⁴)
+            // (below 1e-6), δ^1.5 (1 + r²/8) and δ^¼ (1 − 3r²/32) with r = sweep/δ, from the
+            // point values k_n δ and √(k_n/m*) that need no root of their own; the closed
+            // forms where any lane sweeps more, chosen per lane (a lane's bits never depend
+            // on its neighbour's).
+            let r = sweep / g.delta;
+            let r2 = r * r;
+            let mut p_el = p_point * (T::splat(1.0) + T::splat(0.125) * r2);
+            let mut rate = root_mk * inv_m * (T::splat(1.0) - T::splat(3.0 / 32.0) * r2);
+            let swept = !(sweep.lt(T::splat(0.1) * g.delta));
+            if T::any(swept) {
                 let (mean_32, mean_14, mean_12) = swept_means(g.delta - sweep, g.delta + sweep);
                 let root_r = g.r_star.sqrt();
                 a_t = T::select(touching, g.a, root_r * mean_12);
                 let k_h = T::splat(4.0 / 3.0) * pair.e_star * root_r;
-                (k_h * mean_32, (k_h * inv_m).sqrt() * mean_14)
-            } else {
-                // A contact well inside its overlap in every lane (most of a resting bed's):
-                // the means to O((sweep/δ)⁴) (below 1e-6), δ^1.5 (1 + r²/8) and
-                // δ^¼ (1 − 3r²/32) with r = sweep/δ, from the point values k_n δ and
-                // √(k_n/m*) that need no root of their own.
-                let r = sweep / g.delta;
-                let r2 = r * r;
-                (p_point * (T::splat(1.0) + T::splat(0.125) * r2), root_mk * inv_m * (T::splat(1.0) - T::splat(3.0 / 32.0) * r2))
-            };
+                p_el = T::select(swept, k_h * mean_32, p_el);
+                rate = T::select(swept, (k_h * inv_m).sqrt() * mean_14, rate);
+            }
             let p_el = if hertz { p_el } else { zero };
             let p = match self.damping {
                 DampingModel::Calibrated => {
@@ -269,11 +272,8 @@ impl ContactLaw {
         // the step it touches: the spring and dashpot of the mean contact radius (in a slide
         // that gives μ P of the step mean; without it an e = 0.1 impact that started late in
         // a step got 0.955 of the Coulomb impulse).
-        let (k_t, root_mk_t) = if T::any(!touching) {
-            (T::splat(8.0) * pair.g_star * a_t, (g.m_star * T::splat(4.0 / 3.0) * pair.e_star * a_t).sqrt())
-        } else {
-            (T::splat(8.0) * pair.g_star * g.a, root_mk)
-        };
+        let root_mk_t = if T::any(!touching) { T::select(touching, root_mk, (g.m_star * (T::splat(4.0 / 3.0) * pair.e_star * a_t)).sqrt()) } else { root_mk };
+        let k_t = T::splat(8.0) * pair.g_star * a_t;
         let gamma_t = pair.tangential_damping * root_mk_t;
 
         let f_t = match self.tangential {

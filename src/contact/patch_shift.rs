@@ -24,6 +24,7 @@ use crate::lanes::{Lanes, V3};
 pub fn patch_shift_moment<T: Lanes>(nu_over_g: T, f_t: T, p: T, a: T, w_r: V3<T>) -> V3<T> {
     let w = w_r.length();
     let zero = T::splat(0.0);
-    let none = w.eq(zero) | a.le(zero) | nu_over_g.eq(zero);
+    // Below the rolling slot's rate threshold, as CDT's: no chatter at rest.
+    let none = w.lt(T::splat(super::rolling::CDT_MIN_RATE)) | a.le(zero) | nu_over_g.eq(zero);
     V3::select(none, V3::zero(), w_r * (-(nu_over_g * f_t * p / (T::splat(4.0) * a)) / w))
 }

@@ -234,7 +234,9 @@ impl World {
                     None => ContactHistory::default(),
                 };
                 let bj = Body {
-                    velocity: surf.motion.velocity_at(k.point, k.normal),
+                    // At the particle's contact point, midway into the overlap (where the
+                    // relative velocity is taken), not on the surface: a drum's Ω δ/2 apart.
+                    velocity: surf.motion.velocity_at(k.point + k.normal * (0.5 * k.delta), k.normal),
                     angular_velocity: surf.motion.angular_velocity(),
                     radius: 0.0,
                     curvature: k.curvature,
