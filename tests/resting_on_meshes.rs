@@ -128,3 +128,42 @@ fn sliding_across_fine_and_coarse_plates() {
         assert!((w.particles.velocity[0].x - 0.02).abs() < 1e-6, "speed {}", w.particles.velocity[0].x);
     }
 }
+
+/// A sphere rolling at 2 cm/s (μ 0.3) across the seam of two plates butted together, and
+/// of a plate and a box whose top is the plate's plane: one contact on the seam, the
+/// normal force (summed over both surfaces) m g within 0.1 % at every step.
+#[test]
+fn rolling_across_a_seam_between_two_surfaces() {
+    use parry3d_f64::math::Pose;
+    use sypka::surfaces::SurfaceShape;
+    let half_plate = |x0: f64| {
+        let v = vec![DVec3::new(x0, -1.0, 0.0), DVec3::new(x0 + 1.0, -1.0, 0.0), DVec3::new(x0 + 1.0, 1.0, 0.0), DVec3::new(x0, 1.0, 0.0)];
+        mesh_shape(v, vec![[0, 1, 2], [0, 2, 3]]).unwrap()
+    };
+    for with_box in [false, true] {
+        let mut w = world(mats(), 0.5, 0.3, ContactLaw::default(), 0.0, DVec3::new(0.0, 0.0, -G));
+        w.dt = 0.2 * w.materials[0].rayleigh_time_step(R);
+        w.surfaces.add("left", 1, half_plate(-1.0), Default::default());
+        if with_box {
+            let b = SurfaceShape::Box { half_extents: DVec3::new(0.5, 1.0, 0.1) };
+            w.surfaces.add("right", 1, b, Pose::from_parts(DVec3::new(0.5, 0.0, -0.1), Default::default()));
+        } else {
+            w.surfaces.add("right", 1, half_plate(0.0), Default::default());
+        }
+        let d0 = resting_overlap(&w, R, 2500.0, G);
+        let v = 0.02;
+        w.add_particle(0, R, DVec3::new(-0.01, 0.0, R - d0), DVec3::new(v, 0.0, 0.0), DVec3::new(0.0, v / R, 0.0));
+        let mg = w.particles.mass[0] * G;
+        let (mut worst, mut both) = (0.0f64, 0usize);
+        for _ in 0..(1.0 / w.dt) as usize {
+            w.step().expect("stable");
+            let p: f64 = w.surface_loads.iter().map(|l| l.normal_force).sum();
+            worst = worst.max((p - mg).abs() / mg);
+            both = both.max(w.stats.surface_contacts);
+        }
+        println!("seam (box: {with_box}): normal force off m g by {worst:.3e}, at most {both} contact(s), x {:.4}", w.particles.position[0].x);
+        assert!(w.particles.position[0].x > 0.005, "the sphere crossed the seam");
+        assert!(worst < 1e-3, "normal force off by {worst}");
+        assert_eq!(both, 1);
+    }
+}

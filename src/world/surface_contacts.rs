@@ -52,7 +52,7 @@ impl World {
                     continue;
                 }
                 let start = new.len();
-                let found = self.surface_contacts_of::<LAW>(i, margin, run.of(done), new, (&mut scratch.contacts, &mut scratch.mesh), out);
+                let found = self.surface_contacts_of::<LAW>(i, margin, run.of(done), new, &mut scratch.contact, out);
                 *run = Run { start: start as u32, buf, len: (new.len() - start) as u16 };
                 if let Some((fi, ti, li)) = found {
                     scratch.forces.push((i as u32, fi, ti, li));
@@ -176,7 +176,7 @@ impl World {
         margin: f64,
         old: &[SurfaceHistory],
         fresh: &mut Vec<SurfaceHistory>,
-        (contacts, mesh): (&mut Vec<SurfaceContact>, &mut MeshScratch),
+        scratch: &mut ContactScratch,
         out: &mut SurfaceChunk,
     ) -> Option<(DVec3, DVec3, f64)> {
         let (c, r) = (self.particles.position[i], self.particles.radius[i]);
@@ -184,9 +184,6 @@ impl World {
         let load_before = self.particles.contact_load[i];
         let reach = self.reach.get(i).map_or(0.0, |&x| x - r + margin);
         let first = fresh.len();
-        // Old entries already matched (bit m: entry m; entries past the 64th are not
-        // matched, and their contacts start afresh).
-        let mut used = 0u64;
         let dt = self.dt;
         let p = &self.particles;
         let bi = Body {
@@ -205,76 +202,140 @@ impl World {
         } else {
             Either::Right(0..self.surfaces.len())
         };
+        let ContactScratch { contacts, mesh, found, ranked, continues } = scratch;
+        found.clear();
         for s in list {
             contacts.clear();
             self.surfaces.contacts_within(s, c, r, reach, mesh, contacts);
-            if contacts.is_empty() {
+            found.extend(contacts.iter().map(|&k| (s, k)));
+        }
+        if found.is_empty() {
+            return None;
+        }
+        self.merge_seams(found, r, (mesh, contacts));
+        continuations(found, old, ranked, continues);
+        for (&(s, k), &cont) in found.iter().zip(continues.iter()) {
+            let surf = &self.surfaces.surfaces[s];
+            let Some(pair) = self.pairs.get(self.particles.material[i] as usize, surf.material as usize) else { continue };
+            let is_new = cont.is_none();
+            let mut h = cont.map_or(ContactHistory::default(), |m| old[m].state);
+            let bj = Body {
+                // At the particle's contact point, midway into the overlap (where the
+                // relative velocity is taken), not on the surface: a drum's Ω δ/2 apart.
+                velocity: surf.motion.velocity_at(k.point + k.normal * (0.5 * k.delta), k.normal),
+                angular_velocity: surf.motion.angular_velocity(),
+                radius: 0.0,
+                curvature: k.curvature,
+                mass: f64::INFINITY,
+                inertia: f64::INFINITY,
+                patch_shift: 0.0,
+            };
+            // A patch not touched yet that the particle does not reach within the coming
+            // half step (0.625 Δt at its approach rate) is left out.
+            if k.delta <= 0.0 && k.delta + 0.625 * dt * (bi.velocity - bj.velocity).dot(k.normal) <= 0.0 {
                 continue;
             }
-            let surf = &self.surfaces.surfaces[s];
-            let surf_mat = surf.material as usize;
-            let Some(pair) = self.pairs.get(self.particles.material[i] as usize, surf_mat) else { continue };
-            for k in contacts.iter() {
-                // Match the unused old contact of this surface with the closest normal.
-                let mut best: Option<(usize, f64)> = None;
-                for (m, h) in old.iter().enumerate().take(64) {
-                    if h.surface as usize == s && used & (1 << m) == 0 {
-                        let cs = k.normal.dot(DVec3::from_array(h.normal));
-                        if cs > COS_MATCH && best.is_none_or(|(_, bc)| cs > bc) {
-                            best = Some((m, cs));
-                        }
-                    }
-                }
-                let is_new = best.is_none();
-                let mut h = match best {
-                    Some((m, _)) => {
-                        used |= 1 << m;
-                        old[m].state
-                    }
-                    None => ContactHistory::default(),
-                };
-                let bj = Body {
-                    // At the particle's contact point, midway into the overlap (where the
-                    // relative velocity is taken), not on the surface: a drum's Ω δ/2 apart.
-                    velocity: surf.motion.velocity_at(k.point + k.normal * (0.5 * k.delta), k.normal),
-                    angular_velocity: surf.motion.angular_velocity(),
-                    radius: 0.0,
-                    curvature: k.curvature,
-                    mass: f64::INFINITY,
-                    inertia: f64::INFINITY,
-                    patch_shift: 0.0,
-                };
-                // A patch not touched yet that the particle does not reach within the coming
-                // half step (0.625 Δt at its approach rate) is left out.
-                if k.delta <= 0.0 && k.delta + 0.625 * dt * (bi.velocity - bj.velocity).dot(k.normal) <= 0.0 {
-                    continue;
-                }
-                let law = ContactLaw::for_kernel::<LAW>(pair.law);
-                let rolling = law.rolling == RollingModel::Epsd;
-                let g = Geometry::with_surface(k.normal.into(), k.delta, &(&bi).into(), &(&bj).into(), rolling).with_loads(load_before, 0.0);
-                let f = law.evaluate(&g, pair, &mut h, dt, self.velocities);
-                force += f.force;
-                torque += f.torque_i;
-                if f.normal > 0.0 {
-                    load += 0.5;
-                }
-                let load = &mut out.loads[s];
-                load.normal_force += f.normal;
-                load.tangential_force += f.tangential;
-                let shear = tangential(f.force, g.n.into()).dot(g.v_t.into()).abs() * dt;
-                let impact = if is_new && g.v_n < 0.0 { 0.5 * self.particles.mass[i] * g.v_n * g.v_n } else { 0.0 };
-                load.shear_work += shear;
-                load.impact_energy += impact;
-                if matches!(surf.shape, crate::surfaces::SurfaceShape::Mesh(_)) {
-                    out.wear.push((s as u16, k.feature, shear, impact));
-                }
-                note_overlap(&mut out.worst, k.delta, r, i);
-                out.count += (k.delta > 0.0) as usize;
-                fresh.push(SurfaceHistory { surface: s as u16, normal: k.normal.to_array(), state: h });
+            let law = ContactLaw::for_kernel::<LAW>(pair.law);
+            let rolling = law.rolling == RollingModel::Epsd;
+            let g = Geometry::with_surface(k.normal.into(), k.delta, &(&bi).into(), &(&bj).into(), rolling).with_loads(load_before, 0.0);
+            let f = law.evaluate(&g, pair, &mut h, dt, self.velocities);
+            force += f.force;
+            torque += f.torque_i;
+            if f.normal > 0.0 {
+                load += 0.5;
             }
+            let load = &mut out.loads[s];
+            load.normal_force += f.normal;
+            load.tangential_force += f.tangential;
+            let shear = tangential(f.force, g.n.into()).dot(g.v_t.into()).abs() * dt;
+            let impact = if is_new && g.v_n < 0.0 { 0.5 * self.particles.mass[i] * g.v_n * g.v_n } else { 0.0 };
+            load.shear_work += shear;
+            load.impact_energy += impact;
+            if matches!(surf.shape, crate::surfaces::SurfaceShape::Mesh(_)) {
+                out.wear.push((s as u16, k.feature, shear, impact));
+            }
+            note_overlap(&mut out.worst, k.delta, r, i);
+            out.count += (k.delta > 0.0) as usize;
+            fresh.push(SurfaceHistory { surface: s as u16, normal: k.normal.to_array(), state: h });
         }
         (fresh.len() > first).then_some((force, torque, load))
     }
+}
+
+impl World {
+    /// Where two surfaces meet in one plane (two meshes, a mesh and a box, butted together),
+    /// one contact, as on an edge inside one mesh (`docs/physics.md` §6): the contacts of a
+    /// particle on several surfaces taken closest first, each kept unless an earlier kept
+    /// one's surface holds its point (within 1e-7 r). The surface that holds the closest
+    /// point carries the contact: its material, motion, load and wear. (Both kept, a
+    /// particle on the seam got twice the normal force.)
+    fn merge_seams(&self, found: &mut Vec<(usize, SurfaceContact)>, r: f64, (mesh, probe): (&mut MeshScratch, &mut Vec<SurfaceContact>)) {
+        if found.iter().all(|f| f.0 == found[0].0) {
+            return;
+        }
+        found.sort_by(|a, b| b.1.delta.total_cmp(&a.1.delta).then(a.0.cmp(&b.0)));
+        let tol = 1e-7 * r;
+        let mut kept = 0;
+        for k in 0..found.len() {
+            // A probe of radius tol, tol/2 off the point on the particle's side: it touches
+            // every surface through the point.
+            let (s, q) = (found[k].0, found[k].1.point - found[k].1.normal * (0.5 * tol));
+            let held = found[..kept].iter().any(|&(t, _)| {
+                t != s && {
+                    probe.clear();
+                    self.surfaces.contacts(t, q, tol, mesh, probe);
+                    !probe.is_empty()
+                }
+            });
+            if !held {
+                found[kept] = found[k];
+                kept += 1;
+            }
+        }
+        found.truncate(kept);
+    }
+}
+
+/// The old history each contact of `found` continues (an index into `old`, of whose first
+/// 64 entries), in `out`: every pair (contact, old entry) whose normals are within 30°
+/// ranked by n·n_old, best first, each side taken once. So a contact that goes on keeps its
+/// own spring — across triangles, and across the seam of two surfaces butted together —
+/// and a new one at a shallow concave fold (a faceted spoon or hood) starts afresh instead
+/// of taking it, which matching in triangle order allowed.
+fn continuations(found: &[(usize, SurfaceContact)], old: &[SurfaceHistory], ranked: &mut Vec<(f64, u16, u8)>, out: &mut Vec<Option<usize>>) {
+    ranked.clear();
+    for (k, (_, c)) in found.iter().enumerate() {
+        for (m, h) in old.iter().enumerate().take(64) {
+            let cs = c.normal.dot(DVec3::from_array(h.normal));
+            if cs > COS_MATCH {
+                ranked.push((cs, k as u16, m as u8));
+            }
+        }
+    }
+    ranked.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+    out.clear();
+    out.resize(found.len(), None);
+    let mut used = 0u64;
+    for &(_, k, m) in ranked.iter() {
+        if out[k as usize].is_none() && used & (1 << m) == 0 {
+            out[k as usize] = Some(m as usize);
+            used |= 1 << m;
+        }
+    }
+}
+
+/// A particle's buffers for its surface contacts, kept from particle to particle.
+#[derive(Clone, Debug, Default)]
+pub(super) struct ContactScratch {
+    /// One surface's contacts.
+    contacts: Vec<SurfaceContact>,
+    mesh: MeshScratch,
+    /// All surfaces' contacts of the particle: (surface, contact).
+    found: Vec<(usize, SurfaceContact)>,
+    /// (n·n_old, contact, old entry) pairs within 30°.
+    ranked: Vec<(f64, u16, u8)>,
+    /// The old entry each contact continues.
+    continues: Vec<Option<usize>>,
 }
 
 /// Particles per chunk of the surface-contact stage (fixed, so that sums do not depend on
@@ -307,8 +368,7 @@ impl SurfaceChunk {
 /// perf samples against 1,369 on one thread; kept (with [`SurfaceHistories`]), 1,061–1,372.
 #[derive(Clone, Debug, Default)]
 pub(super) struct SurfaceScratch {
-    contacts: Vec<SurfaceContact>,
-    mesh: MeshScratch,
+    contact: ContactScratch,
     /// The range's chunks of particles, in order: loads, wear and statistics.
     chunks: Vec<SurfaceChunk>,
     /// Each particle of the range with contacts: index, total force (N), torque (N m) and
@@ -419,5 +479,28 @@ impl SurfaceHistories {
     /// After a pass: the buffers it wrote become the last step's.
     pub(super) fn passed(&mut self) {
         std::mem::swap(&mut self.done, &mut self.spare);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// At concave folds of 5°, 15° and 29° a sphere sliding on facet A meets facet B: the
+    /// contact on A, found after B's, keeps A's history; B's starts afresh. (Matched in
+    /// the order found, B took A's spring at every fold below 30°.)
+    #[test]
+    fn a_new_contact_at_a_shallow_fold_does_not_take_the_old_spring() {
+        for fold in [5f64, 15.0, 29.0] {
+            let a = DVec3::Z;
+            let b = DVec3::new(fold.to_radians().sin(), 0.0, fold.to_radians().cos());
+            let contact = |n: DVec3| SurfaceContact { normal: -n, delta: 1e-6, point: DVec3::ZERO, curvature: 0.0, feature: 0 };
+            let spring = ContactHistory { spring: [1e-6, 0.0, 0.0], ..Default::default() };
+            let old = [SurfaceHistory { surface: 0, normal: (-a).to_array(), state: spring }];
+            let found = [(0, contact(b)), (0, contact(a))];
+            let (mut ranked, mut out) = (Vec::new(), Vec::new());
+            continuations(&found, &old, &mut ranked, &mut out);
+            assert_eq!(out, vec![None, Some(0)], "fold {fold}°");
+        }
     }
 }
