@@ -2,7 +2,7 @@
 //! tangential → twisting → rolling → patch shift.
 
 use super::{
-    cdt_moment, damping::damping_force, epsd_moment, mindlin_force, patch_shift_moment, removed_fraction,
+    cdt_moment, damping::damping_force, epsd_moment, mindlin_force, near_means, patch_shift_moment, removed_fraction,
     swept_means, twisting_moment, ContactGeometry, ContactHistory, DampingModel, Geometry, NormalModel, PairProperties, RollingModel,
     TangentialModel, TwistingModel,
 };
@@ -237,17 +237,15 @@ impl ContactLaw {
                 Velocities::AtState => u,
             };
             let sweep = half * u_hat.abs();
-            // k_H ⟨δ^1.5⟩ and √(k_H/m*) ⟨δ^¼⟩ (the dashpot's rate over m*). A contact well
-            // inside its overlap (most of a resting bed's): the means to O((sweep/δ)⁴)
-            // (below 1e-6), δ^1.5 (1 + r²/8) and δ^¼ (1 − 3r²/32) with r = sweep/δ, from the
-            // point values k_n δ and √(k_n/m*) that need no root of their own; the closed
-            // forms where any lane sweeps more, chosen per lane (a lane's bits never depend
-            // on its neighbour's).
+            // k_H ⟨δ^1.5⟩ and √(k_H/m*) ⟨δ^¼⟩ (the dashpot's rate over m*): for a contact
+            // well inside its overlap (sweep ≤ 0.3 δ: all but a collision's first and last
+            // steps, and a resting bed) from the point values by [`near_means`], else the
+            // closed forms, chosen per lane (a lane's bits never depend on its neighbour's).
             let r = sweep / g.delta;
-            let r2 = r * r;
-            let mut p_el = p_point * (T::splat(1.0) + T::splat(0.125) * r2);
-            let mut rate = root_mk * inv_m * (T::splat(1.0) - T::splat(3.0 / 32.0) * r2);
-            let swept = !(sweep.lt(T::splat(0.1) * g.delta));
+            let (f_32, f_14) = near_means(r * r);
+            let mut p_el = p_point * f_32;
+            let mut rate = root_mk * inv_m * f_14;
+            let swept = !(sweep.lt(T::splat(0.3) * g.delta));
             if T::any(swept) {
                 let (mean_32, mean_14, mean_12) = swept_means(g.delta - sweep, g.delta + sweep);
                 let root_r = g.r_star.sqrt();

@@ -20,7 +20,7 @@ pub use damping::{alpha_for_restitution, removed_fraction, restitution_for_alpha
 pub use geometry::{Body, BodyLanes, ContactGeometry, Geometry};
 pub use history::{ContactHistory, SurfaceHistory};
 pub use law::{ContactForces, ContactLaw, ForcesLanes, HistoryLanes, PairLanes, Velocities};
-pub use normal::{hertz_contact_time, hertz_force, hertz_peak_overlap, swept_means, NormalModel};
+pub use normal::{hertz_contact_time, hertz_force, hertz_peak_overlap, near_means, swept_means, NormalModel};
 pub use pair::{PairProperties, PairTable};
 pub use patch_shift::patch_shift_moment;
 pub use rolling::{cdt_moment, epsd_moment, RollingModel};

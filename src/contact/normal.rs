@@ -93,3 +93,28 @@ pub fn swept_means<T: Lanes>(lo: T, hi: T) -> (T, T, T) {
     let num_a = T::select(inside, x2_2 + x2 * x1 + x1 * x1, x2_2 * x2);
     (T::splat(0.4) * num_x / den_x, T::splat(0.8) * num_y / den_y, T::splat(2.0 / 3.0) * num_a / den_x)
 }
+
+/// The factors ⟨δ^(3/2)⟩/δ^(3/2) and ⟨δ^(1/4)⟩/δ^(1/4) of [`swept_means`] for a sweep
+/// δ(1 ± r) well inside the contact, from `r2` = r² ≤ 0.09: the binomial series
+/// Σ C(p, 2k) r^(2k)/(2k + 1), to r⁴ (the next terms are below 1e-6 and 3e-6 at r = 0.3):
+/// `1 + r²/8 + 3r⁴/640` and `1 − r²/32 − 77r⁴/10240`. No root is taken: the point values
+/// k_n δ and √(k_n/m*) carry them.
+///
+/// # Example
+/// ```
+/// use sypka::contact::{near_means, swept_means};
+/// for r in [0.01, 0.1, 0.3] {
+///     let d = 1e-5;
+///     let (m32, m14, _) = swept_means(d * (1.0 - r), d * (1.0 + r));
+///     let (f32_, f14) = near_means(r * r);
+///     assert!((m32 / d.powf(1.5) - f32_).abs() < 1e-6 && (m14 / d.powf(0.25) - f14).abs() < 3e-6);
+/// }
+/// ```
+#[inline(always)]
+pub fn near_means<T: Lanes>(r2: T) -> (T, T) {
+    let one = T::splat(1.0);
+    (
+        one + r2 * (T::splat(1.0 / 8.0) + r2 * T::splat(3.0 / 640.0)),
+        one - r2 * (T::splat(1.0 / 32.0) + r2 * T::splat(77.0 / 10240.0)),
+    )
+}
