@@ -8,7 +8,7 @@ use crate::math::DVec3;
 /// Units: `velocity` m/s (of the body's reference point for a surface: its point velocity
 /// at the contact), `angular_velocity` rad/s, `radius` m (the branch-vector length; a
 /// surface uses 0, its contact point lies on it), `curvature` 1/m (of a surface: 0 for
-/// a plane, −1/R_w inside a drum; a sphere's is 1/R and is not read), `mass` kg and `inertia` kg·m² (infinite for a
+/// a plane, ±1/(2R_w) on a pulley or inside a drum: the mean curvature; a sphere's is 1/R and is not read), `mass` kg and `inertia` kg·m² (infinite for a
 /// surface), `patch_shift` ν/G in 1/Pa (0 when rigid).
 #[derive(Clone, Copy, Debug)]
 pub struct Body {

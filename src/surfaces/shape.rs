@@ -99,8 +99,10 @@ impl SurfaceShape {
 
 /// Cylinder contacts (axis local z, 0 ≤ z ≤ `height`), written by hand: parry's solid
 /// queries give the wrong depth for a particle inside a container (notes §5).
-/// Inside wall: overlap ρ + r − R, normal radial outward, curvature −1/R. Outside: lateral
-/// surface (curvature +1/R), flat end caps, or the rim edge (curvature 0).
+/// Inside wall: overlap ρ + r − R, normal radial outward, curvature −1/(2R). Outside: lateral
+/// surface (curvature +1/(2R)), flat end caps, or the rim edge (curvature 0). The curvature
+/// is the seed paper's *mean* curvature, the mean of the principal ones ±1/R and 0, so
+/// that K_i + K_j is Hertz's A + B (`docs/physics.md` §1).
 fn cylinder_contacts(c: DVec3, r: f64, radius: f64, height: f64, inside: bool, out: &mut Vec<SurfaceContact>) {
     let rho = (c.x * c.x + c.y * c.y).sqrt();
     let radial = if rho > 0.0 { DVec3::new(c.x / rho, c.y / rho, 0.0) } else { DVec3::X };
@@ -110,7 +112,7 @@ fn cylinder_contacts(c: DVec3, r: f64, radius: f64, height: f64, inside: bool, o
                 normal: radial,
                 delta: rho + r - radius,
                 point: DVec3::new(radial.x * radius, radial.y * radius, c.z),
-                curvature: -1.0 / radius,
+                curvature: -0.5 / radius,
                 feature: 0,
             });
         }
@@ -124,7 +126,7 @@ fn cylinder_contacts(c: DVec3, r: f64, radius: f64, height: f64, inside: bool, o
                     normal: -radial,
                     delta: r - (rho - radius),
                     point: DVec3::new(radial.x * radius, radial.y * radius, c.z),
-                    curvature: 1.0 / radius,
+                    curvature: 0.5 / radius,
                     feature: 0,
                 });
             }
