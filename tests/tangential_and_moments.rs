@@ -188,3 +188,54 @@ fn patch_shift_between_unlike_particles_conserves_and_dissipates() {
         assert!(power <= 0.0, "ω {wi}, {wj}: power {power}");
     }
 }
+
+/// The work a tangential spring takes in a load cycle: displaced by x₀ at a low overlap,
+/// loaded to 4× the overlap standing still, returned by x₀ and unloaded. The net work done
+/// on it must not be negative (it would be energy made from nothing). The total-
+/// displacement spring (`Mindlin`, LIGGGHTS') gives back ½(k_high − k_low) x₀² more than it
+/// took: measured and stated, not asserted away. The force-incremental spring
+/// (`Incremental`, Thornton et al. 2013) takes net work ≥ 0.
+#[test]
+fn a_load_cycle_gives_out_no_more_work_than_it_took_with_the_incremental_spring() {
+    let m = Material::new("glass", 2500.0, 4.8e10, 0.2);
+    let cycle = |tangential: sypka::contact::TangentialModel| {
+        let law = ContactLaw { tangential, damping: sypka::contact::DampingModel::None, twisting: TwistingModel::None, patch_shift: false, ..ContactLaw::default() };
+        let pair = PairProperties::new(&m, &rigid(), 1.0, 10.0, 0.0, law);
+        let (r, dt, u, steps) = (0.005, 1e-7, 1e-3, 2_000);
+        let mut h = ContactHistory::default();
+        let mut work = 0.0;
+        let mut at = |delta: f64, v: f64, h: &mut ContactHistory, work: &mut f64| {
+            let mut wl = wall();
+            wl.velocity = DVec3::new(v, 0.0, 0.0);
+            let g = ContactGeometry::new(-DVec3::Z, delta, &particle(&m, r, DVec3::ZERO, DVec3::ZERO), &wl);
+            let f = law.evaluate(&g, &pair, h, dt, Velocities::AtState);
+            // The work the moving wall does on the contact: minus the force on the wall, F_i.
+            *work += f.force.x * v * dt;
+        };
+        let (lo, hi) = (1e-6, 4e-6);
+        for _ in 0..steps {
+            at(lo, u, &mut h, &mut work);
+        }
+        for k in 0..=100 {
+            at(lo + (hi - lo) * k as f64 / 100.0, 0.0, &mut h, &mut work);
+        }
+        for _ in 0..steps {
+            at(hi, -u, &mut h, &mut work);
+        }
+        for k in 0..=100 {
+            at(hi - (hi - lo) * k as f64 / 100.0, 0.0, &mut h, &mut work);
+        }
+        // The energy left in the spring at the end (½ F²/k_t at the low overlap).
+        let k_t = 8.0 * pair.g_star * (r * lo).sqrt();
+        let f_end = match tangential {
+            sypka::contact::TangentialModel::Incremental => h.spring[0],
+            _ => k_t * h.spring[0],
+        };
+        (work, 0.5 * f_end * f_end / k_t)
+    };
+    let (w_total, left_total) = cycle(sypka::contact::TangentialModel::Mindlin);
+    let (w_inc, left_inc) = cycle(sypka::contact::TangentialModel::Incremental);
+    println!("load cycle: net work on the spring: Mindlin {w_total:.4e} J (stored at the end {left_total:.3e} J), Incremental {w_inc:.4e} J (stored {left_inc:.3e} J)");
+    assert!(w_total < 0.0, "the total-displacement spring should show its flaw: {w_total}");
+    assert!(w_inc - left_inc >= -1e-12 * w_inc.abs().max(1e-20), "the incremental spring made energy: {w_inc} J with {left_inc} J stored");
+}

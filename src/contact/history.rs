@@ -5,7 +5,8 @@ use serde::{Deserialize, Serialize};
 
 /// The history of one contact.
 ///
-/// `spring` ξ (m) is the tangential Mindlin spring, kept in the current tangent plane;
+/// `spring` ξ (m) is the tangential Mindlin spring, kept in the current tangent plane
+/// (for the `Incremental` law: the stored tangential force F_t, N);
 /// `twist` θ_tw (rad) the twisting angle; `rolling` M_k (N·m) the EPSD rolling spring
 /// moment; `contact_radius` a (m) of the previous step (for `MindlinRescaled`);
 /// `unforced_rate` z (m/s) the approach rate −v_n of the previous step less what this
@@ -14,7 +15,7 @@ use serde::{Deserialize, Serialize};
 /// and the other contacts; 0 marks a contact seen for the first time).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct ContactHistory {
-    /// Tangential spring ξ, m.
+    /// Tangential spring ξ, m (`Incremental`: the stored force, N).
     pub spring: [f64; 3],
     /// Twist angle θ_tw, rad.
     pub twist: f64,

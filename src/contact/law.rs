@@ -2,7 +2,7 @@
 //! tangential → twisting → rolling → patch shift.
 
 use super::{
-    cdt_moment, damping::damping_force, epsd_moment, mindlin_force, near_means, patch_shift_moment, removed_fraction,
+    cdt_moment, damping::damping_force, epsd_moment, incremental_force, mindlin_force, near_means, patch_shift_moment, removed_fraction,
     swept_means, twisting_moment, ContactGeometry, ContactHistory, DampingModel, Geometry, NormalModel, PairProperties, RollingModel,
     TangentialModel, TwistingModel,
 };
@@ -276,6 +276,14 @@ impl ContactLaw {
 
         let f_t = match self.tangential {
             TangentialModel::None => V3::zero(),
+            TangentialModel::Incremental => {
+                let one = T::splat(1.0);
+                let shrink = T::select(g.a.lt(h.contact_radius), a_t / h.contact_radius, one);
+                let mut f_s = h.spring;
+                let f = incremental_force(&mut f_s, g.n, g.v_t, dt, k_t, gamma_t, f_cap, shrink);
+                h.spring = f_s;
+                f
+            }
             model => {
                 let mut xi = h.spring;
                 if model == TangentialModel::MindlinRescaled {

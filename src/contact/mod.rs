@@ -24,5 +24,5 @@ pub use normal::{hertz_contact_time, hertz_force, hertz_peak_overlap, near_means
 pub use pair::{PairProperties, PairTable};
 pub use patch_shift::patch_shift_moment;
 pub use rolling::{cdt_moment, epsd_moment, RollingModel};
-pub use tangential::{mindlin_force, TangentialModel};
+pub use tangential::{incremental_force, mindlin_force, TangentialModel};
 pub use twisting::{twisting_moment, TwistingModel};

@@ -10,8 +10,15 @@ pub enum TangentialModel {
     /// Spring ξ with k_t = 8 G* a, damping γ_t = 2 √(5/6) β_eff √(k_t m*), capped at μ P.
     #[default]
     Mindlin,
-    /// As `Mindlin`, and ξ scaled by a_new/a_old when the contact shrinks (Thornton et al. 2013).
+    /// As `Mindlin`, and ξ scaled by a_new/a_old when the contact shrinks (LAMMPS'
+    /// `mindlin_rescale`; not the force-incremental law, which is `Incremental`).
     MindlinRescaled,
+    /// The force-incremental Mindlin–Deresiewicz law (Thornton et al. 2013, Powder Technol.;
+    /// LAMMPS `mindlin_rescale/force`): the history holds the force F_t (N), which takes
+    /// ΔF = k_t(a) v_t Δt each step and is scaled by a_new/a_old when the contact shrinks;
+    /// the dashpot adds γ_t v_t; the Coulomb cap as `Mindlin`. Passive: a load change does
+    /// no work on the spring (its energy ½ F_t²/k_t falls as k_t grows).
+    Incremental,
     /// No tangential force.
     None,
 }
@@ -53,5 +60,38 @@ pub fn mindlin_force<T: Lanes>(xi: &mut V3<T>, n: V3<T>, v_t: V3<T>, dt: T, k_t:
     let zero = T::splat(0.0);
     let f = V3::select(t2.gt(zero), trial * (f_max / t2.sqrt()), V3::zero());
     *xi = V3::select(slip, V3::select(k_t.gt(zero), f / k_t, V3::zero()), *xi);
+    V3::select(slip, f, trial)
+}
+
+/// One step of the force-incremental spring ([`TangentialModel::Incremental`]); returns the
+/// force on i (N) and updates the stored force `f_s` (N):
+///
+/// 1. rotate F_s into the plane ⟂ `n`, keeping its length; 2. F_s ← F_s a/a_old when the
+///    contact shrinks (`shrink` = min(1, a/a_old)); 3. F_s ← F_s + k_t v_t Δt;
+///    4. F* = F_s + γ_t v_t; 5. if ‖F*‖ > `f_max`: F = f_max F*/‖F*‖ and F_s = F.
+///
+/// # Example
+/// ```
+/// use sypka::{contact::incremental_force, lanes::V3};
+/// let (mut f, z, v) = (V3::zero(), V3::new(0.0, 0.0, 1.0), V3::new(1.0, 0.0, 0.0));
+/// let out = incremental_force(&mut f, z, v, 1e-3, 1e5, 0.0, 1e9, 1.0);
+/// assert!((out.x - 100.0).abs() < 1e-9); // k_t v_t Δt
+/// // Loaded (k_t doubled) without moving: the force stays.
+/// let out = incremental_force(&mut f, z, V3::zero(), 1e-3, 2e5, 0.0, 1e9, 1.0);
+/// assert!((out.x - 100.0).abs() < 1e-9);
+/// ```
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub fn incremental_force<T: Lanes>(f_s: &mut V3<T>, n: V3<T>, v_t: V3<T>, dt: T, k_t: T, gamma_t: T, f_max: T, shrink: T) -> V3<T> {
+    *f_s = f_s.rotated_into_plane(n) * shrink + v_t * (k_t * dt);
+    let trial = *f_s + v_t * gamma_t;
+    let t2 = trial.length_squared();
+    let slip = t2.gt(f_max * f_max);
+    if !T::any(slip) {
+        return trial;
+    }
+    let zero = T::splat(0.0);
+    let f = V3::select(t2.gt(zero), trial * (f_max / t2.sqrt()), V3::zero());
+    *f_s = V3::select(slip, f, *f_s);
     V3::select(slip, f, trial)
 }

@@ -708,7 +708,7 @@ impl<'a> View<'a> {
             spring: if spring { arr(|h| h.spring) } else { V3::zero() },
             twist: if twist { T::gather(|l| hist(l).twist) } else { zero },
             rolling: if rolling { arr(|h| h.rolling) } else { V3::zero() },
-            contact_radius: if law.tangential == TangentialModel::MindlinRescaled { T::gather(|l| hist(l).contact_radius) } else { zero },
+            contact_radius: if matches!(law.tangential, TangentialModel::MindlinRescaled | TangentialModel::Incremental) { T::gather(|l| hist(l).contact_radius) } else { zero },
             unforced_rate: if stepped { T::gather(|l| hist(l).unforced_rate) } else { zero },
         };
         let f = law.evaluate_lanes(&g, &pair, &mut h, dt, self.velocities);
