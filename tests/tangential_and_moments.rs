@@ -204,7 +204,7 @@ fn a_load_cycle_gives_out_no_more_work_than_it_took_with_the_incremental_spring(
         let (r, dt, u, steps) = (0.005, 1e-7, 1e-3, 2_000);
         let mut h = ContactHistory::default();
         let mut work = 0.0;
-        let mut at = |delta: f64, v: f64, h: &mut ContactHistory, work: &mut f64| {
+        let at = |delta: f64, v: f64, h: &mut ContactHistory, work: &mut f64| {
             let mut wl = wall();
             wl.velocity = DVec3::new(v, 0.0, 0.0);
             let g = ContactGeometry::new(-DVec3::Z, delta, &particle(&m, r, DVec3::ZERO, DVec3::ZERO), &wl);
