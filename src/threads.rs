@@ -2,7 +2,7 @@
 //! between the passes of a step: range r always runs on team thread r, so that it finds
 //! its particles in the cache of the core that touched them last, a range that waits for
 //! another never has that one queued behind it, and a pass starts without a thread pool's
-//! job queue or wake-up. The helpers spin for [`SPIN`] after each pass (OpenMP's active
+//! job queue or wake-up. The helpers spin for `SPIN` after each pass (OpenMP's active
 //! wait, bounded), then park. On the 10k bed with two threads this ran 3.5 % faster than
 //! handing each pass to rayon (`rayon::broadcast`).
 

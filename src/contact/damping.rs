@@ -123,7 +123,7 @@ static CACHE: Mutex<Vec<(u64, f64)>> = Mutex::new(Vec::new());
 
 /// α of the clamped model that returns restitution `e` (bisection on
 /// [`restitution_for_alpha`], cached by e). e = 1 gives α = 0 exactly; e = 0 gives
-/// [`ALPHA_MAX`].
+/// `ALPHA_MAX` (40).
 ///
 /// # Example
 /// ```

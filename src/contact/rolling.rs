@@ -19,7 +19,7 @@ pub enum RollingModel {
 /// particle does not chatter.
 pub const CDT_MIN_RATE: f64 = 1e-6;
 
-/// Constant directional torque on i, N·m: −μ_r R* P ω_r/‖ω_r‖ (0 when ‖ω_r‖ < [`CDT_MIN_RATE`]).
+/// Constant directional torque on i, N·m: −μ_r R* P ω_r/‖ω_r‖ (0 when ‖ω_r‖ < `CDT_MIN_RATE` (1e-6 rad/s)).
 /// `w_r` is the tangential part of ω_i − ω_j (rad/s).
 ///
 /// # Example
