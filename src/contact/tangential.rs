@@ -52,15 +52,22 @@ pub enum TangentialModel {
 pub fn mindlin_force<T: Lanes>(xi: &mut V3<T>, n: V3<T>, v_t: V3<T>, dt: T, k_t: T, gamma_t: T, f_max: T) -> V3<T> {
     *xi = xi.rotated_into_plane(n) + v_t * dt;
     let trial = *xi * k_t + v_t * gamma_t;
+    let Some((slip, f)) = coulomb_cap(trial, f_max) else { return trial };
+    let zero = T::splat(0.0);
+    *xi = V3::select(slip, V3::select(k_t.gt(zero), f / k_t, V3::zero()), *xi);
+    V3::select(slip, f, trial)
+}
+
+/// The Coulomb cap of a trial tangential force `trial` (N) at `f_max` = μP (N): `None`
+/// when no lane slides, else the lanes that slide and F = f_max F*/‖F*‖ (0 where F* is).
+#[inline(always)]
+fn coulomb_cap<T: Lanes>(trial: V3<T>, f_max: T) -> Option<(T::Mask, V3<T>)> {
     let t2 = trial.length_squared();
     let slip = t2.gt(f_max * f_max);
     if !T::any(slip) {
-        return trial;
+        return None;
     }
-    let zero = T::splat(0.0);
-    let f = V3::select(t2.gt(zero), trial * (f_max / t2.sqrt()), V3::zero());
-    *xi = V3::select(slip, V3::select(k_t.gt(zero), f / k_t, V3::zero()), *xi);
-    V3::select(slip, f, trial)
+    Some((slip, V3::select(t2.gt(T::splat(0.0)), trial * (f_max / t2.sqrt()), V3::zero())))
 }
 
 /// One step of the force-incremental spring ([`TangentialModel::Incremental`]); returns the
@@ -85,13 +92,7 @@ pub fn mindlin_force<T: Lanes>(xi: &mut V3<T>, n: V3<T>, v_t: V3<T>, dt: T, k_t:
 pub fn incremental_force<T: Lanes>(f_s: &mut V3<T>, n: V3<T>, v_t: V3<T>, dt: T, k_t: T, gamma_t: T, f_max: T, shrink: T) -> V3<T> {
     *f_s = f_s.rotated_into_plane(n) * shrink + v_t * (k_t * dt);
     let trial = *f_s + v_t * gamma_t;
-    let t2 = trial.length_squared();
-    let slip = t2.gt(f_max * f_max);
-    if !T::any(slip) {
-        return trial;
-    }
-    let zero = T::splat(0.0);
-    let f = V3::select(t2.gt(zero), trial * (f_max / t2.sqrt()), V3::zero());
+    let Some((slip, f)) = coulomb_cap(trial, f_max) else { return trial };
     *f_s = V3::select(slip, f, *f_s);
     V3::select(slip, f, trial)
 }

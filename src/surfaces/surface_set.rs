@@ -36,6 +36,15 @@ pub struct WorkingSurface {
 }
 
 impl WorkingSurface {
+    /// A rotating surface's axis point and the distance from it to the farthest corner of
+    /// its bounding box, m (`None` when it does not rotate or is unbounded).
+    pub fn reach_from_axis(&self) -> Option<(DVec3, f64)> {
+        match (self.motion, self.aabb) {
+            (Motion::Rotating { axis_point, .. }, Some((lo, hi))) => Some((axis_point, (lo - axis_point).abs().max((hi - axis_point).abs()).length())),
+            _ => None,
+        }
+    }
+
     /// True when a sphere (centre `c`, radius `r`, m) lies wholly outside the bounding box
     /// (never for a plane, which has none).
     #[inline]
@@ -105,13 +114,7 @@ impl SurfaceSet {
     /// The fastest point of any surface, m/s (a rotating one's at the farthest corner of its
     /// bounding box from the axis point; an unbounded rotating plane counts as still).
     pub fn fastest_speed(&self) -> f64 {
-        let speed = |s: &WorkingSurface| {
-            let reach = match (s.motion, s.aabb) {
-                (Motion::Rotating { axis_point, .. }, Some((lo, hi))) => (lo - axis_point).abs().max((hi - axis_point).abs()).length(),
-                _ => 0.0,
-            };
-            s.motion.max_speed(reach)
-        };
+        let speed = |s: &WorkingSurface| s.motion.max_speed(s.reach_from_axis().map_or(0.0, |(_, reach)| reach));
         self.surfaces.iter().map(speed).fold(0.0, f64::max)
     }
 
@@ -159,11 +162,11 @@ impl SurfaceSet {
     /// queries per step; within its ball: see the README's "What made it".
     pub fn candidates(&self, c: DVec3, r: f64, (mesh, found): &mut (MeshScratch, Vec<SurfaceContact>), out: &mut Vec<u16>) {
         for (k, s) in self.surfaces.iter().enumerate() {
-            let near = !s.present || match (s.motion, s.aabb) {
+            let near = !s.present || match (s.motion, s.reach_from_axis()) {
                 // Its points keep their distances to the axis point: within the farthest
                 // corner of its bounding box (none: unbounded, always a candidate).
-                (Motion::Rotating { axis_point, .. }, Some((lo, hi))) => {
-                    let reach = (lo - axis_point).abs().max((hi - axis_point).abs()).length() + r;
+                (Motion::Rotating { .. }, Some((axis_point, reach))) => {
+                    let reach = reach + r;
                     c.distance_squared(axis_point) < reach * reach
                 }
                 (motion, _) if motion.moves_pose() => true,
