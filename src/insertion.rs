@@ -233,7 +233,9 @@ impl Factory {
         let span = t.min(self.stop) - self.start;
         let due = match self.rate {
             Rate::Mass(q) => q * span,
-            Rate::Count(c) => (c * span).floor() * crate::particles::sphere_mass(self.density, 0.5 * (self.radius.min() + self.radius.max())),
+            Rate::Count(c) => {
+                (c * span).floor() * crate::particles::sphere_mass(self.density, 0.5 * (self.radius.min() + self.radius.max()))
+            }
         };
         (due.min(self.total_mass) - self.state.inserted_mass).max(0.0)
     }
@@ -247,9 +249,7 @@ impl Factory {
         let (lo, hi) = self.region.aabb();
         let largest = p.radius.iter().cloned().fold(0.0, f64::max);
         let reach = DVec3::splat(self.radius.max() + largest);
-        let mut near: Vec<usize> = (0..p.len())
-            .filter(|&i| in_box(p.position[i], lo - reach, hi + reach))
-            .collect();
+        let mut near: Vec<usize> = (0..p.len()).filter(|&i| in_box(p.position[i], lo - reach, hi + reach)).collect();
         let mut crowded = false;
         while self.behind(t) {
             let r = match self.state.pending {

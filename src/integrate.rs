@@ -113,11 +113,8 @@ pub fn choose_time_step(
     speed: f64,
     duration: f64,
 ) -> TimeStepReport {
-    let rayleigh = smallest
-        .iter()
-        .enumerate()
-        .filter_map(|(m, r)| r.map(|r| materials[m].rayleigh_time_step(r)))
-        .fold(f64::INFINITY, f64::min);
+    let rayleigh =
+        smallest.iter().enumerate().filter_map(|(m, r)| r.map(|r| materials[m].rayleigh_time_step(r))).fold(f64::INFINITY, f64::min);
     let mut contacts = Vec::new();
     let mut largest_stable_step = f64::INFINITY;
     if speed > 0.0 && rayleigh.is_finite() {

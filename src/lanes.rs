@@ -10,9 +10,7 @@ use crate::math::DVec3;
 use std::ops::{Add, AddAssign, BitAnd, BitOr, Div, Mul, Neg, Not, Sub, SubAssign};
 
 /// A floating-point value of one or more lanes.
-pub trait Lanes:
-    Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self> + Neg<Output = Self>
-{
+pub trait Lanes: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self> + Neg<Output = Self> {
     /// Per-lane truth values.
     type Mask: Copy + BitAnd<Output = Self::Mask> + BitOr<Output = Self::Mask> + Not<Output = Self::Mask>;
     /// Lanes in one value.
@@ -95,7 +93,11 @@ impl Lanes for f64 {
     }
     #[inline(always)]
     fn select(m: bool, a: Self, b: Self) -> Self {
-        if m { a } else { b }
+        if m {
+            a
+        } else {
+            b
+        }
     }
     #[inline(always)]
     fn any(m: bool) -> bool {

@@ -19,9 +19,11 @@ use cli::{Cli, Command};
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let code = match cli.command {
-        Command::Run { scenario, output, quiet, sets, threads, resume, force, live } => with_threads(threads.unwrap_or_else(default_threads), || {
-            cmd_run(&scenario, output, quiet, &sets, resume.as_deref(), force, live.as_deref())
-        }),
+        Command::Run { scenario, output, quiet, sets, threads, resume, force, live } => {
+            with_threads(threads.unwrap_or_else(default_threads), || {
+                cmd_run(&scenario, output, quiet, &sets, resume.as_deref(), force, live.as_deref())
+            })
+        }
         Command::Check { scenario, sets, force } => cmd_check(&scenario, &sets, force),
         Command::Inspect { file, csv, repair } => cmd_inspect(&file, csv.as_deref(), repair.as_deref()),
         Command::Bench { particles, steps, threads } => with_threads(threads, || {

@@ -201,8 +201,10 @@ mod tests {
         let n = 200;
         let (dt, skin) = (1e-5, 1e-3);
         let mut x: Vec<DVec3> = (0..n).map(|i| DVec3::new(1000.0 + 0.01 * i as f64, -1000.0, 999.0 + 0.003 * (i % 7) as f64)).collect();
-        let base: Vec<DVec3> = (0..n).map(|i| DVec3::new((i % 5) as f64 - 2.0, 0.1 * (i % 3) as f64, -0.5) * (1.0 + 0.01 * i as f64)).collect();
-        let velocity = |k: usize| -> Vec<DVec3> { base.iter().enumerate().map(|(i, v)| *v * (0.5 + 0.5 * ((i + k / 7) % 3) as f64)).collect() };
+        let base: Vec<DVec3> =
+            (0..n).map(|i| DVec3::new((i % 5) as f64 - 2.0, 0.1 * (i % 3) as f64, -0.5) * (1.0 + 0.01 * i as f64)).collect();
+        let velocity =
+            |k: usize| -> Vec<DVec3> { base.iter().enumerate().map(|(i, v)| *v * (0.5 + 0.5 * ((i + k / 7) % 3) as f64)).collect() };
         let mut list = VerletList { skin, ..Default::default() };
         let r = vec![0.004; n];
         list.build(&x, &r, &velocity(0), dt);
@@ -260,7 +262,10 @@ mod tests {
         list.build(&x, &r, &v, dt);
         let h = list.half_skins();
         assert!(h.iter().all(|&h| h >= 0.5 * skin && h <= 0.5 * SKIN_GROWTH * skin));
-        assert_eq!(h.iter().filter(|&&h| h > 0.5 * skin).count(), h.iter().enumerate().filter(|(i, _)| v[*i].length() > fastest / SKIN_GROWTH).count());
+        assert_eq!(
+            h.iter().filter(|&&h| h > 0.5 * skin).count(),
+            h.iter().enumerate().filter(|(i, _)| v[*i].length() > fastest / SKIN_GROWTH).count()
+        );
         let (steps, mut builds, mut touching, mut appended) = (2000, 1, 0, 0);
         for step in 0..steps {
             for (x, v) in x.iter_mut().zip(&v) {
@@ -384,7 +389,10 @@ impl VerletList {
 
     /// The entries (i, j) in list order.
     pub fn iter(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
-        self.start.windows(2).enumerate().flat_map(move |(i, w)| self.partner[w[0] as usize..w[1] as usize].iter().map(move |&j| (i, j as usize)))
+        self.start
+            .windows(2)
+            .enumerate()
+            .flat_map(move |(i, w)| self.partner[w[0] as usize..w[1] as usize].iter().map(move |&j| (i, j as usize)))
     }
 
     /// Counts one drift of `dt` (s) in which no particle was faster than `speed` (m/s)
@@ -414,7 +422,11 @@ impl VerletList {
         let (reference, half_skin) = (&self.reference, &self.half_skin);
         let least_of = |m: f64, v: f64| if v < m || v.is_nan() { v } else { m };
         let least = |_, (lo, hi): (usize, usize)| {
-            pos[lo..hi].iter().zip(&reference[lo..hi]).zip(&half_skin[lo..hi]).fold(f64::INFINITY, |m, ((a, b), h)| least_of(m, (h * h - a.distance_squared(*b)) / (2.0 * h)))
+            pos[lo..hi]
+                .iter()
+                .zip(&reference[lo..hi])
+                .zip(&half_skin[lo..hi])
+                .fold(f64::INFINITY, |m, ((a, b), h)| least_of(m, (h * h - a.distance_squared(*b)) / (2.0 * h)))
         };
         let least = crate::threads::on_threads(ranges.to_vec(), least).into_iter().fold(f64::INFINITY, least_of);
         if least.is_nan() || least < 0.0 {
@@ -449,16 +461,17 @@ impl VerletList {
         // One contiguous block of rows per team thread (`on_threads`: rayon's workers would
         // share the cores with the team's helpers, which spin between the step's passes).
         let threads = rayon::current_num_threads().min(n.div_ceil(BUILD_BLOCK)).max(1);
-        let blocks: Vec<(Vec<u32>, Vec<u32>)> = crate::threads::on_threads((0..threads).map(|t| t * n / threads..(t + 1) * n / threads).collect(), |_, rows| {
-            let (mut counts, mut partners, mut scratch) = (Vec::with_capacity(rows.len()), Vec::new(), Vec::new());
-            for i in rows {
-                let first = partners.len();
-                partners.extend_from_slice(grid.partners_below(i, (pos[i], grown[i]), &mut scratch));
-                partners[first..].sort_unstable();
-                counts.push((partners.len() - first) as u32);
-            }
-            (counts, partners)
-        });
+        let blocks: Vec<(Vec<u32>, Vec<u32>)> =
+            crate::threads::on_threads((0..threads).map(|t| t * n / threads..(t + 1) * n / threads).collect(), |_, rows| {
+                let (mut counts, mut partners, mut scratch) = (Vec::with_capacity(rows.len()), Vec::new(), Vec::new());
+                for i in rows {
+                    let first = partners.len();
+                    partners.extend_from_slice(grid.partners_below(i, (pos[i], grown[i]), &mut scratch));
+                    partners[first..].sort_unstable();
+                    counts.push((partners.len() - first) as u32);
+                }
+                (counts, partners)
+            });
         self.start.clear();
         self.start.reserve(n + 1);
         self.start.push(0);

@@ -155,6 +155,12 @@ impl FlowSensor {
     /// The sample at time `t`.
     pub fn sample(&self, t: f64) -> FlowSample {
         let recent: f64 = self.state.events.iter().filter(|(te, _)| *te > t - self.window).map(|(_, m)| m).sum();
-        FlowSample { time: t, mass_flow_rate: recent / self.window, cumulative_mass: self.state.cumulative_mass, particles: self.state.particles, window: self.window }
+        FlowSample {
+            time: t,
+            mass_flow_rate: recent / self.window,
+            cumulative_mass: self.state.cumulative_mass,
+            particles: self.state.particles,
+            window: self.window,
+        }
     }
 }

@@ -184,7 +184,12 @@ pub fn run(
             }
             if k % 64 == 0 && last_report.elapsed().as_secs_f64() > 0.5 {
                 last_report = std::time::Instant::now();
-                hooks.progress(Progress { time: world.time, end: t_end, particles: world.particles.len(), wall: start.elapsed().as_secs_f64() });
+                hooks.progress(Progress {
+                    time: world.time,
+                    end: t_end,
+                    particles: world.particles.len(),
+                    wall: start.elapsed().as_secs_f64(),
+                });
             }
         }
         Ok(())
@@ -276,7 +281,9 @@ mod tests {
         let mut rec = MemoryRecorder::default();
         run(&mut w, &plan, &mut rec, &AtomicUsize::new(0), &mut ()).unwrap();
         assert!(rec.finished && rec.surfaces.len() == 1);
-        for (times, rate) in [(rec.frames.iter().map(|f| f.time).collect::<Vec<_>>(), 100.0), (rec.stats.iter().map(|s| s.time).collect(), 400.0)] {
+        for (times, rate) in
+            [(rec.frames.iter().map(|f| f.time).collect::<Vec<_>>(), 100.0), (rec.stats.iter().map(|s| s.time).collect(), 400.0)]
+        {
             assert_eq!(times[0], 0.0);
             assert!((times.last().unwrap() - 0.05).abs() <= 1e-5, "last sample at {}", times.last().unwrap());
             assert!(times.len() as f64 >= 0.05 * rate, "{} samples at {rate} per second", times.len());

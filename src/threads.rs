@@ -47,10 +47,7 @@ pub fn on_threads<P: Send, R: Send>(parts: Vec<P>, task: impl Fn(usize, P) -> R 
         }
         team.as_ref().expect("just made").run(&job);
     });
-    slots
-        .into_iter()
-        .map(|s| s.into_inner().ok().and_then(|s| s.1).expect("each part ran"))
-        .collect()
+    slots.into_iter().map(|s| s.into_inner().ok().and_then(|s| s.1).expect("each part ran")).collect()
 }
 
 /// Spins (yielding the core to the system after a while) until `ready()`.

@@ -14,7 +14,7 @@ mod common;
 use common::*;
 use parry3d_f64::math::Pose;
 use sypka::contact::ContactLaw;
-use sypka::insertion::{Basis, Factory, FactoryState, Rate, RadiusDistribution, Region};
+use sypka::insertion::{Basis, Factory, FactoryState, RadiusDistribution, Rate, Region};
 use sypka::materials::Material;
 use sypka::math::{DQuat, DVec3};
 use sypka::surfaces::{mesh_shape, Active, Motion, SurfaceShape};
@@ -96,7 +96,13 @@ fn factory_keeps_its_mass_rate_and_bookkeeping_closes() {
     let mut w = world(vec![glass()], 0.5, 0.5, ContactLaw::default(), 2e-5, DVec3::new(0.0, 0.0, -9.81));
     add_plane(&mut w, 0, DVec3::ZERO, DVec3::Z);
     w.factories.push(factory(Rate::Mass(2.0), Region::Box { center: DVec3::new(0.0, 0.0, 0.5), half_extents: DVec3::new(0.1, 0.1, 0.05) }));
-    w.sinks.push(Sink { name: "pit".into(), min: DVec3::new(-1.0, -1.0, -0.1), max: DVec3::new(1.0, 1.0, 0.25), removed: 0, removed_mass: 0.0 });
+    w.sinks.push(Sink {
+        name: "pit".into(),
+        min: DVec3::new(-1.0, -1.0, -0.1),
+        max: DVec3::new(1.0, 1.0, 0.25),
+        removed: 0,
+        removed_mass: 0.0,
+    });
     w.domain = Some((DVec3::splat(-2.0), DVec3::splat(2.0)));
     w.add_particle(0, 0.005, DVec3::new(0.5, 0.5, 1.0), DVec3::ZERO, DVec3::ZERO);
     let mut m_at = Vec::new();
@@ -108,7 +114,10 @@ fn factory_keeps_its_mass_rate_and_bookkeeping_closes() {
     }
     let rate = (m_at[1] - m_at[0]) / 0.5;
     let b = w.mass_balance();
-    println!("rate {rate:.4} kg/s (2.0); inserted {} = present {} + removed {}; sink took {}", b.inserted_count, b.present_count, b.removed_count, w.sinks[0].removed);
+    println!(
+        "rate {rate:.4} kg/s (2.0); inserted {} = present {} + removed {}; sink took {}",
+        b.inserted_count, b.present_count, b.removed_count, w.sinks[0].removed
+    );
     assert!(rel(rate, 2.0) < 0.02, "{rate}");
     assert!(w.sinks[0].removed > 100, "particles must reach the sink");
     assert_eq!(b.inserted_count, b.present_count + b.removed_count);
@@ -227,7 +236,8 @@ fn insertions_join_the_list_with_the_bits_of_a_rebuild() {
         let soft = Material::new("soft", 2500.0, 1e7, 0.3);
         let mut w = world(vec![soft], 0.5, 0.5, ContactLaw::default(), 2e-5, DVec3::new(0.0, 0.0, -9.81));
         add_plane(&mut w, 0, DVec3::ZERO, DVec3::Z);
-        let mut f = factory(Rate::Count(3000.0), Region::Box { center: DVec3::new(0.0, 0.0, 0.04), half_extents: DVec3::new(0.03, 0.03, 0.03) });
+        let mut f =
+            factory(Rate::Count(3000.0), Region::Box { center: DVec3::new(0.0, 0.0, 0.04), half_extents: DVec3::new(0.03, 0.03, 0.03) });
         f.start = 0.0;
         w.factories.push(f);
         // Particles that roll off the pile's 16 cm square leave the domain.
@@ -245,13 +255,20 @@ fn insertions_join_the_list_with_the_bits_of_a_rebuild() {
             changes += (b.inserted_count > inserted) as u64 + (b.removed_count > removed) as u64;
         }
         let p = &w.particles;
-        let bits: Vec<u64> = (0..p.len()).flat_map(|i| [p.position[i], p.velocity[i], p.angular_velocity[i]]).flat_map(|v| v.to_array()).map(f64::to_bits).collect();
+        let bits: Vec<u64> = (0..p.len())
+            .flat_map(|i| [p.position[i], p.velocity[i], p.angular_velocity[i]])
+            .flat_map(|v| v.to_array())
+            .map(f64::to_bits)
+            .collect();
         (bits, w.neighbours.builds, w.neighbours.updates, changes, w.contact_count(), w.mass_balance().removed_count)
     };
     let (rebuilt, builds_every_step, ..) = run(true);
     let (kept, builds, updates, changes, contacts, removed) = run(false);
     println!("{} particles ({removed} removed), {contacts} contacts, {builds} builds and {updates} updates for {changes} insertions or removals ({builds_every_step} builds when rebuilt every step)", kept.len() / 9);
     assert!(kept.len() / 9 > 250 && contacts > 80 && removed > 50, "the pile must form and shed particles");
-    assert!(builds * 3 < changes && updates * 10 > changes * 9, "{builds} builds and {updates} updates for {changes} insertions or removals");
+    assert!(
+        builds * 3 < changes && updates * 10 > changes * 9,
+        "{builds} builds and {updates} updates for {changes} insertions or removals"
+    );
     assert_eq!(kept, rebuilt);
 }

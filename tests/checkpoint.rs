@@ -93,7 +93,17 @@ fn kill_9_leaves_recoverable_chunks() {
     let s = scenario("long.ron", "None");
     let out = tmp("killed.mcap");
     let mut child = sypka()
-        .args(["run", s.to_str().unwrap(), "-o", out.to_str().unwrap(), "-q", "--set", "duration=1000.0", "--set", "output.frame_rate=500.0"])
+        .args([
+            "run",
+            s.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "-q",
+            "--set",
+            "duration=1000.0",
+            "--set",
+            "output.frame_rate=500.0",
+        ])
         .spawn()
         .unwrap();
     std::thread::sleep(std::time::Duration::from_millis(4500));

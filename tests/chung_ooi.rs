@@ -23,7 +23,14 @@ fn test1(m: Material, delta: f64, force: f64, tc: f64) {
     w.add_particle(0, r, DVec3::new(r + 1e-6, 0.0, 0.0), DVec3::new(-10.0, 0.0, 0.0), DVec3::ZERO);
     let k = impact(&mut w, 10_000);
     // The overlap statistic is δ/R of the smaller sphere; δ is the total overlap.
-    println!("test 1 {}: δmax {:.2} µm F {:.4} kN tc {:.2} µs vout {:.5}", w.materials[0].name, k.delta_max * 1e6, k.force_max / 1e3, k.contact_time * 1e6, k.v_out.x);
+    println!(
+        "test 1 {}: δmax {:.2} µm F {:.4} kN tc {:.2} µs vout {:.5}",
+        w.materials[0].name,
+        k.delta_max * 1e6,
+        k.force_max / 1e3,
+        k.contact_time * 1e6,
+        k.v_out.x
+    );
     assert_published(&k, delta, force, tc);
     assert!(rel(-k.v_out.x, 10.0) < 0.005, "exit speed {}", k.v_out.x);
     assert!(rel(w.particles.velocity[1].x, 10.0) < 0.005);
@@ -53,7 +60,14 @@ fn test2(m: Material, delta: f64, force: f64, tc: f64) {
     add_plane(&mut w, 1, DVec3::ZERO, DVec3::Z);
     w.add_particle(0, r, DVec3::new(0.0, 0.0, r + 1e-7), DVec3::new(0.0, 0.0, -0.2), DVec3::ZERO);
     let k = impact(&mut w, 10_000);
-    println!("test 2 {}: δmax {:.2} µm F {:.4} kN tc {:.1} µs vout {:.6}", w.materials[0].name, k.delta_max * 1e6, k.force_max / 1e3, k.contact_time * 1e6, k.v_out.z);
+    println!(
+        "test 2 {}: δmax {:.2} µm F {:.4} kN tc {:.1} µs vout {:.6}",
+        w.materials[0].name,
+        k.delta_max * 1e6,
+        k.force_max / 1e3,
+        k.contact_time * 1e6,
+        k.v_out.z
+    );
     assert_published(&k, delta, force, tc);
     assert!(rel(k.v_out.z, 0.2) < 0.005, "exit speed {}", k.v_out.z);
 }

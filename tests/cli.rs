@@ -62,7 +62,15 @@ fn check_prints_the_derived_numbers() {
     let o = sypka().args(["check", root("scenarios/rebound.ron").to_str().unwrap()]).output().unwrap();
     assert_eq!(o.status.code(), Some(0));
     let s = String::from_utf8_lossy(&o.stdout);
-    for k in ["rayleigh time step", "time step", "steps", "hertz contact time", "glass–steel", "largest stable time step", "stability (≤ 1) normal"] {
+    for k in [
+        "rayleigh time step",
+        "time step",
+        "steps",
+        "hertz contact time",
+        "glass–steel",
+        "largest stable time step",
+        "stability (≤ 1) normal",
+    ] {
         assert!(s.contains(k), "missing `{k}` in:\n{s}");
     }
 }
@@ -171,11 +179,8 @@ fn short_transfer_chute_run_accounts_for_every_particle() {
     assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
     let line = stdout.lines().find(|l| l.starts_with("mass: inserted")).expect("mass line");
     // "mass: inserted M kg (N particles) = in the domain M kg (N) + removed M kg (N)"
-    let nums: Vec<f64> = line
-        .split(|c: char| !(c.is_ascii_digit() || c == '.'))
-        .filter(|s| !s.is_empty())
-        .map(|s| s.parse().unwrap())
-        .collect();
+    let nums: Vec<f64> =
+        line.split(|c: char| !(c.is_ascii_digit() || c == '.')).filter(|s| !s.is_empty()).map(|s| s.parse().unwrap()).collect();
     let (m_in, n_in, m_here, n_here, m_out, n_out) = (nums[0], nums[1], nums[2], nums[3], nums[4], nums[5]);
     assert!(n_in > 500.0, "{line}");
     assert_eq!(n_in, n_here + n_out, "{line}");

@@ -43,7 +43,11 @@ fn elliptic_load(a_curv: f64, b_curv: f64, e_star: f64, delta: f64) -> f64 {
     let (mut lo, mut hi) = (1e-3, 1.0 - 1e-12);
     for _ in 0..200 {
         let mid = 0.5 * (lo + hi);
-        if ratio(mid) > b_curv / a_curv { lo = mid } else { hi = mid }
+        if ratio(mid) > b_curv / a_curv {
+            lo = mid
+        } else {
+            hi = mid
+        }
     }
     let k = 0.5 * (lo + hi);
     let e2 = 1.0 - k * k;

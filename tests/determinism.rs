@@ -30,11 +30,7 @@ fn settle_by(n: usize, threads: usize, skin: f64, run: impl FnOnce(&mut World) +
 
 fn bits(w: &World) -> Vec<u64> {
     let p = &w.particles;
-    (0..p.len())
-        .flat_map(|i| [p.position[i], p.velocity[i], p.angular_velocity[i]])
-        .flat_map(|v| v.to_array())
-        .map(f64::to_bits)
-        .collect()
+    (0..p.len()).flat_map(|i| [p.position[i], p.velocity[i], p.angular_velocity[i]]).flat_map(|v| v.to_array()).map(f64::to_bits).collect()
 }
 
 #[test]
@@ -99,7 +95,10 @@ fn sensors_identical_for_one_and_two_threads() {
     let (a, b) = (run(1), run(2));
     let (sa, sb) = (&a.sensors[0].state, &b.sensors[0].state);
     assert!(sa.particles < -50, "the lattice must fall through the plane: {} net crossings", sa.particles);
-    assert_eq!((sa.particles, sa.cumulative_mass.to_bits(), sa.events.len()), (sb.particles, sb.cumulative_mass.to_bits(), sb.events.len()));
+    assert_eq!(
+        (sa.particles, sa.cumulative_mass.to_bits(), sa.events.len()),
+        (sb.particles, sb.cumulative_mass.to_bits(), sb.events.len())
+    );
     assert!(sa.events.iter().zip(&sb.events).all(|(x, y)| x.0.to_bits() == y.0.to_bits() && x.1.to_bits() == y.1.to_bits()));
     assert_eq!(bits(&a), bits(&b));
 }

@@ -34,11 +34,7 @@ fn oblique(theta_deg: f64) -> Rebound {
     let k = impact(&mut w, 1_000_000);
     // Contact-point velocity: v + ω × (−R ẑ); its x part is v_x − R ω_y.
     let vc = k.v_out.x - r * k.w_out.y;
-    Rebound {
-        e_t: k.v_out.x / vt,
-        omega: k.w_out.length(),
-        contact_point_angle_deg: (vc / k.v_out.z).atan().to_degrees(),
-    }
+    Rebound { e_t: k.v_out.x / vt, omega: k.w_out.length(), contact_point_angle_deg: (vc / k.v_out.z).atan().to_degrees() }
 }
 
 #[test]

@@ -161,7 +161,10 @@ fn rolling_across_a_seam_between_two_surfaces() {
             worst = worst.max((p - mg).abs() / mg);
             both = both.max(w.stats.surface_contacts);
         }
-        println!("seam (box: {with_box}): normal force off m g by {worst:.3e}, at most {both} contact(s), x {:.4}", w.particles.position[0].x);
+        println!(
+            "seam (box: {with_box}): normal force off m g by {worst:.3e}, at most {both} contact(s), x {:.4}",
+            w.particles.position[0].x
+        );
         assert!(w.particles.position[0].x > 0.005, "the sphere crossed the seam");
         assert!(worst < 1e-3, "normal force off by {worst}");
         assert_eq!(both, 1);

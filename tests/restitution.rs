@@ -40,7 +40,10 @@ enum Target {
     /// A plate of two triangles, hit at the middle of its diagonal edge.
     MeshEdge,
     /// A sphere of radius ratio `ratio` and the same (`false`) or another material.
-    Sphere { ratio: f64, unlike: bool },
+    Sphere {
+        ratio: f64,
+        unlike: bool,
+    },
 }
 
 /// e_out of one normal impact of a 5 mm glass sphere at `speed` m/s on `target`, the step

@@ -17,11 +17,27 @@ use sypka::math::DVec3;
 
 fn particle(m: &Material, r: f64, v: DVec3, w: DVec3) -> Body {
     let mass = m.density * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
-    Body { velocity: v, angular_velocity: w, radius: r, curvature: 1.0 / r, mass, inertia: 0.4 * mass * r * r, patch_shift: m.patch_shift_factor() }
+    Body {
+        velocity: v,
+        angular_velocity: w,
+        radius: r,
+        curvature: 1.0 / r,
+        mass,
+        inertia: 0.4 * mass * r * r,
+        patch_shift: m.patch_shift_factor(),
+    }
 }
 
 fn wall() -> Body {
-    Body { velocity: DVec3::ZERO, angular_velocity: DVec3::ZERO, radius: 0.0, curvature: 0.0, mass: f64::INFINITY, inertia: f64::INFINITY, patch_shift: 0.0 }
+    Body {
+        velocity: DVec3::ZERO,
+        angular_velocity: DVec3::ZERO,
+        radius: 0.0,
+        curvature: 0.0,
+        mass: f64::INFINITY,
+        inertia: f64::INFINITY,
+        patch_shift: 0.0,
+    }
 }
 
 #[test]
@@ -112,7 +128,8 @@ fn spin_down(patch_shift: bool) -> (f64, Vec<f64>) {
     let mass = 2500.0 * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
     let d0 = resting_overlap(&w, r, 2500.0, 9.81);
     w.add_particle(0, r, DVec3::new(0.0, 0.0, r - d0), DVec3::ZERO, DVec3::new(0.0, 100.0, 0.0));
-    let energy = |w: &sypka::world::World| w.particles.kinetic_energy() + w.particles.rotational_energy() + mass * 9.81 * w.particles.position[0].z;
+    let energy =
+        |w: &sypka::world::World| w.particles.kinetic_energy() + w.particles.rotational_energy() + mass * 9.81 * w.particles.position[0].z;
     let mut samples = Vec::new();
     for k in 0..70_000 {
         w.step().unwrap();
@@ -199,7 +216,13 @@ fn patch_shift_between_unlike_particles_conserves_and_dissipates() {
 fn a_load_cycle_gives_out_no_more_work_than_it_took_with_the_incremental_spring() {
     let m = Material::new("glass", 2500.0, 4.8e10, 0.2);
     let cycle = |tangential: sypka::contact::TangentialModel| {
-        let law = ContactLaw { tangential, damping: sypka::contact::DampingModel::None, twisting: TwistingModel::None, patch_shift: false, ..ContactLaw::default() };
+        let law = ContactLaw {
+            tangential,
+            damping: sypka::contact::DampingModel::None,
+            twisting: TwistingModel::None,
+            patch_shift: false,
+            ..ContactLaw::default()
+        };
         let pair = PairProperties::new(&m, &rigid(), 1.0, 10.0, 0.0, law);
         let (r, dt, u, steps) = (0.005, 1e-7, 1e-3, 2_000);
         let mut h = ContactHistory::default();

@@ -72,7 +72,11 @@ impl ContactLaw {
     /// away) or, for `LAW` = 0, the pair's own.
     #[inline(always)]
     pub fn for_kernel<const LAW: usize>(pair_law: ContactLaw) -> ContactLaw {
-        if LAW == 0 { pair_law } else { ContactLaw::COMPILED[LAW - 1] }
+        if LAW == 0 {
+            pair_law
+        } else {
+            ContactLaw::COMPILED[LAW - 1]
+        }
     }
 }
 
@@ -185,7 +189,14 @@ impl ContactLaw {
     /// assert!(f.force.x < 0.0 && (f.normal - hertz_force(pair.e_star, 0.0025, 1e-5)).abs() < 1e-12);
     /// ```
     #[inline(always)]
-    pub fn evaluate(&self, g: &ContactGeometry, pair: &PairProperties, h: &mut ContactHistory, dt: f64, velocities: Velocities) -> ContactForces {
+    pub fn evaluate(
+        &self,
+        g: &ContactGeometry,
+        pair: &PairProperties,
+        h: &mut ContactHistory,
+        dt: f64,
+        velocities: Velocities,
+    ) -> ContactForces {
         let mut hl = HistoryLanes {
             spring: h.spring.into(),
             twist: h.twist,
@@ -201,12 +212,25 @@ impl ContactLaw {
             contact_radius: hl.contact_radius,
             unforced_rate: hl.unforced_rate,
         };
-        ContactForces { force: f.force.into(), torque_i: f.torque_i.into(), torque_j: f.torque_j.into(), normal: f.normal, tangential: f.tangential }
+        ContactForces {
+            force: f.force.into(),
+            torque_i: f.torque_i.into(),
+            torque_j: f.torque_j.into(),
+            normal: f.normal,
+            tangential: f.tangential,
+        }
     }
 
     /// Evaluates one contact per lane (the physics of [`ContactLaw::evaluate`], written once).
     #[inline(always)]
-    pub fn evaluate_lanes<T: Lanes>(&self, g: &Geometry<T>, pair: &PairLanes<T>, h: &mut HistoryLanes<T>, dt: f64, velocities: Velocities) -> ForcesLanes<T> {
+    pub fn evaluate_lanes<T: Lanes>(
+        &self,
+        g: &Geometry<T>,
+        pair: &PairLanes<T>,
+        h: &mut HistoryLanes<T>,
+        dt: f64,
+        velocities: Velocities,
+    ) -> ForcesLanes<T> {
         let (zero, half, dt) = (T::splat(0.0), T::splat(0.5 * dt), T::splat(dt));
         // δ < 0: a contact about to start within the coming half step (or just ended).
         let touching = g.delta.gt(zero);
@@ -270,7 +294,11 @@ impl ContactLaw {
         // the step it touches: the spring and dashpot of the mean contact radius (in a slide
         // that gives μ P of the step mean; without it an e = 0.1 impact that started late in
         // a step got 0.955 of the Coulomb impulse).
-        let root_mk_t = if T::any(!touching) { T::select(touching, root_mk, (g.m_star * (T::splat(4.0 / 3.0) * pair.e_star * a_t)).sqrt()) } else { root_mk };
+        let root_mk_t = if T::any(!touching) {
+            T::select(touching, root_mk, (g.m_star * (T::splat(4.0 / 3.0) * pair.e_star * a_t)).sqrt())
+        } else {
+            root_mk
+        };
         let k_t = T::splat(8.0) * pair.g_star * a_t;
         let gamma_t = pair.tangential_damping * root_mk_t;
 

@@ -113,8 +113,5 @@ pub fn swept_means<T: Lanes>(lo: T, hi: T) -> (T, T, T) {
 #[inline(always)]
 pub fn near_means<T: Lanes>(r2: T) -> (T, T) {
     let one = T::splat(1.0);
-    (
-        one + r2 * (T::splat(1.0 / 8.0) + r2 * T::splat(3.0 / 640.0)),
-        one - r2 * (T::splat(1.0 / 32.0) + r2 * T::splat(77.0 / 10240.0)),
-    )
+    (one + r2 * (T::splat(1.0 / 8.0) + r2 * T::splat(3.0 / 640.0)), one - r2 * (T::splat(1.0 / 32.0) + r2 * T::splat(77.0 / 10240.0)))
 }

@@ -167,12 +167,9 @@ impl SurfaceGeometry {
                 let name = s.name.clone();
                 let pose = s.pose;
                 match &s.shape {
-                    SurfaceShape::Plane => SurfaceGeometry::Plane {
-                        name,
-                        point: pose.translation,
-                        normal: pose.rotation * DVec3::Z,
-                        extent,
-                    },
+                    SurfaceShape::Plane => {
+                        SurfaceGeometry::Plane { name, point: pose.translation, normal: pose.rotation * DVec3::Z, extent }
+                    }
                     SurfaceShape::Box { half_extents } => SurfaceGeometry::Box {
                         name,
                         belt: match s.motion {

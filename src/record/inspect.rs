@@ -87,9 +87,7 @@ pub fn write_csv(ins: &Inspection, dir: &Path) -> Result<Vec<std::path::PathBuf>
 /// Copies every recoverable message of `from` into a complete, indexed MCAP at `to`.
 pub fn repair(from: &Path, to: &Path) -> Result<Inspection, String> {
     let file = std::fs::File::create(to).map_err(|e| format!("cannot create {}: {e}", to.display()))?;
-    let mut w = super::mcap_recorder::write_options()
-        .create(std::io::BufWriter::new(file))
-        .map_err(|e| e.to_string())?;
+    let mut w = super::mcap_recorder::write_options().create(std::io::BufWriter::new(file)).map_err(|e| e.to_string())?;
     let mut err = None;
     let ins = inspect(from, |m| {
         if err.is_none() {

@@ -39,7 +39,8 @@ pub fn scene_bounds(world: &World) -> (DVec3, f64) {
 pub fn layout_json(center: DVec3, extent: f64, sensors: &[String]) -> String {
     // A time plot of the message paths `paths`.
     let plot = |paths: Vec<String>| {
-        let paths: Vec<serde_json::Value> = paths.into_iter().map(|p| json!({ "value": p, "enabled": true, "timestampMethod": "receiveTime" })).collect();
+        let paths: Vec<serde_json::Value> =
+            paths.into_iter().map(|p| json!({ "value": p, "enabled": true, "timestampMethod": "receiveTime" })).collect();
         json!({ "paths": paths, "showLegend": true, "isSynced": true, "xAxisVal": "timestamp", "showXAxisLabels": true, "showYAxisLabels": true })
     };
     let flow: Vec<String> = sensors.iter().map(|s| format!("/sensors/{s}.mass_flow_rate")).collect();

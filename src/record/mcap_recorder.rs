@@ -14,9 +14,9 @@ use super::{category, id_color, ramp, ColorBy, Frame, RecordError, Recorder, Sty
 use crate::analysis::Stats;
 use crate::math::{DQuat, DVec3};
 use foxglove::messages::{
-    packed_element_field::NumericType, Color, CubePrimitive, CylinderPrimitive, PackedElementField, Point3, PointCloud,
-    LinePrimitive, Pose, Quaternion, SceneEntity, SceneEntityDeletion, SceneUpdate, SpherePrimitive, TextPrimitive, Timestamp,
-    TriangleListPrimitive, Vector3,
+    packed_element_field::NumericType, Color, CubePrimitive, CylinderPrimitive, LinePrimitive, PackedElementField, Point3, PointCloud,
+    Pose, Quaternion, SceneEntity, SceneEntityDeletion, SceneUpdate, SpherePrimitive, TextPrimitive, Timestamp, TriangleListPrimitive,
+    Vector3,
 };
 use foxglove::Encode;
 use std::collections::BTreeMap;
@@ -109,7 +109,14 @@ impl Recorder for McapRecorder {
     fn stats(&mut self, stats: &Stats) -> Result<(), RecordError> {
         self.send(Msg::Stats(*stats))
     }
-    fn sample(&mut self, topic: &str, schema: &'static str, json_schema: &'static str, time: f64, json: Vec<u8>) -> Result<(), RecordError> {
+    fn sample(
+        &mut self,
+        topic: &str,
+        schema: &'static str,
+        json_schema: &'static str,
+        time: f64,
+        json: Vec<u8>,
+    ) -> Result<(), RecordError> {
         self.send(Msg::Json { topic: topic.to_string(), schema, json_schema, time, data: json })
     }
     fn finish(&mut self) -> Result<(), RecordError> {
@@ -255,10 +262,7 @@ fn stamp(t: f64) -> Timestamp {
 }
 
 fn pose(p: DVec3, q: DQuat) -> Pose {
-    Pose {
-        position: Some(Vector3 { x: p.x, y: p.y, z: p.z }),
-        orientation: Some(Quaternion { x: q.x, y: q.y, z: q.z, w: q.w }),
-    }
+    Pose { position: Some(Vector3 { x: p.x, y: p.y, z: p.z }), orientation: Some(Quaternion { x: q.x, y: q.y, z: q.z, w: q.w }) }
 }
 
 fn color(r: f64, g: f64, b: f64, a: f64) -> Option<Color> {
@@ -315,7 +319,14 @@ fn rgba(c: [f64; 3], a: f64) -> Option<Color> {
 
 /// A dark billboard text of `size` px at `at`.
 fn label(at: DVec3, size: f64, text: String) -> TextPrimitive {
-    TextPrimitive { pose: Some(pose(at, DQuat::IDENTITY)), billboard: true, font_size: size, scale_invariant: true, color: color(0.1, 0.1, 0.1, 1.0), text }
+    TextPrimitive {
+        pose: Some(pose(at, DQuat::IDENTITY)),
+        billboard: true,
+        font_size: size,
+        scale_invariant: true,
+        color: color(0.1, 0.1, 0.1, 1.0),
+        text,
+    }
 }
 
 fn f32r(x: f64) -> f64 {
@@ -550,7 +561,13 @@ impl Drawer {
                 let c = ramp(if vmax > 0.0 { (v / vmax).sqrt() } else { 0.0 });
                 colors.extend(std::iter::repeat_n(Color { r: c[0], g: c[1], b: c[2], a: 1.0 }, 6));
             }
-            e.triangles.push(TriangleListPrimitive { pose: Some(pose(DVec3::ZERO, DQuat::IDENTITY)), points: mesh.points.clone(), color: None, colors, indices: vec![] });
+            e.triangles.push(TriangleListPrimitive {
+                pose: Some(pose(DVec3::ZERO, DQuat::IDENTITY)),
+                points: mesh.points.clone(),
+                color: None,
+                colors,
+                indices: vec![],
+            });
             let what = if law.is_some() { format!("wear depth, max {vmax:.3e} m") } else { format!("shear work, max {vmax:.3e} J/m²") };
             e.texts.push(label(mesh.centre, 12.0, format!("{name}: {what}")));
             u.entities.push(e);

@@ -30,7 +30,14 @@ pub trait Recorder {
     }
     /// A JSON sample on a named topic (sensors, surface loads) with its schema name and
     /// JSON schema, stamped with simulated time `time` (s).
-    fn sample(&mut self, _topic: &str, _schema: &'static str, _json_schema: &'static str, _time: f64, _json: Vec<u8>) -> Result<(), RecordError> {
+    fn sample(
+        &mut self,
+        _topic: &str,
+        _schema: &'static str,
+        _json_schema: &'static str,
+        _time: f64,
+        _json: Vec<u8>,
+    ) -> Result<(), RecordError> {
         Ok(())
     }
     /// Called once at the end (also after a failure or an interrupt); closes the output.

@@ -1,13 +1,13 @@
 //! Scenario → World, with validation that reports every problem at once.
 
-use super::spec::*;
 use super::line_of;
+use super::spec::*;
 use crate::contact::{ContactLaw, PairProperties, PairTable, RollingModel};
 use crate::error::{Error, InputError};
+use crate::insertion::{Basis, Factory, FactoryState, RadiusDistribution, Rate, Region};
 use crate::integrate::{choose_time_step, Partner, TimeStepReport, TimeStepRule};
 use crate::materials::Material;
 use crate::math::{vec3, DQuat, DVec3};
-use crate::insertion::{Basis, Factory, FactoryState, Rate, RadiusDistribution, Region};
 use crate::sensors::{FlowSensor, SensorShape};
 use crate::surfaces::{mesh_io, mesh_shape, Active, Motion, SurfaceShape};
 use crate::world::Sink;
@@ -102,7 +102,10 @@ pub fn load_with(path: &Path, sets: &[String]) -> Result<(Scenario, String), Err
     }
     if !problems.is_empty() {
         return Err(Error::Input(
-            problems.into_iter().map(|message| InputError { file: path.into(), line: None, column: None, path: String::new(), message }).collect(),
+            problems
+                .into_iter()
+                .map(|message| InputError { file: path.into(), line: None, column: None, path: String::new(), message })
+                .collect(),
         ));
     }
     let s = parse(&src, path)?;
@@ -111,9 +114,11 @@ pub fn load_with(path: &Path, sets: &[String]) -> Result<(Scenario, String), Err
 
 /// Parses RON source; a syntax or type error names the file, line, column and field path.
 pub fn parse(src: &str, file: &Path) -> Result<Scenario, Error> {
-    let err = |line, column, path: String, message: String| Error::Input(vec![InputError { file: file.into(), line, column, path, message }]);
+    let err =
+        |line, column, path: String, message: String| Error::Input(vec![InputError { file: file.into(), line, column, path, message }]);
     let opts = ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
-    let mut de = ron::Deserializer::from_str_with_options(src, &opts).map_err(|e| err(Some(e.span.start.line), Some(e.span.start.col), String::new(), e.code.to_string()))?;
+    let mut de = ron::Deserializer::from_str_with_options(src, &opts)
+        .map_err(|e| err(Some(e.span.start.line), Some(e.span.start.col), String::new(), e.code.to_string()))?;
     let value: Result<Scenario, _> = serde_path_to_error::deserialize(&mut de);
     match value {
         Ok(v) => {
@@ -437,7 +442,8 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
     }
 
     // Surfaces.
-    let largest = s.particles.iter().map(|p| p.radius).chain(factories.iter().map(|f| f.radius.max())).filter(|r| r.is_finite()).fold(0.0, f64::max);
+    let largest =
+        s.particles.iter().map(|p| p.radius).chain(factories.iter().map(|f| f.radius.max())).filter(|r| r.is_finite()).fold(0.0, f64::max);
     let base = file.parent().unwrap_or(Path::new("."));
     let mut surfaces: Vec<(String, usize, SurfaceShape, Pose, Motion, Active)> = Vec::new();
     let mut surface_speed: f64 = 0.0;
@@ -571,7 +577,13 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
             if meet {
                 partners.push(Partner { material: b, radius: smallest[b] });
                 if !given[a * materials.len() + b] {
-                    pr.add("interactions", format!("missing interaction between '{}' and '{}' (particles of both can occur)", materials[a].name, materials[b].name));
+                    pr.add(
+                        "interactions",
+                        format!(
+                            "missing interaction between '{}' and '{}' (particles of both can occur)",
+                            materials[a].name, materials[b].name
+                        ),
+                    );
                 }
             }
         }
@@ -582,7 +594,10 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
             if count[a] > 0 && !given[a * materials.len() + *m] {
                 pr.add(
                     format!("surfaces[{k}].material"),
-                    format!("missing interaction between '{}' (particles) and '{}' (surface '{}')", materials[a].name, materials[*m].name, surfaces[k].0),
+                    format!(
+                        "missing interaction between '{}' (particles) and '{}' (surface '{}')",
+                        materials[a].name, materials[*m].name, surfaces[k].0
+                    ),
                 );
             }
         }

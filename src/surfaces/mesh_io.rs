@@ -150,7 +150,8 @@ pub fn parse_obj(bytes: &[u8]) -> Result<MeshData, String> {
                 let nv = m.vertices.len() as i64;
                 let idx: Result<Vec<u32>, String> = it
                     .map(|s| {
-                        let k: i64 = s.split('/').next().unwrap_or("").parse().map_err(|_| format!("line {}: bad face index '{s}'", ln + 1))?;
+                        let k: i64 =
+                            s.split('/').next().unwrap_or("").parse().map_err(|_| format!("line {}: bad face index '{s}'", ln + 1))?;
                         let k = if k < 0 { nv + k } else { k - 1 };
                         if k < 0 || k >= nv {
                             return Err(format!("line {}: face index {s} out of range (1..={nv})", ln + 1));

@@ -134,7 +134,13 @@ fn cylinder_contacts(c: DVec3, r: f64, radius: f64, height: f64, inside: bool, o
             // Centre inside the solid drum: push out through the nearest of side and caps.
             // n points into the solid (opposite to the nearest exit); the exit point is c − n d.
             let (ds, db, dt) = (radius - rho, c.z, height - c.z);
-            let (n, d) = if ds <= db && ds <= dt { (-radial, ds) } else if db <= dt { (DVec3::Z, db) } else { (-DVec3::Z, dt) };
+            let (n, d) = if ds <= db && ds <= dt {
+                (-radial, ds)
+            } else if db <= dt {
+                (DVec3::Z, db)
+            } else {
+                (-DVec3::Z, dt)
+            };
             out.push(SurfaceContact { normal: n, delta: r + d, point: c - n * d, curvature: 0.0, feature: 0 });
         }
         return;

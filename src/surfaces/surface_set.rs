@@ -40,7 +40,9 @@ impl WorkingSurface {
     /// its bounding box, m (`None` when it does not rotate or is unbounded).
     pub fn reach_from_axis(&self) -> Option<(DVec3, f64)> {
         match (self.motion, self.aabb) {
-            (Motion::Rotating { axis_point, .. }, Some((lo, hi))) => Some((axis_point, (lo - axis_point).abs().max((hi - axis_point).abs()).length())),
+            (Motion::Rotating { axis_point, .. }, Some((lo, hi))) => {
+                Some((axis_point, (lo - axis_point).abs().max((hi - axis_point).abs()).length()))
+            }
             _ => None,
         }
     }
@@ -49,7 +51,9 @@ impl WorkingSurface {
     /// (never for a plane, which has none).
     #[inline]
     pub fn beyond_box(&self, c: DVec3, r: f64) -> bool {
-        self.aabb.is_some_and(|(lo, hi)| c.x + r < lo.x || c.y + r < lo.y || c.z + r < lo.z || c.x - r > hi.x || c.y - r > hi.y || c.z - r > hi.z)
+        self.aabb.is_some_and(|(lo, hi)| {
+            c.x + r < lo.x || c.y + r < lo.y || c.z + r < lo.z || c.x - r > hi.x || c.y - r > hi.y || c.z - r > hi.z
+        })
     }
 
     /// For a plane: the height (m) of `c` above it and its free-side unit normal.
@@ -162,22 +166,23 @@ impl SurfaceSet {
     /// queries per step; within its ball: see the README's "What made it".
     pub fn candidates(&self, c: DVec3, r: f64, (mesh, found): &mut (MeshScratch, Vec<SurfaceContact>), out: &mut Vec<u16>) {
         for (k, s) in self.surfaces.iter().enumerate() {
-            let near = !s.present || match (s.motion, s.reach_from_axis()) {
-                // Its points keep their distances to the axis point: within the farthest
-                // corner of its bounding box (none: unbounded, always a candidate).
-                (Motion::Rotating { .. }, Some((axis_point, reach))) => {
-                    let reach = reach + r;
-                    c.distance_squared(axis_point) < reach * reach
-                }
-                (motion, _) if motion.moves_pose() => true,
-                _ => {
-                    !s.beyond_box(c, r) && {
-                        found.clear();
-                        self.contacts(k, c, r, mesh, found);
-                        !found.is_empty()
+            let near = !s.present
+                || match (s.motion, s.reach_from_axis()) {
+                    // Its points keep their distances to the axis point: within the farthest
+                    // corner of its bounding box (none: unbounded, always a candidate).
+                    (Motion::Rotating { .. }, Some((axis_point, reach))) => {
+                        let reach = reach + r;
+                        c.distance_squared(axis_point) < reach * reach
                     }
-                }
-            };
+                    (motion, _) if motion.moves_pose() => true,
+                    _ => {
+                        !s.beyond_box(c, r) && {
+                            found.clear();
+                            self.contacts(k, c, r, mesh, found);
+                            !found.is_empty()
+                        }
+                    }
+                };
             if near {
                 out.push(k as u16);
             }
@@ -242,11 +247,8 @@ fn world_aabb(s: &WorkingSurface) -> Option<(DVec3, DVec3)> {
     let mut wlo = DVec3::splat(f64::INFINITY);
     let mut whi = DVec3::splat(f64::NEG_INFINITY);
     for k in 0..8 {
-        let p = DVec3::new(
-            if k & 1 == 0 { lo.x } else { hi.x },
-            if k & 2 == 0 { lo.y } else { hi.y },
-            if k & 4 == 0 { lo.z } else { hi.z },
-        );
+        let p =
+            DVec3::new(if k & 1 == 0 { lo.x } else { hi.x }, if k & 2 == 0 { lo.y } else { hi.y }, if k & 4 == 0 { lo.z } else { hi.z });
         let w = s.pose.transform_point(p);
         wlo = wlo.min(w);
         whi = whi.max(w);
@@ -271,7 +273,14 @@ mod tests {
         set.add("tri", 0, tri, Pose::IDENTITY);
         set.add("floor", 0, SurfaceShape::Plane, Pose::from_parts(DVec3::new(0.0, 0.0, -1.0), DQuat::IDENTITY));
         let spin = crate::surfaces::Motion::Rotating { axis_point: DVec3::splat(50.0), axis: DVec3::Z, angular_velocity: 1.0 };
-        set.add_moving("far", 0, SurfaceShape::Box { half_extents: DVec3::splat(0.1) }, Pose::from_parts(DVec3::splat(50.0), DQuat::IDENTITY), spin, Active::default());
+        set.add_moving(
+            "far",
+            0,
+            SurfaceShape::Box { half_extents: DVec3::splat(0.1) },
+            Pose::from_parts(DVec3::splat(50.0), DQuat::IDENTITY),
+            spin,
+            Active::default(),
+        );
         let mut scratch = (MeshScratch::default(), Vec::new());
         let of = |c: DVec3, r: f64, scratch: &mut (MeshScratch, Vec<SurfaceContact>)| {
             let mut out = Vec::new();

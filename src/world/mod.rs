@@ -5,14 +5,14 @@ mod surface_contacts;
 
 use crate::checkpoint::{Checkpoint, CHECKPOINT_VERSION};
 use crate::contact::{PairTable, Velocities};
+use crate::insertion::Factory;
 use crate::materials::Material;
 use crate::math::{in_box, DVec3};
 use crate::neighbours::VerletList;
-use crate::threads::on_threads;
-use crate::insertion::Factory;
 use crate::particles::Particles;
 use crate::sensors::FlowSensor;
 use crate::surfaces::SurfaceSet;
+use crate::threads::on_threads;
 
 /// The stages of one velocity-Verlet step, in order.
 ///
@@ -510,7 +510,11 @@ impl World {
             .iter()
             .map(|&kept| {
                 next += kept as u32;
-                if kept { next - 1 } else { u32::MAX }
+                if kept {
+                    next - 1
+                } else {
+                    u32::MAX
+                }
             })
             .collect();
         self.retain_neighbours(&keep, &new_index);
@@ -583,13 +587,19 @@ impl World {
         if sense {
             self.previous_position.resize(n, DVec3::ZERO);
         }
-        let previous: Vec<Option<&mut [DVec3]>> = if sense { split_mut(&mut self.previous_position, &ranges).into_iter().map(Some).collect() } else { ranges.iter().map(|_| None).collect() };
+        let previous: Vec<Option<&mut [DVec3]>> = if sense {
+            split_mut(&mut self.previous_position, &ranges).into_iter().map(Some).collect()
+        } else {
+            ranges.iter().map(|_| None).collect()
+        };
         let p = &mut self.particles;
         let (m, inertia, f, t) = (&p.mass, &p.inertia, &p.force, &p.torque);
-        let (x, v, w) = (split_mut(&mut p.position, &ranges), split_mut(&mut p.velocity, &ranges), split_mut(&mut p.angular_velocity, &ranges));
+        let (x, v, w) =
+            (split_mut(&mut p.position, &ranges), split_mut(&mut p.velocity, &ranges), split_mut(&mut p.angular_velocity, &ranges));
         // The ghost copies, written by their owner range when the set fits the coming pass.
         let write_ghosts = FIRST && ranges.len() > 1 && self.ghosts.fits(self.neighbours.version, &ranges);
-        let ghosts: Vec<Option<_>> = if write_ghosts { self.ghosts.split_mut().into_iter().map(Some).collect() } else { ranges.iter().map(|_| None).collect() };
+        let ghosts: Vec<Option<_>> =
+            if write_ghosts { self.ghosts.split_mut().into_iter().map(Some).collect() } else { ranges.iter().map(|_| None).collect() };
         let parts: Vec<_> = x.into_iter().zip(v).zip(w).zip(ranges).zip(ghosts).zip(previous).collect();
         let done = on_threads(parts, |_, (((((x, v), w), (o, _)), ghost), mut previous)| {
             let (mut bad, mut fast, mut fastest, mut crossed, mut left) = (usize::MAX, usize::MAX, 0.0f64, Vec::new(), Vec::new());
@@ -677,7 +687,11 @@ impl World {
     /// The margin (m) beyond particle i's reach to a surface: 0.625 Δt times the fastest
     /// surface speed (0 without step means).
     pub(super) fn surface_margin(&self) -> f64 {
-        if self.pairs.has_step_means() { 0.625 * self.dt * self.surfaces.fastest_speed() } else { 0.0 }
+        if self.pairs.has_step_means() {
+            0.625 * self.dt * self.surfaces.fastest_speed()
+        } else {
+            0.0
+        }
     }
 
     /// True when the last force evaluation found an overlap beyond `max_overlap_ratio`.
@@ -825,7 +839,9 @@ mod tests {
         let mut seen = order.clone();
         seen.sort_unstable();
         assert!(seen.iter().enumerate().all(|(k, &i)| i as usize == k));
-        let along = |run: &[u32], axis: usize| run.iter().map(|&i| x[i as usize][axis]).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+        let along = |run: &[u32], axis: usize| {
+            run.iter().map(|&i| x[i as usize][axis]).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)))
+        };
         let (a, b) = order.split_at(500);
         assert!(along(a, 0).1 <= along(b, 0).0, "halves overlap along x");
         for half in [a, b] {

@@ -26,8 +26,8 @@ use crate::contact::{
 };
 use crate::lanes::{Lanes, F2, V3};
 use crate::math::DVec3;
-use crate::particles::Particles;
 use crate::neighbours::{row_starts, VerletList};
+use crate::particles::Particles;
 use crate::threads::{on_threads, wait_for};
 use std::sync::OnceLock;
 
@@ -191,15 +191,18 @@ impl Ghosts {
     /// Each range's members and their copies, to write.
     pub(super) fn split_mut(&mut self) -> Vec<GhostRun<'_>> {
         let (mut m, mut x, mut v, mut w) = (&self.members[..], &mut self.x[..], &mut self.v[..], &mut self.w[..]);
-        self.first.windows(2).map(|f| {
-            let k = f[1] - f[0];
-            let (m0, m1) = m.split_at(k);
-            let (x0, x1) = std::mem::take(&mut x).split_at_mut(k);
-            let (v0, v1) = std::mem::take(&mut v).split_at_mut(k);
-            let (w0, w1) = std::mem::take(&mut w).split_at_mut(k);
-            (m, x, v, w) = (m1, x1, v1, w1);
-            (m0, x0, v0, w0)
-        }).collect()
+        self.first
+            .windows(2)
+            .map(|f| {
+                let k = f[1] - f[0];
+                let (m0, m1) = m.split_at(k);
+                let (x0, x1) = std::mem::take(&mut x).split_at_mut(k);
+                let (v0, v1) = std::mem::take(&mut v).split_at_mut(k);
+                let (w0, w1) = std::mem::take(&mut w).split_at_mut(k);
+                (m, x, v, w) = (m1, x1, v1, w1);
+                (m0, x0, v0, w0)
+            })
+            .collect()
     }
 }
 
@@ -301,7 +304,8 @@ impl Pass<'_> {
         let _ = published[r].set(buf);
         self.world.surface_range::<LAW>(sh, scratch);
         let own = published[r].get().map_or(&[][..], |v| &v[..]);
-        let second = view.own_rows_best::<LAW>(list, range, Sums { force: &mut *f, torque: &mut *t, load: &mut *ld }, (s, a), own, self.dt, self.g);
+        let second =
+            view.own_rows_best::<LAW>(list, range, Sums { force: &mut *f, torque: &mut *t, load: &mut *ld }, (s, a), own, self.dt, self.g);
         let mut busy = clock.elapsed().as_secs_f64();
         // Each range publishes before it waits, and waits only for higher ones: no cycle
         // (each range on a thread of its own: `on_threads`).
@@ -523,7 +527,14 @@ impl<'a> View<'a> {
     /// holds the rows' histories. They are listed with the ghost set (about 900 on the
     /// 10k bed, in 400 of the upper range's 5,000 rows).
     #[inline(always)]
-    fn cross_rows<const LAW: usize>(&self, list: &VerletList, (lo, hi): (usize, usize), state: Slots, cross: &mut Vec<Cross>, dt: f64) -> RowStats {
+    fn cross_rows<const LAW: usize>(
+        &self,
+        list: &VerletList,
+        (lo, hi): (usize, usize),
+        state: Slots,
+        cross: &mut Vec<Cross>,
+        dt: f64,
+    ) -> RowStats {
         let mut stats: RowStats = (0, (0.0, usize::MAX));
         cross.clear();
         if lo > 0 {
@@ -580,7 +591,14 @@ impl<'a> View<'a> {
     /// so are the results. Each part is dispatched on its own: one AVX function around the
     /// whole range task (surface stage and wait included) measured 3 % slower.
     #[inline(always)]
-    fn cross_rows_best<const LAW: usize>(&self, list: &VerletList, range: (usize, usize), state: Slots, cross: &mut Vec<Cross>, dt: f64) -> RowStats {
+    fn cross_rows_best<const LAW: usize>(
+        &self,
+        list: &VerletList,
+        range: (usize, usize),
+        state: Slots,
+        cross: &mut Vec<Cross>,
+        dt: f64,
+    ) -> RowStats {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx") {
             // SAFETY: the CPU has AVX (checked just above).
@@ -591,7 +609,14 @@ impl<'a> View<'a> {
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx")]
-    fn cross_rows_avx<const LAW: usize>(&self, list: &VerletList, range: (usize, usize), state: Slots, cross: &mut Vec<Cross>, dt: f64) -> RowStats {
+    fn cross_rows_avx<const LAW: usize>(
+        &self,
+        list: &VerletList,
+        range: (usize, usize),
+        state: Slots,
+        cross: &mut Vec<Cross>,
+        dt: f64,
+    ) -> RowStats {
         self.cross_rows::<LAW>(list, range, state, cross, dt)
     }
 
@@ -652,7 +677,13 @@ impl<'a> View<'a> {
 
     /// Particles `idx` as lanes; ν/G only when `patch`, the inertia only when `rolling`.
     #[inline(always)]
-    fn bodies<T: Lanes>(&self, idx: &[usize; 4], (v, w, at): (&[DVec3], &[DVec3], &[usize; 4]), patch: bool, rolling: bool) -> BodyLanes<T> {
+    fn bodies<T: Lanes>(
+        &self,
+        idx: &[usize; 4],
+        (v, w, at): (&[DVec3], &[DVec3], &[usize; 4]),
+        patch: bool,
+        rolling: bool,
+    ) -> BodyLanes<T> {
         let zero = T::splat(0.0);
         BodyLanes {
             velocity: V3::gather_from(v, at),
@@ -685,7 +716,11 @@ impl<'a> View<'a> {
         let law = ContactLaw::for_kernel::<LAW>(e[0].pair.law);
         let (rolling, zero) = (law.rolling == RollingModel::Epsd, T::splat(0.0));
         // The partners' moving state from their ghost copies in the cross entries.
-        let (gj, (xj, vj, wj)) = if GHOST { (jj.map(|j| self.ghost.slot[j] as usize), (&self.ghost.x[..], &self.ghost.v[..], &self.ghost.w[..])) } else { (jj, (self.x, self.v, self.w)) };
+        let (gj, (xj, vj, wj)) = if GHOST {
+            (jj.map(|j| self.ghost.slot[j] as usize), (&self.ghost.x[..], &self.ghost.v[..], &self.ghost.w[..]))
+        } else {
+            (jj, (self.x, self.v, self.w))
+        };
         let bi = self.bodies::<T>(&ii, (self.v, self.w, &ii), law.patch_shift, rolling);
         let bj = self.bodies::<T>(&jj, (vj, wj, &gj), law.patch_shift, rolling);
         let d_vec = V3::<T>::gather_from(xj, &gj) - V3::gather_from(self.x, &ii);
@@ -708,7 +743,11 @@ impl<'a> View<'a> {
             spring: if spring { arr(|h| h.spring) } else { V3::zero() },
             twist: if twist { T::gather(|l| hist(l).twist) } else { zero },
             rolling: if rolling { arr(|h| h.rolling) } else { V3::zero() },
-            contact_radius: if matches!(law.tangential, TangentialModel::MindlinRescaled | TangentialModel::Incremental) { T::gather(|l| hist(l).contact_radius) } else { zero },
+            contact_radius: if matches!(law.tangential, TangentialModel::MindlinRescaled | TangentialModel::Incremental) {
+                T::gather(|l| hist(l).contact_radius)
+            } else {
+                zero
+            },
             unforced_rate: if stepped { T::gather(|l| hist(l).unforced_rate) } else { zero },
         };
         let f = law.evaluate_lanes(&g, &pair, &mut h, dt, self.velocities);
@@ -852,7 +891,11 @@ type RowStats = (usize, (f64, usize));
 
 #[inline]
 fn worse(a: (f64, usize), b: (f64, usize)) -> (f64, usize) {
-    if b.0 > a.0 { b } else { a }
+    if b.0 > a.0 {
+        b
+    } else {
+        a
+    }
 }
 
 /// Keeps the largest overlap ratio δ/r_min (dividing only when it may be larger).
@@ -973,7 +1016,8 @@ impl World {
         hist.cross.resize_with(ranges.len(), Vec::new);
         let mut parts = Vec::with_capacity(ranges.len());
         {
-            let (mut f, mut t, mut l, mut s, mut a) = (&mut force[..], &mut torque[..], &mut load[..], &mut hist.state[..], &mut hist.active[..]);
+            let (mut f, mut t, mut l, mut s, mut a) =
+                (&mut force[..], &mut torque[..], &mut load[..], &mut hist.state[..], &mut hist.active[..]);
             for ((&(lo, hi), buf), sc) in ranges.iter().zip(hist.cross.drain(..)).zip(&mut scratch) {
                 let entries = (list.start[hi] - list.start[lo]) as usize;
                 let (f0, f1) = std::mem::take(&mut f).split_at_mut(hi - lo);
@@ -982,7 +1026,14 @@ impl World {
                 let (s0, s1) = std::mem::take(&mut s).split_at_mut(entries);
                 let (a0, a1) = std::mem::take(&mut a).split_at_mut(entries);
                 (f, t, l, s, a) = (f1, t1, l1, s1, a1);
-                parts.push(((lo, hi), Sums { force: f0, torque: t0, load: l0 }, (s0, a0), histories.next().expect("one per range"), buf, &mut **sc));
+                parts.push((
+                    (lo, hi),
+                    Sums { force: f0, torque: t0, load: l0 },
+                    (s0, a0),
+                    histories.next().expect("one per range"),
+                    buf,
+                    &mut **sc,
+                ));
             }
         }
         let pass = Pass { world: self, view, published: ranges.iter().map(|_| OnceLock::new()).collect(), dt, g };

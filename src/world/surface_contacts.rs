@@ -98,16 +98,18 @@ impl World {
         use rayon::prelude::*;
         let (half_skin, surfaces, p) = (self.neighbours.half_skins(), &self.surfaces, &self.particles);
         // In parallel over fixed chunks of particles, joined in order.
-        let parts: Vec<(Vec<u16>, Vec<u32>)> = (p.position.par_chunks(SURFACE_CHUNK).zip(p.radius.par_chunks(SURFACE_CHUNK)).zip(half_skin.par_chunks(SURFACE_CHUNK)))
-            .map(|((x, r), h)| {
-                let (mut scratch, mut found, mut ends) = ((MeshScratch::default(), Vec::new()), Vec::new(), Vec::with_capacity(x.len()));
-                for ((&c, &r), &h) in x.iter().zip(r).zip(h) {
-                    surfaces.candidates(c, r + 2.0 * h, &mut scratch, &mut found);
-                    ends.push(found.len() as u32);
-                }
-                (found, ends)
-            })
-            .collect();
+        let parts: Vec<(Vec<u16>, Vec<u32>)> =
+            (p.position.par_chunks(SURFACE_CHUNK).zip(p.radius.par_chunks(SURFACE_CHUNK)).zip(half_skin.par_chunks(SURFACE_CHUNK)))
+                .map(|((x, r), h)| {
+                    let (mut scratch, mut found, mut ends) =
+                        ((MeshScratch::default(), Vec::new()), Vec::new(), Vec::with_capacity(x.len()));
+                    for ((&c, &r), &h) in x.iter().zip(r).zip(h) {
+                        surfaces.candidates(c, r + 2.0 * h, &mut scratch, &mut found);
+                        ends.push(found.len() as u32);
+                    }
+                    (found, ends)
+                })
+                .collect();
         self.candidate_start.clear();
         self.candidates.clear();
         self.candidate_start.push(0);
@@ -302,7 +304,12 @@ impl World {
 /// own spring — across triangles, and across the seam of two surfaces butted together —
 /// and a new one at a shallow concave fold (a faceted spoon or hood) starts afresh instead
 /// of taking it, which matching in triangle order allowed.
-fn continuations(found: &[(usize, SurfaceContact)], old: &[SurfaceHistory], ranked: &mut Vec<(f64, u16, u8)>, out: &mut Vec<Option<usize>>) {
+fn continuations(
+    found: &[(usize, SurfaceContact)],
+    old: &[SurfaceHistory],
+    ranked: &mut Vec<(f64, u16, u8)>,
+    out: &mut Vec<Option<usize>>,
+) {
     ranked.clear();
     for (k, (_, c)) in found.iter().enumerate() {
         for (m, h) in old.iter().enumerate().take(64) {

@@ -2,14 +2,14 @@
 //! `sypka` binary with a scratch folder for its files.
 #![allow(dead_code)]
 
+use parry3d_f64::math::Pose;
+use std::path::PathBuf;
+use std::process::Command;
 use sypka::contact::{ContactLaw, PairProperties, PairTable};
 use sypka::materials::Material;
 use sypka::math::{DQuat, DVec3};
 use sypka::surfaces::SurfaceShape;
 use sypka::world::World;
-use parry3d_f64::math::Pose;
-use std::path::PathBuf;
-use std::process::Command;
 
 /// A world of `materials` where every pair uses `law` with restitution `e` and friction `mu`.
 pub fn world(materials: Vec<Material>, e: f64, mu: f64, law: ContactLaw, dt: f64, gravity: DVec3) -> World {
