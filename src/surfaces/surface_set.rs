@@ -163,7 +163,7 @@ impl SurfaceSet {
     /// steps; radii grown by the skin): exact shape queries in the contact pass 5,700 →
     /// 3,400 per step, the surface stage −27 %, a step −4 % (callgrind). At 3.5 s the head
     /// pulley, a rotating candidate of every particle, made 9,000 of the 12,400 surface
-    /// queries per step; within its ball: see the README's "What made it".
+    /// queries per step; within its ball: see `docs/performance.md`, "What made it".
     pub fn candidates(&self, c: DVec3, r: f64, (mesh, found): &mut (MeshScratch, Vec<SurfaceContact>), out: &mut Vec<u16>) {
         for (k, s) in self.surfaces.iter().enumerate() {
             let near = !s.present
