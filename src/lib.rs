@@ -31,7 +31,7 @@
 
 pub mod analysis;
 pub mod bench;
-pub mod checkpoint;
+
 pub mod contact;
 pub mod error;
 pub mod files;
@@ -41,6 +41,7 @@ pub mod lanes;
 pub mod materials;
 pub mod math;
 pub mod neighbours;
+pub mod parallel;
 pub mod particles;
 pub mod record;
 pub mod rng;
@@ -48,5 +49,5 @@ pub mod scenario;
 pub mod sensors;
 pub mod simulation;
 pub mod surfaces;
-pub mod threads;
+
 pub mod world;

@@ -294,7 +294,7 @@ fn cmd_run(
         return 2;
     }
     if let Some(ck) = resume {
-        let restored = sypka::checkpoint::Checkpoint::load(ck).and_then(|c| {
+        let restored = sypka::world::Checkpoint::load(ck).and_then(|c| {
             if c.scenario != built.name {
                 return Err(format!("{} is a checkpoint of scenario '{}', not '{}'", ck.display(), c.scenario, built.name));
             }

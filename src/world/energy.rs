@@ -1,7 +1,7 @@
 //! The energy a world holds — motion, gravity and every contact spring — for checking that
 //! contacts never create it (`docs/physics.md` §3, §8).
 
-use super::surface_contacts::continuations;
+use super::surface_stage::continuations;
 use super::World;
 use crate::contact::{Body, ContactHistory, Geometry, NormalModel, PairProperties, RollingModel, TangentialModel, TwistingModel};
 use crate::math::DVec3;
@@ -56,7 +56,7 @@ impl World {
         }
         let (mut mesh, mut found, mut probe) = (MeshScratch::default(), Vec::new(), Vec::new());
         let (mut ranked, mut continues) = (Vec::new(), Vec::new());
-        for (i, list) in self.surface_history.to_lists().iter().enumerate() {
+        for (i, list) in self.surface_stage.history.to_lists().iter().enumerate() {
             let (c, r) = (p.position[i], p.radius[i]);
             found.clear();
             for s in 0..self.surfaces.len() {

@@ -1,307 +1,10 @@
-//! Particle–particle neighbour search: a hashed cell grid (cells of the largest
-//! diameter, counting-sorted by cell hash), giving every candidate pair once.
+//! The Verlet neighbour list: every pair within reach of touching, rebuilt from a
+//! [`CellGrid`] only when a particle has moved half its skin, edited in place when particles
+//! are appended or removed.
 
+use super::CellGrid;
 use crate::math::DVec3;
-
-/// A hashed uniform grid over spheres (a particle's centre and its radius grown by half its
-/// skin).
-///
-/// The cell edge is at least the largest sphere's diameter (m), so touching spheres lie
-/// in the same or adjacent cells. Cells are hashed into a table of ≥ 2N buckets, so the
-/// grid needs no domain bounds and a particle far away costs nothing. Each bucket's
-/// particles are also kept as one contiguous run of (centre, radius, cell key, index), so
-/// that a search reads memory in order.
-#[derive(Clone, Debug, Default)]
-pub struct CellGrid {
-    cell: f64,
-    mask: u64,
-    start: Vec<u32>,
-    /// Per particle: its cell's coordinates.
-    coords: Vec<[i64; 3]>,
-    /// In bucket order, each bucket in ascending particle index (what
-    /// [`CellGrid::partners_above`] relies on): centre and radius (m), packed cell key and
-    /// particle index.
-    sorted: Vec<Entry>,
-    /// Most particles in one bucket.
-    fullest: usize,
-}
-
-/// The index of a sphere removed since the build.
-const GONE: u64 = u64::MAX;
-
-/// A particle in a bucket: centre x, y, z and radius (m), its packed cell key, its index.
-#[derive(Clone, Copy, Debug, Default)]
-struct Entry {
-    c: [f64; 4],
-    key: u64,
-    index: u64,
-}
-
-#[inline]
-fn hash(c: [i64; 3], mask: u64) -> usize {
-    let h = (c[0] as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
-        ^ (c[1] as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F)
-        ^ (c[2] as u64).wrapping_mul(0x1656_67B1_9E37_79F9);
-    ((h ^ (h >> 29)) & mask) as usize
-}
-
-/// The cell coordinates packed 21 bits each: equal keys mean the same cell for grids up to
-/// 2^21 cells across (beyond, two cells may share a key: their particles are then found
-/// twice, never missed).
-#[inline]
-fn key(c: [i64; 3]) -> u64 {
-    (c[0] as u64 & 0x1f_ffff) | (c[1] as u64 & 0x1f_ffff) << 21 | (c[2] as u64 & 0x1f_ffff) << 42
-}
-
-impl CellGrid {
-    /// Sorts the spheres at `pos` with radii `radius` (m) into cells of edge `cell` (m).
-    pub fn build(&mut self, pos: &[DVec3], radius: &[f64], cell: f64) {
-        let n = pos.len();
-        self.cell = cell;
-        let buckets = (2 * n).next_power_of_two().max(16);
-        self.mask = buckets as u64 - 1;
-        self.coords.clear();
-        self.coords.extend(pos.iter().map(|p| {
-            let q = *p / cell;
-            [q.x.floor() as i64, q.y.floor() as i64, q.z.floor() as i64]
-        }));
-        self.start.clear();
-        self.start.resize(buckets + 1, 0);
-        for c in &self.coords {
-            self.start[hash(*c, self.mask) + 1] += 1;
-        }
-        self.fullest = self.start.iter().copied().max().unwrap_or(0) as usize;
-        for b in 0..buckets {
-            self.start[b + 1] += self.start[b];
-        }
-        self.sorted.clear();
-        self.sorted.resize(n, Entry::default());
-        let mut fill = self.start.clone();
-        for (i, c) in self.coords.iter().enumerate() {
-            let b = hash(*c, self.mask);
-            let p = pos[i];
-            self.sorted[fill[b] as usize] = Entry { c: [p.x, p.y, p.z, radius[i]], key: key(*c), index: i as u64 };
-            fill[b] += 1;
-        }
-    }
-
-    /// Every sphere j < i in the same or an adjacent cell as sphere i (centre `x`, radius
-    /// `r`, m) whose centre is closer than r + r_j (m), in bucket order,
-    /// written at the start of `scratch` (grown to hold every candidate, since each is
-    /// written before it is kept or not). The candidates are tested without a branch each.
-    #[inline]
-    pub fn partners_below<'s>(&self, i: usize, (x, r): (DVec3, f64), scratch: &'s mut Vec<u32>) -> &'s [u32] {
-        let c = self.coords[i];
-        if scratch.len() < 27 * self.fullest {
-            scratch.resize(27 * self.fullest, 0);
-        }
-        let (out, mut len) = (&mut scratch[..], 0);
-        for dx in -1..=1 {
-            for dy in -1..=1 {
-                for dz in -1..=1 {
-                    let nc = [c[0] + dx, c[1] + dy, c[2] + dz];
-                    let (b, k) = (hash(nc, self.mask), key(nc));
-                    let bucket = &self.sorted[self.start[b] as usize..self.start[b + 1] as usize];
-                    // A bucket holds its particles in ascending index: those below i are
-                    // its head.
-                    for e in &bucket[..bucket.partition_point(|e| e.index < i as u64)] {
-                        let s = r + e.c[3];
-                        let d2 = x.distance_squared(DVec3::new(e.c[0], e.c[1], e.c[2]));
-                        out[len] = e.index as u32;
-                        len += ((e.key == k) & (d2 < s * s)) as usize;
-                    }
-                }
-            }
-        }
-        &scratch[..len]
-    }
-
-    /// Renumbers the spheres by `new_index[old]` (ascending with the old index), those with
-    /// `keep[old]` false marked gone (only [`CellGrid::near`] reads the grid until the next
-    /// build).
-    pub fn renumber(&mut self, keep: &[bool], new_index: &[u32]) {
-        for e in &mut self.sorted {
-            if e.index != GONE {
-                e.index = if keep[e.index as usize] { new_index[e.index as usize] as u64 } else { GONE };
-            }
-        }
-    }
-
-    /// Calls `found(j)` for every sphere j whose centre is closer to `x` than `reach` + r_j
-    /// (m), in bucket order (the cells within reach + the largest radius, half a cell).
-    pub fn near(&self, x: DVec3, reach: f64, mut found: impl FnMut(usize)) {
-        if self.sorted.is_empty() {
-            return;
-        }
-        let q = x / self.cell;
-        let c = [q.x.floor() as i64, q.y.floor() as i64, q.z.floor() as i64];
-        let span = ((reach + 0.5 * self.cell) / self.cell).ceil() as i64;
-        for dx in -span..=span {
-            for dy in -span..=span {
-                for dz in -span..=span {
-                    let nc = [c[0] + dx, c[1] + dy, c[2] + dz];
-                    let (b, k) = (hash(nc, self.mask), key(nc));
-                    for e in &self.sorted[self.start[b] as usize..self.start[b + 1] as usize] {
-                        let s = reach + e.c[3];
-                        if e.key == k && e.index != GONE && x.distance_squared(DVec3::new(e.c[0], e.c[1], e.c[2])) < s * s {
-                            found(e.index as usize);
-                        }
-                    }
-                }
-            }
-        }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// Every pair closer than the cell edge is found exactly once, and no other (brute-force
-    /// check).
-    #[test]
-    fn finds_all_close_pairs_once() {
-        let mut pos = Vec::new();
-        let mut s = 12345u64;
-        let mut rnd = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64
-        };
-        for _ in 0..500 {
-            pos.push(DVec3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5) * 0.3);
-        }
-        let mut g = CellGrid::default();
-        g.build(&pos, &vec![0.01; pos.len()], 0.02);
-        let mut found = Vec::new();
-        for (i, &p) in pos.iter().enumerate() {
-            let mut scratch = Vec::new();
-            found.extend(g.partners_below(i, (p, 0.01), &mut scratch).iter().map(|&j| (j as usize, i)));
-        }
-        found.sort();
-        let mut brute = Vec::new();
-        for i in 0..pos.len() {
-            for j in i + 1..pos.len() {
-                if pos[i].distance(pos[j]) < 0.02 {
-                    brute.push((i, j));
-                }
-            }
-        }
-        assert!(!brute.is_empty());
-        assert_eq!(found, brute);
-    }
-
-    /// The drifts' bound never hides a stale list: particles 1 km from the origin (where
-    /// rounding is largest) drift at 0.5–6 m/s, each changing speed every 7 steps (so that
-    /// a particle with the base skin may outrun one with a grown skin), and whenever one
-    /// has really moved past half its skin since the build, `stale` says so. A bound that
-    /// counted less than each drift's |v| Δt, a margin restarted from more than the
-    /// positions had left, or a check against the largest skin fails this.
-    #[test]
-    fn the_drift_bound_never_hides_a_stale_list() {
-        let n = 200;
-        let (dt, skin) = (1e-5, 1e-3);
-        let mut x: Vec<DVec3> = (0..n).map(|i| DVec3::new(1000.0 + 0.01 * i as f64, -1000.0, 999.0 + 0.003 * (i % 7) as f64)).collect();
-        let base: Vec<DVec3> =
-            (0..n).map(|i| DVec3::new((i % 5) as f64 - 2.0, 0.1 * (i % 3) as f64, -0.5) * (1.0 + 0.01 * i as f64)).collect();
-        let velocity =
-            |k: usize| -> Vec<DVec3> { base.iter().enumerate().map(|(i, v)| *v * (0.5 + 0.5 * ((i + k / 7) % 3) as f64)).collect() };
-        let mut list = VerletList { skin, ..Default::default() };
-        let r = vec![0.004; n];
-        list.build(&x, &r, &velocity(0), dt);
-        let (mut reference, mut builds, mut skipped) = (x.clone(), 0, 0);
-        for k in 0..2000 {
-            let v = velocity(k);
-            for (x, v) in x.iter_mut().zip(&v) {
-                *x += *v * dt;
-            }
-            list.drifted(v.iter().map(|v| v.length()).fold(0.0, f64::max), dt);
-            let moved = x.iter().zip(&reference).zip(list.half_skins()).any(|((a, b), h)| a.distance(*b) > *h);
-            skipped += (list.moved * (1.0 + 1e-9) < 0.5 * skin) as usize;
-            let stale = list.stale(&x, &[(0, n)]);
-            assert!(stale || !moved, "a particle moved past half its skin and the list was kept");
-            if stale {
-                list.build(&x, &r, &v, dt);
-                reference.clone_from(&x);
-                builds += 1;
-            }
-        }
-        assert!(builds > 50 && skipped > 500, "{builds} builds, {skipped} steps not looked at");
-    }
-
-    /// With skins grown by speed, and particles appended between builds, the list still
-    /// holds every touching pair at every step: 400 particles in a 5 cm cube, radii 2–4 mm,
-    /// a quarter of them 3–6 m/s, 10–20 times faster than the rest, crossing the cube in
-    /// straight lines, 4 more appended every 5 steps up to 600 (brute force over all pairs
-    /// each step).
-    /// The fast ones get up to twice the base skin, the slow ones keep it, and the list
-    /// lasts about twice as long as the base skin would let it. A list that left out the
-    /// grown skins, or an append that did not look among the particles appended since the
-    /// build, misses pairs.
-    #[test]
-    fn grown_skins_miss_no_contact() {
-        let (n, dt, skin) = (400, 1e-5, 1e-3);
-        let mut s = 99u64;
-        let mut rnd = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64
-        };
-        let mut particle = |i: usize| {
-            let d = DVec3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5).normalize();
-            let v = d * if i.is_multiple_of(4) { 3.0 + 3.0 * rnd() } else { 0.3 * rnd() };
-            (DVec3::new(rnd(), rnd(), rnd()) * 0.05, 0.002 + 0.002 * rnd(), v)
-        };
-        let (mut x, mut r, mut v) = (Vec::new(), Vec::new(), Vec::new());
-        for i in 0..n {
-            let (xi, ri, vi) = particle(i);
-            x.push(xi);
-            r.push(ri);
-            v.push(vi);
-        }
-        let fastest = v.iter().map(|v| v.length()).fold(0.0, f64::max);
-        let mut list = VerletList { skin, ..Default::default() };
-        list.build(&x, &r, &v, dt);
-        let h = list.half_skins();
-        assert!(h.iter().all(|&h| h >= 0.5 * skin && h <= 0.5 * SKIN_GROWTH * skin));
-        assert_eq!(
-            h.iter().filter(|&&h| h > 0.5 * skin).count(),
-            h.iter().enumerate().filter(|(i, _)| v[*i].length() > fastest / SKIN_GROWTH).count()
-        );
-        let (steps, mut builds, mut touching, mut appended) = (2000, 1, 0, 0);
-        for step in 0..steps {
-            for (x, v) in x.iter_mut().zip(&v) {
-                *x += *v * dt;
-            }
-            list.drifted(v.iter().map(|v| v.length()).fold(0.0, f64::max), dt);
-            if step % 5 == 0 && x.len() < 600 {
-                let first = x.len();
-                for i in first..first + 4 {
-                    let (xi, ri, vi) = particle(i);
-                    x.push(xi);
-                    r.push(ri);
-                    v.push(vi);
-                }
-                appended += list.append(first, &x, &r, &v, dt) as usize;
-            }
-            let n = x.len();
-            if list.stale(&x, &[(0, n)]) {
-                list.build(&x, &r, &v, dt);
-                builds += 1;
-            }
-            let listed: std::collections::HashSet<(usize, usize)> = list.iter().collect();
-            for i in 0..n {
-                for j in i + 1..n {
-                    if x[i].distance(x[j]) < r[i] + r[j] {
-                        touching += 1;
-                        assert!(listed.contains(&(j, i)), "touching pair ({i}, {j}) not in the list");
-                    }
-                }
-            }
-        }
-        let base_lasts = 0.5 * skin / (fastest * dt);
-        assert!(touching > 1000 && appended > 40, "{touching} touching pair-steps, {appended} appends");
-        assert!((builds as f64) < 0.6 * steps as f64 / base_lasts, "{builds} builds in {steps} steps; the base skin lasts {base_lasts:.1}");
-    }
-}
+use crate::parallel::on_threads;
 
 /// A Verlet neighbour list: every pair closer than r_i + r_j + (s_i + s_j) / 2, rebuilt
 /// from a [`CellGrid`] only when some particle i has moved more than s_i / 2 since the last
@@ -428,7 +131,7 @@ impl VerletList {
                 .zip(&half_skin[lo..hi])
                 .fold(f64::INFINITY, |m, ((a, b), h)| least_of(m, (h * h - a.distance_squared(*b)) / (2.0 * h)))
         };
-        let least = crate::threads::on_threads(ranges.to_vec(), least).into_iter().fold(f64::INFINITY, least_of);
+        let least = on_threads(ranges.to_vec(), least).into_iter().fold(f64::INFINITY, least_of);
         if least.is_nan() || least < 0.0 {
             return true;
         }
@@ -462,7 +165,7 @@ impl VerletList {
         // share the cores with the team's helpers, which spin between the step's passes).
         let threads = rayon::current_num_threads().min(n.div_ceil(BUILD_BLOCK)).max(1);
         let blocks: Vec<(Vec<u32>, Vec<u32>)> =
-            crate::threads::on_threads((0..threads).map(|t| t * n / threads..(t + 1) * n / threads).collect(), |_, rows| {
+            on_threads((0..threads).map(|t| t * n / threads..(t + 1) * n / threads).collect(), |_, rows| {
                 let (mut counts, mut partners, mut scratch) = (Vec::with_capacity(rows.len()), Vec::new(), Vec::new());
                 for i in rows {
                     let first = partners.len();
@@ -597,5 +300,122 @@ impl VerletList {
         self.partner = partner;
         self.version += 1;
         self.invalidate();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The drifts' bound never hides a stale list: particles 1 km from the origin (where
+    /// rounding is largest) drift at 0.5–6 m/s, each changing speed every 7 steps (so that
+    /// a particle with the base skin may outrun one with a grown skin), and whenever one
+    /// has really moved past half its skin since the build, `stale` says so. A bound that
+    /// counted less than each drift's |v| Δt, a margin restarted from more than the
+    /// positions had left, or a check against the largest skin fails this.
+    #[test]
+    fn the_drift_bound_never_hides_a_stale_list() {
+        let n = 200;
+        let (dt, skin) = (1e-5, 1e-3);
+        let mut x: Vec<DVec3> = (0..n).map(|i| DVec3::new(1000.0 + 0.01 * i as f64, -1000.0, 999.0 + 0.003 * (i % 7) as f64)).collect();
+        let base: Vec<DVec3> =
+            (0..n).map(|i| DVec3::new((i % 5) as f64 - 2.0, 0.1 * (i % 3) as f64, -0.5) * (1.0 + 0.01 * i as f64)).collect();
+        let velocity =
+            |k: usize| -> Vec<DVec3> { base.iter().enumerate().map(|(i, v)| *v * (0.5 + 0.5 * ((i + k / 7) % 3) as f64)).collect() };
+        let mut list = VerletList { skin, ..Default::default() };
+        let r = vec![0.004; n];
+        list.build(&x, &r, &velocity(0), dt);
+        let (mut reference, mut builds, mut skipped) = (x.clone(), 0, 0);
+        for k in 0..2000 {
+            let v = velocity(k);
+            for (x, v) in x.iter_mut().zip(&v) {
+                *x += *v * dt;
+            }
+            list.drifted(v.iter().map(|v| v.length()).fold(0.0, f64::max), dt);
+            let moved = x.iter().zip(&reference).zip(list.half_skins()).any(|((a, b), h)| a.distance(*b) > *h);
+            skipped += (list.moved * (1.0 + 1e-9) < 0.5 * skin) as usize;
+            let stale = list.stale(&x, &[(0, n)]);
+            assert!(stale || !moved, "a particle moved past half its skin and the list was kept");
+            if stale {
+                list.build(&x, &r, &v, dt);
+                reference.clone_from(&x);
+                builds += 1;
+            }
+        }
+        assert!(builds > 50 && skipped > 500, "{builds} builds, {skipped} steps not looked at");
+    }
+
+    /// With skins grown by speed, and particles appended between builds, the list still
+    /// holds every touching pair at every step: 400 particles in a 5 cm cube, radii 2–4 mm,
+    /// a quarter of them 3–6 m/s, 10–20 times faster than the rest, crossing the cube in
+    /// straight lines, 4 more appended every 5 steps up to 600 (brute force over all pairs
+    /// each step).
+    /// The fast ones get up to twice the base skin, the slow ones keep it, and the list
+    /// lasts about twice as long as the base skin would let it. A list that left out the
+    /// grown skins, or an append that did not look among the particles appended since the
+    /// build, misses pairs.
+    #[test]
+    fn grown_skins_miss_no_contact() {
+        let (n, dt, skin) = (400, 1e-5, 1e-3);
+        let mut s = 99u64;
+        let mut rnd = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut particle = |i: usize| {
+            let d = DVec3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5).normalize();
+            let v = d * if i.is_multiple_of(4) { 3.0 + 3.0 * rnd() } else { 0.3 * rnd() };
+            (DVec3::new(rnd(), rnd(), rnd()) * 0.05, 0.002 + 0.002 * rnd(), v)
+        };
+        let (mut x, mut r, mut v) = (Vec::new(), Vec::new(), Vec::new());
+        for i in 0..n {
+            let (xi, ri, vi) = particle(i);
+            x.push(xi);
+            r.push(ri);
+            v.push(vi);
+        }
+        let fastest = v.iter().map(|v| v.length()).fold(0.0, f64::max);
+        let mut list = VerletList { skin, ..Default::default() };
+        list.build(&x, &r, &v, dt);
+        let h = list.half_skins();
+        assert!(h.iter().all(|&h| h >= 0.5 * skin && h <= 0.5 * SKIN_GROWTH * skin));
+        assert_eq!(
+            h.iter().filter(|&&h| h > 0.5 * skin).count(),
+            h.iter().enumerate().filter(|(i, _)| v[*i].length() > fastest / SKIN_GROWTH).count()
+        );
+        let (steps, mut builds, mut touching, mut appended) = (2000, 1, 0, 0);
+        for step in 0..steps {
+            for (x, v) in x.iter_mut().zip(&v) {
+                *x += *v * dt;
+            }
+            list.drifted(v.iter().map(|v| v.length()).fold(0.0, f64::max), dt);
+            if step % 5 == 0 && x.len() < 600 {
+                let first = x.len();
+                for i in first..first + 4 {
+                    let (xi, ri, vi) = particle(i);
+                    x.push(xi);
+                    r.push(ri);
+                    v.push(vi);
+                }
+                appended += list.append(first, &x, &r, &v, dt) as usize;
+            }
+            let n = x.len();
+            if list.stale(&x, &[(0, n)]) {
+                list.build(&x, &r, &v, dt);
+                builds += 1;
+            }
+            let listed: std::collections::HashSet<(usize, usize)> = list.iter().collect();
+            for i in 0..n {
+                for j in i + 1..n {
+                    if x[i].distance(x[j]) < r[i] + r[j] {
+                        touching += 1;
+                        assert!(listed.contains(&(j, i)), "touching pair ({i}, {j}) not in the list");
+                    }
+                }
+            }
+        }
+        let base_lasts = 0.5 * skin / (fastest * dt);
+        assert!(touching > 1000 && appended > 40, "{touching} touching pair-steps, {appended} appends");
+        assert!((builds as f64) < 0.6 * steps as f64 / base_lasts, "{builds} builds in {steps} steps; the base skin lasts {base_lasts:.1}");
     }
 }

@@ -1,0 +1,114 @@
+//! Thread ranges: the particles (and their Verlet-list rows) cut into one contiguous range
+//! per thread, the same ranges for every pass of a step, moved from step to step towards
+//! equal busy times. The split changes no result (`docs/architecture.md`, "threads").
+
+/// Fewest rows per thread worth a parallel pass.
+pub const MIN_ROWS_PER_THREAD: usize = 1024;
+
+/// Range boundaries are multiples of this many particles (but the last): the surface
+/// stage's chunks then each lie in one range.
+pub const RANGE_ALIGN: usize = 256;
+
+/// The nearest multiple of [`RANGE_ALIGN`] to `row`, at most n.
+fn round_chunk(row: usize, n: usize) -> usize {
+    ((row + RANGE_ALIGN / 2) / RANGE_ALIGN * RANGE_ALIGN).min(n)
+}
+
+/// The boundaries of contiguous ranges: each start, then the last end.
+pub fn boundaries(ranges: &[(usize, usize)]) -> impl Iterator<Item = usize> + '_ {
+    ranges.iter().map(|r| r.0).chain(ranges.last().map(|r| r.1))
+}
+
+/// `v` cut at the ranges' boundaries (ranges contiguous from 0 to `v.len()`).
+pub fn split_mut<'a, T>(mut v: &'a mut [T], ranges: &[(usize, usize)]) -> Vec<&'a mut [T]> {
+    ranges
+        .iter()
+        .map(|&(lo, hi)| {
+            let (a, b) = std::mem::take(&mut v).split_at_mut(hi - lo);
+            v = b;
+            a
+        })
+        .collect()
+}
+
+/// Threads worth using for n particles: the pool's, at most one per
+/// [`MIN_ROWS_PER_THREAD`] particles.
+pub fn threads_for(n: usize) -> usize {
+    rayon::current_num_threads().min(n / MIN_ROWS_PER_THREAD).max(1)
+}
+
+/// The split of the rows into one range per thread: boundaries, first 0, last n.
+#[derive(Clone, Debug, Default)]
+pub struct ThreadRanges {
+    split: Vec<usize>,
+}
+
+impl ThreadRanges {
+    /// True when the split holds one range per thread over n particles.
+    fn fits(&self, threads: usize, n: usize) -> bool {
+        self.split.len() == threads + 1 && self.split.first() == Some(&0) && self.split.last() == Some(&n)
+    }
+
+    /// The ranges of the coming contact pass over n rows with list row starts `start`:
+    /// last step's, or equal numbers of entries when the thread count or the particle
+    /// count changed.
+    pub fn for_pass(&mut self, n: usize, start: &[u32]) -> Vec<(usize, usize)> {
+        let threads = threads_for(n);
+        if !self.fits(threads, n) {
+            let total = start.last().map_or(0, |&s| s as u64);
+            self.split = (0..=threads)
+                .map(|t| match t {
+                    0 => 0,
+                    t if t == threads => n,
+                    t => round_chunk(start.partition_point(|&s| (s as u64) * (threads as u64) < total * t as u64), n),
+                })
+                .collect();
+        }
+        self.current(n)
+    }
+
+    /// The current split if it fits n particles, else one range per thread of about equal
+    /// size (for passes that follow the contact pass's split).
+    pub fn current(&self, n: usize) -> Vec<(usize, usize)> {
+        let threads = threads_for(n);
+        if self.fits(threads, n) {
+            return self.split.windows(2).map(|w| (w[0], w[1])).collect();
+        }
+        (0..threads).map(|t| (t * n / threads, (t + 1) * n / threads)).collect()
+    }
+
+    /// How many ranges the last contact pass ran (1 on one thread).
+    pub fn count(&self) -> usize {
+        self.split.len().saturating_sub(1).max(1)
+    }
+
+    /// Moves the split halfway towards equal busy times (`busy[r]` s for range r, assumed
+    /// spread evenly over its list entries; `start` the list's row starts).
+    pub fn rebalance(&mut self, start: &[u32], ranges: &[(usize, usize)], busy: &[f64]) {
+        let split = &mut self.split;
+        let total: f64 = busy.iter().sum();
+        if ranges.len() < 2 || total <= 0.0 {
+            return;
+        }
+        let (mut r, mut before) = (0, 0.0);
+        // t is also the range's share of the total.
+        #[allow(clippy::needless_range_loop)]
+        for t in 1..ranges.len() {
+            let target = total * t as f64 / ranges.len() as f64;
+            while r + 1 < ranges.len() && before + busy[r] < target {
+                before += busy[r];
+                r += 1;
+            }
+            let (lo, hi) = ranges[r];
+            let share = if busy[r] > 0.0 { ((target - before) / busy[r]).clamp(0.0, 1.0) } else { 0.0 };
+            let entry = start[lo] as f64 + share * (start[hi] - start[lo]) as f64;
+            let row = start.partition_point(|&s| (s as f64) < entry).min(ranges[ranges.len() - 1].1);
+            split[t] = round_chunk((split[t] + row) / 2, ranges[ranges.len() - 1].1);
+        }
+        let mut floor = 0;
+        for b in split.iter_mut() {
+            floor = (*b).max(floor);
+            *b = floor;
+        }
+    }
+}

@@ -1,0 +1,174 @@
+//! Particles in and out: factories inserting, sinks and the domain bounds removing, the
+//! flow sensors counting crossings, and the mass balance.
+
+use super::World;
+use crate::math::{in_box, DVec3};
+
+/// A region where particles are removed (a sink), with what it has taken.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sink {
+    /// Name.
+    pub name: String,
+    /// Box corners, m.
+    pub min: DVec3,
+    /// Box corners, m.
+    pub max: DVec3,
+    /// Particles removed.
+    pub removed: u64,
+    /// Mass removed, kg.
+    pub removed_mass: f64,
+}
+
+/// Mass bookkeeping: what came in and where it is. Units kg.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MassBalance {
+    /// Placed at t = 0 plus inserted by factories, kg.
+    pub inserted: f64,
+    /// In the world now, kg.
+    pub present: f64,
+    /// Removed by sinks and the domain bounds, kg.
+    pub removed: f64,
+    /// Particles placed or inserted.
+    pub inserted_count: u64,
+    /// Particles in the world.
+    pub present_count: u64,
+    /// Particles removed.
+    pub removed_count: u64,
+}
+
+/// A count of particles and their mass.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Tally {
+    /// Particles.
+    pub count: u64,
+    /// Their mass, kg.
+    pub mass: f64,
+}
+
+impl Tally {
+    /// One more particle of mass `m` kg.
+    pub fn add(&mut self, m: f64) {
+        self.count += 1;
+        self.mass += m;
+    }
+}
+
+/// What the drift found for the flow stages, kept until they run.
+#[derive(Clone, Debug, Default)]
+pub(super) struct FlowScratch {
+    /// The flow sensors' crossings in the last drift: (particle, sensor, ±1), particles
+    /// ascending for each sensor.
+    pub crossed: Vec<(u32, u16, i8)>,
+    /// The particles that the last drift took into a sink or out of the domain: (particle,
+    /// sink, `u16::MAX` for the domain bounds), ascending.
+    pub leaving: Vec<(u32, u16)>,
+    /// The positions before the last drift (with flow sensors only).
+    pub previous_position: Vec<DVec3>,
+}
+
+impl World {
+    /// Adds the flow sensors' crossings found by the last drift ([`World::kick`]), each
+    /// sensor's in particle order (the same bits for any number of threads).
+    pub(super) fn record_crossings(&mut self) {
+        for (k, s) in self.sensors.iter_mut().enumerate() {
+            let of_k = self.flow.crossed.iter().filter(|e| e.1 as usize == k).map(|&(i, _, c)| (i as usize, c));
+            s.record(of_k, &self.particles.mass, self.time);
+        }
+        self.flow.crossed.clear();
+    }
+
+    /// Removes the particles that the last drift took into a sink or out of the domain
+    /// (found by each thread range in [`World::kick`]), counting them in particle order and
+    /// keeping the order of the rest.
+    pub(super) fn remove_particles(&mut self) {
+        if self.flow.leaving.is_empty() {
+            return;
+        }
+        let p = &self.particles;
+        let mut keep = vec![true; p.len()];
+        for &(i, s) in &self.flow.leaving {
+            let (i, s) = (i as usize, s as usize);
+            keep[i] = false;
+            match self.sinks.get_mut(s) {
+                Some(s) => (s.removed, s.removed_mass) = (s.removed + 1, s.removed_mass + p.mass[i]),
+                None => self.domain_removed.add(p.mass[i]),
+            }
+        }
+        self.flow.leaving.clear();
+        self.particles.retain(&keep);
+        self.surface_stage.history.retain(&keep);
+        let mut next = 0u32;
+        let new_index: Vec<u32> = keep
+            .iter()
+            .map(|&kept| {
+                next += kept as u32;
+                if kept {
+                    next - 1
+                } else {
+                    u32::MAX
+                }
+            })
+            .collect();
+        let n = self.particles.len();
+        self.pair_history.retain(&mut self.neighbours, &keep, &new_index, n);
+        self.surface_stage.candidates.retain(self.neighbours.version, &keep);
+    }
+
+    /// Lets each factory insert what its rate asks for, appends the new particles to the
+    /// Verlet list and their surface candidates, and logs an inlet too crowded to keep its
+    /// rate (at the first crowded step and every 1000th).
+    pub(super) fn insert_particles(&mut self) {
+        let before = self.particles.len();
+        for f in &mut self.factories {
+            let first = f.state.crowded_steps == 0;
+            if f.insert(self.time, &mut self.particles) && (first || f.state.crowded_steps % 1000 == 0) {
+                self.log.push(format!(
+                    "factory '{}' at t = {:.4} s: the inlet region is too crowded to keep the rate; {:.3} kg behind \
+                     ({} crowded steps so far); enlarge the region or lower the rate",
+                    f.name,
+                    self.time,
+                    f.backlog(self.time),
+                    f.state.crowded_steps
+                ));
+            }
+        }
+        if self.particles.len() != before && self.pair_history.extend(&mut self.neighbours, before, &self.particles, self.dt) {
+            let (list, p) = (&self.neighbours, &self.particles);
+            self.surface_stage.candidates.append(list.version, before, list.half_skins(), &self.surfaces, p);
+        }
+    }
+
+    /// Mass bookkeeping: inserted = present + removed, to the particle.
+    pub fn mass_balance(&self) -> MassBalance {
+        let (mut removed, mut removed_count) = (self.domain_removed.mass, self.domain_removed.count);
+        for s in &self.sinks {
+            removed += s.removed_mass;
+            removed_count += s.removed;
+        }
+        let (mut inserted, mut inserted_count) = (self.initial.mass, self.initial.count);
+        for f in &self.factories {
+            inserted += f.state.inserted_mass;
+            inserted_count += f.state.inserted;
+        }
+        MassBalance {
+            inserted,
+            present: self.particles.total_mass(),
+            removed,
+            inserted_count,
+            present_count: self.particles.len() as u64,
+            removed_count,
+        }
+    }
+}
+
+/// Particles `first..` at `x` inside a sink (the first that holds them) or else outside the
+/// `domain` box: (particle, sink or `u16::MAX`) appended to `found`, ascending.
+pub(super) fn leaving(sinks: &[Sink], domain: Option<(DVec3, DVec3)>, first: usize, x: &[DVec3], found: &mut Vec<(u32, u16)>) {
+    for (k, x) in x.iter().enumerate() {
+        let sink = sinks.iter().position(|s| in_box(*x, s.min, s.max));
+        let out = domain.is_some_and(|(lo, hi)| !in_box(*x, lo, hi));
+        if sink.is_some() || out {
+            found.push(((first + k) as u32, sink.map_or(u16::MAX, |s| s as u16)));
+        }
+    }
+}

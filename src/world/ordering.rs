@@ -1,0 +1,176 @@
+//! The particles' order in memory: every `sort_interval` steps a re-sort by recursive
+//! bisection (a k-d tree's leaf order), histories following their particles.
+
+use super::World;
+use crate::math::DVec3;
+
+/// Worlds smaller than this are not re-sorted (see [`World::sort_interval`]).
+pub(super) const SORT_MIN_PARTICLES: usize = 2048;
+
+impl World {
+    /// Re-sorts the particles in the leaf order of a k-d tree (see [`bisection_order`]), so
+    /// that particles close in space are close in memory and the threads' ranges meet along
+    /// near-planar surfaces. Histories follow their particles; ids do not change. The order
+    /// depends on the state only (not on the skin, the rebuild schedule or the threads), so
+    /// results stay bit-identical.
+    pub(super) fn sort_particles(&mut self) {
+        let order = bisection_order(&self.particles.position);
+        if order.iter().enumerate().all(|(k, &o)| o as usize == k) {
+            return;
+        }
+        let mut new_index = vec![0u32; order.len()];
+        for (k, &o) in order.iter().enumerate() {
+            new_index[o as usize] = k as u32;
+        }
+        self.particles.permute(&order);
+        self.surface_stage.history.permute(&order);
+        let n = self.particles.len();
+        self.pair_history.renumber(&mut self.neighbours, &new_index, n);
+    }
+}
+
+/// The particles at `x` ordered by recursive bisection: the whole set is halved at the
+/// median along its longest extent, each half likewise, down to single particles (ties
+/// go to the lower index). Every run of the order that the recursion made is a box holding
+/// as many particles as it has index places, and any other run is a few such boxes, so a
+/// thread range borders the next one along a near-planar cut (a Z-order curve leaves a
+/// staircase between the ranges, with twice the contacts across: `docs/performance.md`).
+#[inline(never)]
+fn bisection_order(x: &[DVec3]) -> Vec<u32> {
+    fn halve(run: &mut [(DVec3, u32)]) {
+        if run.len() < 2 {
+            return;
+        }
+        let (lo, hi) = run.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), e| (lo.min(e.0), hi.max(e.0)));
+        let axis = (hi - lo).max_position();
+        let mid = run.len() / 2;
+        run.select_nth_unstable_by(mid, |a, b| a.0[axis].total_cmp(&b.0[axis]).then(a.1.cmp(&b.1)));
+        let (a, b) = run.split_at_mut(mid);
+        halve(a);
+        halve(b);
+    }
+    let mut run: Vec<(DVec3, u32)> = x.iter().enumerate().map(|(i, &x)| (x, i as u32)).collect();
+    halve(&mut run);
+    run.into_iter().map(|e| e.1).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contact::{ContactLaw, PairProperties, PairTable, RollingModel};
+    use crate::materials::Material;
+
+    /// The bisection order is a k-d tree's: on a cloud in a 4 × 2 × 1 box, the first half
+    /// of the order lies wholly below the second along x (the longest extent), each quarter
+    /// below the next along the longest extent of its half, every particle once; and the
+    /// order does not depend on the order the particles came in.
+    #[test]
+    fn bisection_order_halves_along_the_longest_extent() {
+        let mut rng = crate::rng::Rng::new(7);
+        let x: Vec<DVec3> = (0..1001).map(|_| DVec3::new(4.0 * rng.uniform(), 2.0 * rng.uniform(), rng.uniform())).collect();
+        let order = bisection_order(&x);
+        let mut seen = order.clone();
+        seen.sort_unstable();
+        assert!(seen.iter().enumerate().all(|(k, &i)| i as usize == k));
+        let along = |run: &[u32], axis: usize| {
+            run.iter().map(|&i| x[i as usize][axis]).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)))
+        };
+        let (a, b) = order.split_at(500);
+        assert!(along(a, 0).1 <= along(b, 0).0, "halves overlap along x");
+        for half in [a, b] {
+            // A 2 × 2 × 1 half: split along x or y, whichever is longer in the sample.
+            let e = (0..3).map(|d| along(half, d).1 - along(half, d).0).collect::<Vec<_>>();
+            let axis = if e[0] >= e[1] { 0 } else { 1 };
+            let (p, q) = half.split_at(half.len() / 2);
+            assert!(along(p, axis).1 <= along(q, axis).0, "quarters overlap along axis {axis}");
+        }
+        let reversed: Vec<DVec3> = x.iter().rev().copied().collect();
+        let back: Vec<u32> = bisection_order(&reversed).iter().map(|&i| 1000 - i).collect();
+        assert_eq!(back, order, "the order must follow the positions, not the input order");
+    }
+
+    fn pressed_pair() -> World {
+        let m = Material::new("m", 2500.0, 1e7, 0.3);
+        let mut pairs = PairTable::new(1);
+        let law = ContactLaw { rolling: RollingModel::Epsd, ..ContactLaw::COMPLETE };
+        pairs.set(0, 0, PairProperties::new(&m, &m, 0.5, 0.5, 0.1, law));
+        let mut w = World::new(vec![m], pairs, 1e-6, DVec3::ZERO);
+        w.add_particle(0, 0.005, DVec3::new(0.0, 0.0, 0.0069), DVec3::new(0.02, 0.0, -0.01), DVec3::new(0.0, 3.0, 1.0));
+        w.add_particle(0, 0.005, DVec3::new(0.0, 0.0, -0.003), DVec3::new(-0.02, 0.01, 0.01), DVec3::new(1.0, -2.0, -1.0));
+        // Far away and first in the order; the other two are apart along z.
+        w.add_particle(0, 0.005, DVec3::splat(-1.0), DVec3::ZERO, DVec3::ZERO);
+        w
+    }
+
+    /// A re-sort that turns a pair's order round must not change the motion: its history
+    /// (tangential spring, twist angle, rolling spring) is re-expressed from the other side.
+    /// Two spheres pressed together, sliding, twisting and rolling are followed with and
+    /// without a swap halfway; they agree to rounding (1e-12 relative). Keeping the history
+    /// as it was after the swap (not negating spring and rolling moment) reverses the
+    /// tangential force and misses by orders of magnitude more.
+    #[test]
+    fn renumbering_keeps_the_contact_history() {
+        let (mut a, mut b) = (pressed_pair(), pressed_pair());
+        for _ in 0..300 {
+            a.step().unwrap();
+            b.step().unwrap();
+        }
+        assert!(a.pair_history.state.iter().any(|h| h.is_active() && h.spring() != DVec3::ZERO && h.twist != 0.0));
+        b.sort_particles();
+        assert_eq!(b.particles.id, vec![2, 1, 0], "the sort must turn the pair round");
+        for _ in 0..300 {
+            a.step().unwrap();
+            b.step().unwrap();
+        }
+        assert_eq!(a.contact_count(), 1);
+        for (ia, ib) in [(0, 2), (1, 1)] {
+            for (x, y, scale) in [
+                (a.particles.velocity[ia], b.particles.velocity[ib], 0.02),
+                (a.particles.angular_velocity[ia], b.particles.angular_velocity[ib], 3.0),
+            ] {
+                assert!((x - y).length() < 1e-12 * scale, "{x} vs {y}");
+            }
+        }
+    }
+
+    /// Surface histories follow their particles through a re-sort, also right after an
+    /// insertion (the new particle has none yet). Spheres sliding on a plane, apart from each
+    /// other, have one contact each, so the sort cannot change any sum: the runs with and
+    /// without re-sorting must agree bit for bit, particle by particle.
+    #[test]
+    fn surface_histories_follow_a_sort_after_an_insertion() {
+        let run = |sort_interval: u64| {
+            let m = Material::new("m", 2500.0, 1e7, 0.3);
+            let mut pairs = PairTable::new(1);
+            pairs.set(0, 0, PairProperties::new(&m, &m, 0.5, 0.5, 0.0, ContactLaw::COMPLETE));
+            let mut w = World::new(vec![m], pairs, 2e-6, DVec3::new(0.0, 0.0, -9.81));
+            w.sort_interval = sort_interval;
+            w.surfaces.add("floor", 0, crate::surfaces::SurfaceShape::Plane, parry3d_f64::math::Pose::IDENTITY);
+            // Reverse order, so that the sort moves everything.
+            for k in (0..2100).rev() {
+                let (x, y) = ((k % 50) as f64 * 0.02, (k / 50) as f64 * 0.02);
+                w.add_particle(0, 0.005, DVec3::new(x, y, 0.00499), DVec3::new(0.1 * (k % 3) as f64, 0.05, 0.0), DVec3::ZERO);
+            }
+            for s in 0..1100 {
+                if s == 999 {
+                    // As a factory inserts: straight into the store, inside the step's stages.
+                    w.particles.push(0, 0.005, 2500.0, DVec3::new(-0.5, -0.5, 0.00499), DVec3::X * 0.1, DVec3::ZERO);
+                    w.neighbours.invalidate();
+                }
+                w.step().unwrap();
+            }
+            let mut by_id: Vec<(u32, [u64; 6])> = (0..w.particles.len())
+                .map(|i| {
+                    let (v, x) = (w.particles.velocity[i], w.particles.position[i]);
+                    (w.particles.id[i], [v.x, v.y, v.z, x.x, x.y, x.z].map(f64::to_bits))
+                })
+                .collect();
+            by_id.sort();
+            (by_id, w.particles.id[0])
+        };
+        let (plain, first_plain) = run(0);
+        let (sorted, first_sorted) = run(1000);
+        assert_ne!(first_plain, first_sorted, "the sort must reorder the particles");
+        assert!(plain == sorted, "histories did not follow their particles");
+    }
+}

@@ -1,0 +1,286 @@
+//! The particle–surface stage: per-particle candidate surfaces (refreshed with the
+//! Verlet list, [`candidates`]), the contacts through parry, seams and history matching
+//! ([`seams`]), histories in flat buffers ([`histories`]), and the loads and wear of each
+//! surface.
+
+mod candidates;
+mod histories;
+mod seams;
+
+pub use candidates::SurfaceCandidates;
+pub use histories::{HistoryPart, Run, SurfaceHistories};
+pub use seams::continuations;
+
+use super::stats::Overlap;
+use super::{SurfaceLoad, World};
+use crate::contact::{Body, ContactHistory, ContactLaw, Geometry, RollingModel, SurfaceHistory};
+use crate::math::{tangential, DVec3};
+use crate::surfaces::{MeshScratch, SurfaceContact};
+use crossbeam_utils::CachePadded;
+use parry3d_f64::either::Either;
+
+/// What the surface stage keeps from step to step.
+#[derive(Clone, Debug, Default)]
+pub struct SurfaceStage {
+    /// Per particle, the surfaces it may touch until the list's next rebuild.
+    pub candidates: SurfaceCandidates,
+    /// The particles' surface-contact histories.
+    pub history: SurfaceHistories,
+    /// Each thread range's buffers.
+    pub scratch: Vec<CachePadded<SurfaceScratch>>,
+}
+
+impl World {
+    /// Readies the surface stage for this step: load and wear slots, candidate lists.
+    pub(in crate::world) fn prepare_surfaces(&mut self) {
+        let ns = self.surfaces.len();
+        self.surface_loads.resize(ns, SurfaceLoad::default());
+        let (list, p) = (&self.neighbours, &self.particles);
+        self.surface_stage.candidates.refresh(list.version, list.half_skins(), &self.surfaces, p);
+        if self.surface_wear.len() != ns {
+            self.surface_wear = self
+                .surfaces
+                .surfaces
+                .iter()
+                .map(|s| match &s.shape {
+                    crate::surfaces::SurfaceShape::Mesh(m) => vec![[0.0; 2]; m.as_trimesh().map_or(0, |t| t.num_triangles())],
+                    _ => Vec::new(),
+                })
+                .collect();
+        }
+    }
+
+    /// The surface contacts of the particles of `part` (from `part.first`), in fixed chunks
+    /// of [`SURFACE_CHUNK`] counted from particle 0 (`first` starts one), so that loads sum
+    /// alike for any split: each chunk's loads and statistics into `scratch.chunks`, and
+    /// the force and torque of every particle that has contacts into `scratch.forces`.
+    pub(in crate::world) fn surface_range<const LAW: usize>(&self, part: HistoryPart, scratch: &mut SurfaceScratch) {
+        let ns = self.surfaces.len();
+        let HistoryPart { first, runs, done, new, buf } = part;
+        new.clear();
+        let chunks = if ns == 0 { 0 } else { runs.len().div_ceil(SURFACE_CHUNK) };
+        scratch.chunks.resize_with(chunks, SurfaceChunk::default);
+        scratch.forces.clear();
+        let margin = self.surface_margin();
+        for (c, (runs, out)) in runs.chunks_mut(SURFACE_CHUNK).zip(&mut scratch.chunks).enumerate() {
+            out.clear(ns);
+            for (k, run) in runs.iter_mut().enumerate() {
+                let i = first + c * SURFACE_CHUNK + k;
+                if run.len == 0 && self.surface_stage.candidates.surely_clear(self.neighbours.version, self.particles.len(), i) {
+                    continue;
+                }
+                let start = new.len();
+                let found = self.surface_contacts_of::<LAW>(i, margin, run.of(done), new, &mut scratch.contact, out);
+                *run = Run { start: start as u32, buf, len: (new.len() - start) as u16 };
+                if let Some((fi, ti, li)) = found {
+                    scratch.forces.push(SurfaceForce { particle: i as u32, force: fi, torque: ti, load: li });
+                }
+            }
+        }
+    }
+
+    /// Adds the ranges' chunks' loads, wear and statistics, in chunk order.
+    pub(in crate::world) fn merge_surface_chunks(&mut self) {
+        for l in &mut self.surface_loads {
+            l.normal_force = 0.0;
+            l.tangential_force = 0.0;
+        }
+        for ch in self.surface_stage.scratch.iter().flat_map(|s| &s.chunks) {
+            for (l, x) in self.surface_loads.iter_mut().zip(&ch.loads) {
+                l.normal_force += x.normal_force;
+                l.tangential_force += x.tangential_force;
+                l.impact_energy += x.impact_energy;
+                l.shear_work += x.shear_work;
+            }
+            for hit in &ch.wear {
+                if let Some(w) = self.surface_wear[hit.surface as usize].get_mut(hit.triangle as usize) {
+                    w[0] += hit.shear;
+                    w[1] += hit.impact;
+                }
+            }
+            self.stats.surface_contacts += ch.count;
+            self.stats.note_worst(ch.worst);
+        }
+    }
+
+    /// The margin (m) beyond particle i's reach to a surface: 0.625 Δt times the fastest
+    /// surface speed (0 without step means).
+    fn surface_margin(&self) -> f64 {
+        if self.pairs.has_step_means() {
+            0.625 * self.dt * self.surfaces.fastest_speed()
+        } else {
+            0.0
+        }
+    }
+
+    /// The surface contacts of particle `i`, and those it may make within the coming half
+    /// step (up to its reach and `margin` m away, [`World::fill_reach`]): its total force and
+    /// torque (`None` without contacts).
+    /// Its histories of the last step are `old`; this step's are appended to `fresh`; the
+    /// chunk's loads and statistics are updated.
+    fn surface_contacts_of<const LAW: usize>(
+        &self,
+        i: usize,
+        margin: f64,
+        old: &[SurfaceHistory],
+        fresh: &mut Vec<SurfaceHistory>,
+        scratch: &mut ContactScratch,
+        out: &mut SurfaceChunk,
+    ) -> Option<(DVec3, DVec3, f64)> {
+        let (c, r) = (self.particles.position[i], self.particles.radius[i]);
+        let (mut force, mut torque, mut load) = (DVec3::ZERO, DVec3::ZERO, 0.0);
+        let load_before = self.particles.contact_load[i];
+        let reach = self.pair_stage.reach.get(i).map_or(0.0, |&x| x - r + margin);
+        let first = fresh.len();
+        let dt = self.dt;
+        let p = &self.particles;
+        let bi = Body {
+            velocity: p.velocity[i],
+            angular_velocity: p.angular_velocity[i],
+            radius: r,
+            curvature: 0.0,
+            mass: p.mass[i],
+            inertia: p.inertia[i],
+            patch_shift: self.patch_factor[p.material[i] as usize],
+        };
+        // This particle's candidate surfaces while the list is valid, else all of them.
+        let candidates = &self.surface_stage.candidates;
+        let list = if candidates.valid(self.neighbours.version, self.particles.len()) {
+            Either::Left(candidates.of(i).iter().map(|&s| s as usize))
+        } else {
+            Either::Right(0..self.surfaces.len())
+        };
+        let ContactScratch { contacts, mesh, found, ranked, continues } = scratch;
+        found.clear();
+        for s in list {
+            contacts.clear();
+            self.surfaces.contacts_within(s, c, r, reach, mesh, contacts);
+            found.extend(contacts.iter().map(|&k| (s, k)));
+        }
+        if found.is_empty() {
+            return None;
+        }
+        self.merge_seams(found, r, (mesh, contacts));
+        continuations(found, old, ranked, continues);
+        for (&(s, k), &cont) in found.iter().zip(continues.iter()) {
+            let surf = &self.surfaces.surfaces[s];
+            let Some(pair) = self.pairs.get(self.particles.material[i] as usize, surf.material as usize) else { continue };
+            let is_new = cont.is_none();
+            let mut h = cont.map_or(ContactHistory::default(), |m| old[m].state);
+            let bj = Body {
+                // At the particle's contact point, midway into the overlap (where the
+                // relative velocity is taken), not on the surface: a drum's Ω δ/2 apart.
+                velocity: surf.motion.velocity_at(k.point + k.normal * (0.5 * k.delta), k.normal),
+                angular_velocity: surf.motion.angular_velocity(),
+                radius: 0.0,
+                curvature: k.curvature,
+                mass: f64::INFINITY,
+                inertia: f64::INFINITY,
+                patch_shift: 0.0,
+            };
+            // A patch not touched yet that the particle does not reach within the coming
+            // half step (0.625 Δt at its approach rate) is left out.
+            if k.delta <= 0.0 && k.delta + 0.625 * dt * (bi.velocity - bj.velocity).dot(k.normal) <= 0.0 {
+                continue;
+            }
+            let law = ContactLaw::for_kernel::<LAW>(pair.law);
+            let rolling = law.rolling == RollingModel::Epsd;
+            let g = Geometry::with_surface(k.normal.into(), k.delta, &(&bi).into(), &(&bj).into(), rolling).with_loads(load_before, 0.0);
+            let f = law.evaluate(&g, pair, &mut h, dt, self.velocities);
+            force += f.force;
+            torque += f.torque_i;
+            if f.normal > 0.0 {
+                load += 0.5;
+            }
+            let load = &mut out.loads[s];
+            load.normal_force += f.normal;
+            load.tangential_force += f.tangential;
+            let shear = tangential(f.force, g.n.into()).dot(g.v_t.into()).abs() * dt;
+            let impact = if is_new && g.v_n < 0.0 { 0.5 * self.particles.mass[i] * g.v_n * g.v_n } else { 0.0 };
+            load.shear_work += shear;
+            load.impact_energy += impact;
+            if matches!(surf.shape, crate::surfaces::SurfaceShape::Mesh(_)) {
+                out.wear.push(WearHit { surface: s as u16, triangle: k.feature, shear, impact });
+            }
+            out.worst.note(k.delta, r, i);
+            out.count += (k.delta > 0.0) as usize;
+            fresh.push(SurfaceHistory { surface: s as u16, normal: k.normal.to_array(), state: h });
+        }
+        (fresh.len() > first).then_some((force, torque, load))
+    }
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct ContactScratch {
+    /// One surface's contacts.
+    contacts: Vec<SurfaceContact>,
+    mesh: MeshScratch,
+    /// All surfaces' contacts of the particle: (surface, contact).
+    found: Vec<(usize, SurfaceContact)>,
+    /// (n·n_old, contact, old entry) pairs within 30°.
+    ranked: Vec<(f64, u16, u8)>,
+    /// The old entry each contact continues.
+    continues: Vec<Option<usize>>,
+}
+
+/// Particles per chunk of the surface-contact stage (fixed, so that sums do not depend on
+/// the number of threads).
+pub const SURFACE_CHUNK: usize = crate::parallel::ranges::RANGE_ALIGN;
+
+#[derive(Clone, Debug, Default)]
+pub struct SurfaceChunk {
+    /// Per surface, the chunk's loads.
+    loads: Vec<SurfaceLoad>,
+    /// The chunk's mesh hits.
+    wear: Vec<WearHit>,
+    /// Touching contacts.
+    count: usize,
+    /// The largest overlap.
+    worst: Overlap,
+}
+
+/// One contact's share of a mesh triangle's wear.
+#[derive(Clone, Copy, Debug)]
+struct WearHit {
+    surface: u16,
+    triangle: u32,
+    /// Shear work, J.
+    shear: f64,
+    /// Impact energy, J.
+    impact: f64,
+}
+
+impl SurfaceChunk {
+    /// Empties the chunk for `ns` surfaces, keeping its buffers.
+    fn clear(&mut self, ns: usize) {
+        self.loads.clear();
+        self.loads.resize(ns, SurfaceLoad::default());
+        self.wear.clear();
+        (self.count, self.worst) = (0, Overlap::default());
+    }
+}
+
+/// One thread range's buffers for the surface stage, kept from step to step, so that each
+/// is allocated and written by the thread of that range alone (made afresh, they moved
+/// between the cores through the allocator: `docs/performance.md`).
+#[derive(Clone, Debug, Default)]
+pub struct SurfaceScratch {
+    contact: ContactScratch,
+    /// The range's chunks of particles, in order: loads, wear and statistics.
+    chunks: Vec<SurfaceChunk>,
+    /// Each particle of the range with contacts and its totals.
+    pub forces: Vec<SurfaceForce>,
+}
+
+/// A particle's total surface force, for its range's sums.
+#[derive(Clone, Copy, Debug)]
+pub struct SurfaceForce {
+    /// The particle.
+    pub particle: u32,
+    /// Its total surface force, N.
+    pub force: DVec3,
+    /// Its total surface torque, N·m.
+    pub torque: DVec3,
+    /// Its surface contact load, −.
+    pub load: f64,
+}
