@@ -127,7 +127,7 @@ fn cmd_inspect(file: &std::path::Path, csv: Option<&std::path::Path>, repair: Op
     for (topic, (schema, n)) in &ins.topics {
         say!("topic {topic}: {n} messages ({schema})");
     }
-    if let Some((_, n)) = ins.topics.get("/particles") {
+    if let Some((_, n)) = ins.topics.get(sypka::record::topics::PARTICLES) {
         say!("frames: {n}");
     }
     for (topic, rows) in &ins.series {

@@ -3,6 +3,7 @@
 
 use crate::analysis::Stats;
 use crate::error::Error;
+use crate::record::topics::{self, SurfaceLoadMessage};
 use crate::record::{Frame, Recorder, SurfaceGeometry, SurfacePose};
 use crate::world::{MassBalance, World};
 
@@ -15,21 +16,9 @@ fn frame(world: &World, contacts: usize) -> Frame {
     f
 }
 
-/// JSON schema of `/sensors/<name>`.
-pub const FLOW_SCHEMA: &str = r#"{"type":"object","title":"sypka.FlowSensor","properties":{
-"time":{"type":"number","description":"simulated time, s"},
-"mass_flow_rate":{"type":"number","description":"net mass crossing per second over the window, kg/s"},
-"cumulative_mass":{"type":"number","description":"net mass crossed since t = 0, kg"},
-"particles":{"type":"integer","description":"net particles crossed since t = 0"},
-"window":{"type":"number","description":"averaging window, s"}}}"#;
-
-/// JSON schema of `/surfaces/<name>/load`.
-pub const LOAD_SCHEMA: &str = r#"{"type":"object","title":"sypka.SurfaceLoad","properties":{
-"time":{"type":"number","description":"simulated time, s"},
-"normal_force":{"type":"number","description":"sum of contact normal forces, N"},
-"tangential_force":{"type":"number","description":"sum of contact tangential forces, N"},
-"impact_energy":{"type":"number","description":"normal kinetic energy of arriving contacts since t = 0, J"},
-"shear_work":{"type":"number","description":"work of tangential forces since t = 0, J"}}}"#;
+/// JSON schemas of `/sensors/<name>` and `/surfaces/<name>/load` (kept here for the paths
+/// they had; they live in [`topics`](crate::record::topics)).
+pub use crate::record::topics::{FLOW_SCHEMA, LOAD_SCHEMA};
 
 /// Progress of a run, given to the caller's callback about twice a second.
 #[derive(Clone, Copy, Debug)]
@@ -250,19 +239,15 @@ pub fn run(
 /// Writes the sensor and surface-load samples of this moment.
 fn samples(world: &World, plan: &RunPlan, rec: &mut dyn Recorder) -> Result<(), Error> {
     for s in &world.sensors {
-        let json = serde_json::to_vec(&s.sample(world.time)).expect("sample serialises");
-        rec.sample(&format!("/sensors/{}", s.name), "sypka.FlowSensor", FLOW_SCHEMA, world.time, json).map_err(Error::Output)?;
+        let json = topics::to_json(&s.sample(world.time)).expect("sample serialises");
+        let flow = topics::FLOW_JSON;
+        rec.sample(&topics::sensor_topic(&s.name), flow.name, flow.schema, world.time, json).map_err(Error::Output)?;
     }
     for (topic, i) in &plan.loads {
         let l = world.surface_loads.get(*i).copied().unwrap_or_default();
-        let json = serde_json::json!({
-            "time": world.time,
-            "normal_force": l.normal_force,
-            "tangential_force": l.tangential_force,
-            "impact_energy": l.impact_energy,
-            "shear_work": l.shear_work,
-        });
-        rec.sample(topic, "sypka.SurfaceLoad", LOAD_SCHEMA, world.time, serde_json::to_vec(&json).expect("json")).map_err(Error::Output)?;
+        let json = topics::to_json(&SurfaceLoadMessage::new(world.time, &l)).expect("load serialises");
+        let load = topics::LOAD_JSON;
+        rec.sample(topic, load.name, load.schema, world.time, json).map_err(Error::Output)?;
     }
     Ok(())
 }

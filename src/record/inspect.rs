@@ -267,7 +267,7 @@ pub fn repair(from: &Path, to: &Path) -> Result<Inspection, String> {
         .open(&part)
         .map_err(|e| format!("cannot create {}: {e}", part.display()))?;
     let written = (|| {
-        let mut w = super::mcap_recorder::write_options().create(std::io::BufWriter::new(file)).map_err(|e| e.to_string())?;
+        let mut w = super::mcap::write_options().create(std::io::BufWriter::new(file)).map_err(|e| e.to_string())?;
         let mut err = None;
         let ins = inspect(from, |m| {
             if err.is_none() {

@@ -1,6 +1,7 @@
 //! A Foxglove Studio layout fitted to one run: a 3D panel aimed at the scene with the
 //! surfaces and particles visible, and plots of the run's statistics.
 
+use super::topics::{self, field_path};
 use crate::math::DVec3;
 use crate::world::World;
 use serde_json::json;
@@ -43,8 +44,8 @@ pub fn layout_json(center: DVec3, extent: f64, sensors: &[String]) -> String {
             paths.into_iter().map(|p| json!({ "value": p, "enabled": true, "timestampMethod": "receiveTime" })).collect();
         json!({ "paths": paths, "showLegend": true, "isSynced": true, "xAxisVal": "timestamp", "showXAxisLabels": true, "showYAxisLabels": true })
     };
-    let flow: Vec<String> = sensors.iter().map(|s| format!("/sensors/{s}.mass_flow_rate")).collect();
-    let second_plot = plot(if flow.is_empty() { vec!["/stats.contacts".into()] } else { flow });
+    let flow: Vec<String> = sensors.iter().map(|s| field_path(&topics::sensor_topic(s), "mass_flow_rate")).collect();
+    let second_plot = plot(if flow.is_empty() { vec![field_path(topics::STATS, "contacts")] } else { flow });
     let grid = (extent * 4.0 * 10.0).round().max(1.0) / 10.0;
     let v = json!({
         "configById": {
@@ -58,11 +59,11 @@ pub fn layout_json(center: DVec3, extent: f64, sensors: &[String]) -> String {
                     "near": (extent * 1e-3).min(0.01), "far": extent * 1000.0
                 },
                 "topics": {
-                    "/geometry": { "visible": true },
-                    "/particles": { "visible": true },
-                    "/particles/state": { "visible": false },
-                    "/surfaces/wear": { "visible": true },
-                    "/contacts": { "visible": true }
+                    (topics::GEOMETRY): { "visible": true },
+                    (topics::PARTICLES): { "visible": true },
+                    (topics::PARTICLE_STATE): { "visible": false },
+                    (topics::SURFACE_WEAR): { "visible": true },
+                    (topics::CONTACTS): { "visible": true }
                 },
                 "layers": {
                     "grid": {
@@ -72,7 +73,7 @@ pub fn layout_json(center: DVec3, extent: f64, sensors: &[String]) -> String {
                     }
                 }
             },
-            "Plot!energy": plot(vec!["/stats.kinetic_energy".into(), "/stats.rotational_energy".into()]),
+            "Plot!energy": plot(vec![field_path(topics::STATS, "kinetic_energy"), field_path(topics::STATS, "rotational_energy")]),
             "Plot!contacts": second_plot
         },
         "globalVariables": {},

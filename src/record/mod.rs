@@ -1,18 +1,19 @@
 //! Recorders: where a run's frames and statistics go (setup / frame / stats / finish).
-//! `mcap` is the one place MCAP lives; `memory` keeps everything for tests.
+//! `mcap` writes MCAP (every topic and JSON schema in [`topics`]), `inspect` reads it back;
+//! `memory` keeps everything for tests.
 
 mod colors;
 mod frame;
 pub mod inspect;
 mod layout;
 mod live;
-mod mcap_recorder;
+mod mcap;
 mod memory;
 mod recorder;
 
 pub use colors::{category, id_color, ramp, ColorBy};
 pub use frame::{Frame, Style, SurfaceGeometry, SurfacePose};
 pub use layout::{layout_json, scene_bounds};
-pub use mcap_recorder::{wear_values, McapRecorder};
+pub use mcap::{topics, wear_values, McapRecorder};
 pub use memory::MemoryRecorder;
 pub use recorder::{RecordError, Recorder};

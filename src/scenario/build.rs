@@ -696,7 +696,7 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
             }
             SensorShapeSpec::Load { surface } => {
                 match surfaces.iter().position(|x| &x.0 == surface) {
-                    Some(i) => loads.push((format!("/surfaces/{surface}/load"), i)),
+                    Some(i) => loads.push((crate::record::topics::surface_load_topic(surface), i)),
                     None => pr.add(path("shape.surface"), format!("no surface named '{surface}'")),
                 }
                 None
