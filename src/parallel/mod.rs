@@ -7,7 +7,7 @@ pub mod ghosts;
 pub mod ranges;
 mod team;
 
-pub use cpu::with_best_cpu;
+pub use cpu::{with_best_cpu, CpuTask};
 pub use ghosts::Ghosts;
 pub use ranges::ThreadRanges;
 pub use team::{member, on_threads, wait_for};

@@ -13,7 +13,7 @@ use crate::lanes::{Lanes, F2, V3};
 use crate::math::DVec3;
 use crate::neighbours::VerletList;
 use crate::parallel::ghosts::CrossEntry;
-use crate::parallel::{with_best_cpu, Ghosts};
+use crate::parallel::{with_best_cpu, CpuTask, Ghosts};
 use crate::world::stats::PairStats;
 use crate::world::World;
 
@@ -276,7 +276,7 @@ impl<'a> View<'a> {
         cross: &mut Vec<Cross>,
         dt: f64,
     ) -> PairStats {
-        with_best_cpu(|| self.cross_rows::<LAW>(list, range, state, cross, dt))
+        with_best_cpu(CrossRows::<LAW> { view: self, list, range, state, cross, dt })
     }
 
     /// [`View::own_rows`] compiled for the CPU at hand (see [`View::cross_rows_best`]).
@@ -292,7 +292,7 @@ impl<'a> View<'a> {
         dt: f64,
         g: DVec3,
     ) -> PairStats {
-        with_best_cpu(|| self.own_rows::<LAW>(list, range, sums, state, cross, dt, g))
+        with_best_cpu(OwnRows::<LAW> { view: self, list, range, sums, state, cross, dt, g })
     }
 
     /// True when particles i and j (at `xj` with `vj`, `d2` m² apart), not touching, may
@@ -430,3 +430,41 @@ struct Queued<'p> {
 const FILTER: usize = 16;
 /// Queue length: what a filter round can leave plus one round.
 const QUEUE: usize = 2 * FILTER;
+
+/// [`View::cross_rows`] as a task for [`with_best_cpu`].
+struct CrossRows<'v, 'a, const LAW: usize> {
+    view: &'v View<'a>,
+    list: &'v VerletList,
+    range: (usize, usize),
+    state: EntrySlots<'v>,
+    cross: &'v mut Vec<Cross>,
+    dt: f64,
+}
+
+impl<const LAW: usize> CpuTask for CrossRows<'_, '_, LAW> {
+    type Output = PairStats;
+    #[inline(always)]
+    fn run(self) -> PairStats {
+        self.view.cross_rows::<LAW>(self.list, self.range, self.state, self.cross, self.dt)
+    }
+}
+
+/// [`View::own_rows`] as a task for [`with_best_cpu`].
+struct OwnRows<'v, 'a, const LAW: usize> {
+    view: &'v View<'a>,
+    list: &'v VerletList,
+    range: (usize, usize),
+    sums: Sums<'v>,
+    state: EntrySlots<'v>,
+    cross: &'v [Cross],
+    dt: f64,
+    g: DVec3,
+}
+
+impl<const LAW: usize> CpuTask for OwnRows<'_, '_, LAW> {
+    type Output = PairStats;
+    #[inline(always)]
+    fn run(self) -> PairStats {
+        self.view.own_rows::<LAW>(self.list, self.range, self.sums, self.state, self.cross, self.dt, self.g)
+    }
+}
