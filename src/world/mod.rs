@@ -1,5 +1,5 @@
 //! The world: particles, working surfaces, materials and pair laws, and the clock; its
-//! step ([`step`]) and the stages the step runs, one file each.
+//! step (`step.rs`, [`World::step`]) and the stages the step runs, one file each.
 
 mod checkpoint;
 mod contact_pass;
