@@ -1,5 +1,5 @@
 //! Triangle meshes against the analytic plane they approximate (`docs/physics.md` §6;
-//! `notes/parry-surface-contacts.md` §3–4).
+//! `docs/parry-surface-contacts.md` §3–4).
 //!
 //! - A flat mesh gives the same impact as the analytic plane — on a face, exactly on an
 //!   axis-aligned edge, on a diagonal edge, on a vertex shared by 8 triangles, and in an

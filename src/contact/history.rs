@@ -57,7 +57,7 @@ impl ContactHistory {
 
 /// The history of one particle–surface contact, matched from step to step by its normal
 /// (the best `n_new·n_old` above cos 30°), so that it survives crossing mesh triangles
-/// (`notes/parry-surface-contacts.md` §4).
+/// (`docs/parry-surface-contacts.md` §4).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SurfaceHistory {
     /// Surface index.

@@ -65,8 +65,8 @@ impl ContactLaw {
 
     /// The laws the contact stages have compiled kernels for; index + 1 is the `LAW`
     /// parameter of those kernels (0: read each pair's law at run time, one contact at a
-    /// time). With `ROLLING` compiled the transfer chute (resumed at 3.5 s, 300 steps, one
-    /// thread) ran 5,356 → 4,966 M instructions, its pair stage 1,578 → 1,226 M.
+    /// time). `ROLLING` is compiled because the shipped chutes use it (`docs/performance.md`,
+    /// "compiled laws").
     pub const COMPILED: [ContactLaw; 3] = [ContactLaw::ROLLING, ContactLaw::COMPLETE, ContactLaw::LIGGGHTS];
 
     /// The law a kernel compiled for `LAW` evaluates: a constant (its unused slots fold

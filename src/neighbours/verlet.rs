@@ -51,8 +51,8 @@ pub struct VerletList {
 }
 
 /// Steps that a particle's skin is grown to last at its speed at the build (at most
-/// [`SKIN_GROWTH`] times the base skin). Transfer chute resumed at 1.9 s (a particle
-/// stream up to 8.6 m/s, the rest below 4 m/s): a rebuild every 4.6 steps with one skin.
+/// [`SKIN_GROWTH`] times the base skin): a fast stream beside a slow bed would otherwise
+/// rebuild the list every few steps (`docs/performance.md`, "grown skins").
 pub const SKIN_STEPS: f64 = 20.0;
 
 /// The largest skin, in base skins.
@@ -110,8 +110,8 @@ impl VerletList {
     /// half the base skin (most steps of a slow bed); else checked in parallel over `ranges`
     /// (contiguous, covering the particles: those of the other passes, so that each thread
     /// reads the positions it keeps in cache), and when the list holds, the bound restarts
-    /// from the least margin found: the 10k bench bed looks in 2 of 450 steps (about 20
-    /// without the restart, at half the base skin).
+    /// from the least margin found, so that a bed at rest is looked at about ten times less
+    /// often.
     pub fn stale(&mut self, pos: &[DVec3], ranges: &[(usize, usize)]) -> bool {
         if pos.len() != self.reference.len() || pos.is_empty() {
             return true;
@@ -205,8 +205,8 @@ impl VerletList {
     /// (nothing changed) when the list is not in step with particles 0..first (it was
     /// invalidated; one made stale by the drifts is fine: the next check rebuilds it), or
     /// when more than a quarter of the build's particles (and 256) have been appended since
-    /// it: then it must be rebuilt. Transfer chute resumed at 1.9 s: 66 of its 69 rebuilds
-    /// in 395 steps came from the inlet.
+    /// it: then it must be rebuilt. (Without appends, a factory's inlet caused most of a
+    /// chute's rebuilds.)
     pub fn append(&mut self, first: usize, pos: &[DVec3], radius: &[f64], velocity: &[DVec3], dt: f64) -> bool {
         let n = pos.len();
         // Past a quarter of the build appended, the search among those appended (quadratic)

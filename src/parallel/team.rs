@@ -3,8 +3,8 @@
 //! its particles in the cache of the core that touched them last, a range that waits for
 //! another never has that one queued behind it, and a pass starts without a thread pool's
 //! job queue or wake-up. The helpers spin for `SPIN` after each pass (OpenMP's active
-//! wait, bounded), then park. On the 10k bed with two threads this ran 3.5 % faster than
-//! handing each pass to rayon (`rayon::broadcast`).
+//! wait, bounded), then park. Faster than handing each pass to rayon's `broadcast`
+//! (`docs/performance.md`, "thread team").
 
 use std::cell::{Cell, RefCell, UnsafeCell};
 use std::panic::{catch_unwind, resume_unwind, AssertUnwindSafe};

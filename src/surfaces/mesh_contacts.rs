@@ -1,7 +1,7 @@
 //! Sphere–triangle-mesh contacts: the mesh BVH queried with the sphere's box, the closest
 //! point on each triangle, and the local-minimum rule that makes a flat edge or vertex one
 //! contact, a concave corner two and a convex ridge one
-//! (`notes/parry-surface-contacts.md` §3).
+//! (`docs/parry-surface-contacts.md` §3).
 
 use super::SurfaceContact;
 use crate::math::DVec3;

@@ -159,11 +159,8 @@ impl SurfaceSet {
     /// order: a translating surface always, a rotating one when the sphere reaches into the
     /// ball about its axis point that holds it at every angle, an absent one always (it may
     /// appear), any other when the sphere touches it ([`SurfaceSet::contacts`]: bounding
-    /// box, then the shape). Transfer chute at 1.9 s (5,400 particles, a rebuild every 5.5
-    /// steps; radii grown by the skin): exact shape queries in the contact pass 5,700 →
-    /// 3,400 per step, the surface stage −27 %, a step −4 % (callgrind). At 3.5 s the head
-    /// pulley, a rotating candidate of every particle, made 9,000 of the 12,400 surface
-    /// queries per step; within its ball: see `docs/performance.md`, "What made it".
+    /// box, then the shape): most particles are then left with no candidate, and the contact
+    /// pass skips them (`docs/performance.md`, "surface candidates").
     pub fn candidates(&self, c: DVec3, r: f64, (mesh, found): &mut (MeshScratch, Vec<SurfaceContact>), out: &mut Vec<u16>) {
         for (k, s) in self.surfaces.iter().enumerate() {
             let near = !s.present
