@@ -51,7 +51,21 @@ pub fn temporary_beside(path: &Path) -> PathBuf {
 /// was and removes the temporary file).
 pub fn write_by_rename(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     let tmp = temporary_beside(path);
-    std::fs::write(&tmp, bytes).and_then(|_| std::fs::rename(&tmp, path)).inspect_err(|_| {
+    // Synced before the rename, and the folder after it: a power cut leaves the old file or
+    // the new one, whole.
+    let write = || -> std::io::Result<()> {
+        let mut f = std::fs::File::create(&tmp)?;
+        std::io::Write::write_all(&mut f, bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)?;
+        let folder = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        // A folder that cannot be opened for syncing (some file systems) leaves the rename as is.
+        if let Ok(d) = std::fs::File::open(folder) {
+            let _ = d.sync_all();
+        }
+        Ok(())
+    };
+    write().inspect_err(|_| {
         let _ = std::fs::remove_file(&tmp);
     })
 }

@@ -300,7 +300,7 @@ fn cmd_run(
             }
             if c.fingerprint != built.fingerprint {
                 return Err(format!(
-                    "{} was written by a different version of scenario '{}' (only its duration and outputs may change for a resume); run it afresh, or resume with the scenario and --set values it was written with",
+                    "{} was written by a different version of scenario '{}' (only its duration, output file and checkpoint interval may change for a resume); run it afresh, or resume with the scenario and --set values it was written with",
                     ck.display(),
                     built.name
                 ));

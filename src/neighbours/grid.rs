@@ -19,7 +19,7 @@ pub struct CellGrid {
     /// Per particle: its cell's coordinates.
     coords: Vec<[i64; 3]>,
     /// In bucket order, each bucket in ascending particle index (what
-    /// [`CellGrid::partners_above`] relies on): centre and radius (m), packed cell key and
+    /// [`CellGrid::partners_below`] relies on): centre and radius (m), packed cell key and
     /// particle index.
     sorted: Vec<Entry>,
     /// Most particles in one bucket.

@@ -21,8 +21,11 @@ const SPIN: Duration = Duration::from_micros(500);
 /// Team thread 0 is the caller; one part runs there without waking anyone. Tasks must
 /// not call into rayon (the helpers are not its workers).
 ///
-/// A part may wait for lower parts (see [`wait_for`]): each runs on a thread of its own
-/// and never inside another part's wait, so the lowest unfinished one always progresses.
+/// A part may wait for lower parts (see [`wait_for`]): each runs after the lower parts of
+/// its thread and never inside another part's wait, so the lowest unfinished one always
+/// progresses. It may wait for higher parts only when there are no more parts than
+/// threads (each part on a thread of its own), as the contact pass's ranges are
+/// ([`crate::parallel::ranges::threads_for`]).
 pub fn on_threads<P: Send, R: Send>(parts: Vec<P>, task: impl Fn(usize, P) -> R + Sync) -> Vec<R> {
     let n = parts.len();
     let threads = rayon::current_num_threads().min(n);

@@ -24,7 +24,7 @@ pub struct Checkpoint {
     pub version: u32,
     /// Scenario name (a resume must use the same scenario).
     pub scenario: String,
-    /// The scenario's fingerprint with its duration and outputs left out
+    /// The scenario's fingerprint with its duration, output file and checkpoint interval left out
     /// (`scenario::Built::fingerprint`): a resume may extend the run or write elsewhere,
     /// nothing else.
     pub fingerprint: u64,

@@ -64,7 +64,7 @@ pub struct World {
     pub speed_limit: f64,
     /// Statistics of the last force evaluation.
     pub stats: ContactStats,
-    /// Steps between re-sorts of the particles in cell order (0: never), applied to worlds
+    /// Steps between re-sorts of the particles by recursive bisection (0: never), applied to worlds
     /// of at least 2,048 particles (smaller ones fit in the caches).
     pub sort_interval: u64,
     /// Loads on each working surface.
