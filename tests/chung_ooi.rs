@@ -9,6 +9,10 @@
 //! within 0.01 (e_in = 0: e_out ≤ 0.02). Velocity Verlet is far more accurate than these
 //! bounds, so a wrong law (a missing √R*, a 2× stiffness, a wrong damping factor) fails
 //! them.
+//!
+//! Mutation check (by hand, 2026-12-22, issue 23): 2× Hertz stiffness (`8/3` for `4/3` in
+//! `ContactLaw`): 4 of 8 tests fail; a = √δ in place of √(R*δ) (the missing √R* in the contact
+//! radius): 7 of 8 fail; the calibrated damper 1.5×: 3 of 8 fail.
 
 mod common;
 use common::*;

@@ -14,6 +14,9 @@
 //! the simplified no-slip spring k_t = 8 G* a). A spring of the wrong stiffness (2 G* a)
 //! moves β's maximum and the large-x limit out of those bands; a friction impulse short of
 //! μ × the normal impulse breaks the 1 % sliding results.
+//!
+//! Mutation check (by hand, 2026-12-22, issue 23): the tangential spring's increment with its
+//! sign flipped: 3 of 4 tests fail.
 
 mod common;
 use common::*;

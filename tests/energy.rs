@@ -10,6 +10,10 @@
 //!   Without rolling resistance a bed of spheres in a square box never quite settles
 //!   (bottom-layer spheres roll and the bed re-packs in bursts, with either tangential law).
 //! - A shaken box never gains energy (below).
+//!
+//! Mutation check (by hand, 2026-12-22, issue 23): 2× Hertz stiffness (the force no longer the
+//! energy's derivative): 2 of 2 tests fail; the tangential spring's increment with its sign
+//! flipped: 2 of 2 fail.
 
 mod common;
 use common::*;

@@ -8,6 +8,9 @@
 //!   round-off, so anything larger means a duplicated or lost contact.
 //! - A concave 90° corner gives two contacts whose forces equal the two analytic planes'
 //!   (1e-9); a convex ridge gives one contact with the edge's normal.
+//!
+//! Mutation check (by hand, 2026-12-22, issue 23): the local-minimum rule off (`tol2 = 0`: an
+//! edge or vertex counted once per triangle): 3 of 4 tests fail.
 
 mod common;
 use common::*;

@@ -8,6 +8,9 @@
 //! - Micro-slip (10–30°; 15–30° at the default step): Mindlin's tangential compliance reverses the contact point's
 //!   tangential velocity, so the contact-point rebound angle is negative (Chung & Ooi
 //!   fig. 7); a history-free (rigid, no-spring) model cannot produce this.
+//!
+//! Mutation check (by hand, 2026-12-22, issue 23): the tangential spring's increment with its
+//! sign flipped (`- v_t k_t Δt`): 2 of 2 tests fail.
 
 mod common;
 use common::*;

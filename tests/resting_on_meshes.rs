@@ -9,6 +9,10 @@
 //! triangles). Fails on a merge rule that loses the contact off a vertex (the sphere falls
 //! through: the overlap grows without bound) or counts a vertex twice (twice the force,
 //! overlap 2^(2/3) δ₀ smaller).
+//!
+//! Mutation check (by hand, 2026-12-22, issue 23): 2× Hertz stiffness: 5 of 5 tests fail; a =
+//! √δ (the missing √R*): 5 of 5 fail; the mesh's local-minimum rule off (`tol2 = 0`: a vertex
+//! counted once per triangle): 1 of 5 fails.
 
 mod common;
 use common::*;

@@ -11,6 +11,9 @@
 //! the damper with the force sampled at the step's point gives 0.27–0.31 for e_in = 0.3 at
 //! 10 steps; the explicit damper φ = s returns an e = 0 drop at 1.69× its speed; a damper
 //! without the predicted approach rate gives +0.02.
+//!
+//! Mutation check (by hand, 2026-12-22, issue 23): 2× Hertz stiffness: 5 of 6 tests fail; the
+//! calibrated damper 1.5× (`1.5 * alpha_for_restitution`): 5 of 6 fail.
 
 mod common;
 use common::*;

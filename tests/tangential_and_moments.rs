@@ -8,6 +8,9 @@
 //! - Patch shift dissipates: a sphere rolling down an incline accelerates at (5/7) g sin θ
 //!   without the shift (0.5 %) and strictly slower with it; a spinning sphere set on a
 //!   plane never gains energy with the shift on, and ends with less energy than without.
+//!
+//! Mutation check (by hand, 2026-12-22, issue 23): the tangential spring's increment with its
+//! sign flipped: 4 of 7 tests fail.
 
 mod common;
 use common::*;
