@@ -9,6 +9,9 @@
 //!   about the contact point, 0.5 %); on a plane rotating about its normal, the first slip
 //!   force points along ω × r; a translating pusher throws a free sphere at (1 + e) V (1 %);
 //!   a gate that exists until t_g lets the sphere fall after t_g.
+//!
+//! Mutation check (by hand, 2026-12-22, issue 23): the belt's surface speed halved: the belt
+//! test fails (a flipped tangential increment passes this file).
 
 mod common;
 use common::*;

@@ -8,6 +8,10 @@
 //! on a pulley of 5 sphere radii and −0.003 % inside a drum of 50 (the paper's 1/(A + B)
 //! matches the elliptic contact to second order in the ellipticity). Fails with the full
 //! curvature ±1/R_c (−4.3 % on the pulley).
+//!
+//! Mutation check (by hand, 2026-12-22, issue 23): √R* dropped from the step-mean Hertz force
+//! (`root_r = r_star`): 1 of 2 tests fails; the surface's curvature doubled in R*: 1 of 2
+//! fails.
 
 mod common;
 use common::*;

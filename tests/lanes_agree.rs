@@ -4,6 +4,9 @@
 //! touch, sliding and sticking, with random histories. Fails if a lane operation differs
 //! from its f64 one (a fused multiply–add, a reciprocal estimate) or a lane reads another's
 //! data.
+//!
+//! Mutation check (by hand, 2026-12-22, issue 23): the two-lane square root off by an ulp (`(x
+//! (1 + ε)).sqrt()`): the test fails.
 
 use sypka::contact::{BodyLanes, ContactHistory, ContactLaw, Geometry, HistoryLanes, PairLanes, PairProperties, Velocities};
 use sypka::lanes::{Lanes, F2, V3};

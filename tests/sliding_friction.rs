@@ -12,6 +12,10 @@
 //! keeps the dashpot's part in the spring (ξ = (F − γ_t v_t)/k_t: 0.94–0.95 at e = 0.5, 35°;
 //! 0.76 with the explicit damper before), and on friction that waits for the contact to
 //! start at a step's point (0.955 at e = 0.1).
+//!
+//! Mutation check (by hand, 2026-12-22, issue 23): the Coulomb cap at 0.9 μP: 3 of 3 tests fail
+//! (a flipped tangential increment passes: in gross sliding the cap alone sets the force, which
+//! is what this file checks).
 
 mod common;
 use common::*;
