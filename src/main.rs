@@ -385,6 +385,22 @@ fn cmd_run(
                 m.removed,
                 m.removed_count
             );
+            let w = &built.world;
+            for k in &w.sinks {
+                let kind = match k.kind {
+                    sypka::world::SinkKind::Product => "product",
+                    sypka::world::SinkKind::Spill => "spill",
+                };
+                say!("sink '{}' ({kind}): {:.6} kg ({} particles)", k.name, k.removed_mass, k.removed);
+            }
+            let r = w.removals();
+            if w.domain.is_some() {
+                say!("left the domain bounds: {:.6} kg ({} particles)", r.domain.mass, r.domain.count);
+            }
+            if w.sinks.iter().any(|k| k.kind == sypka::world::SinkKind::Spill) {
+                let share = if m.inserted > 0.0 { 100.0 * r.spill.mass / m.inserted } else { 0.0 };
+                say!("spillage: {:.6} kg ({} particles), {share:.3} % of the mass inserted", r.spill.mass, r.spill.count);
+            }
             for (name, steps, backlog) in &s.shortfalls {
                 say!("warning: factory '{name}' could not keep its rate in {steps} steps (largest backlog {backlog:.3} kg)");
             }

@@ -1,6 +1,8 @@
 //! Mass-flow sensors: a plane, rectangle or disk that counts the mass of particle centres
 //! crossing it (signed: along its normal counts +, against it −), with a flow rate over a
-//! sliding time window.
+//! sliding time window, and the motion of what crosses along the normal in the window: its
+//! mass-weighted mean velocity, mean speed and the speed's spread (EDEM's and Rocky's
+//! mass-weighted averages over the particles crossing a plane).
 
 use crate::math::DVec3;
 use serde::{Deserialize, Serialize};
@@ -109,8 +111,25 @@ pub struct SensorState {
     pub cumulative_mass: f64,
     /// Net particles crossed since t = 0.
     pub particles: i64,
-    /// Crossings (time s, mass kg) still inside the window.
-    pub events: VecDeque<(f64, f64)>,
+    /// The steps with crossings still inside the window.
+    pub events: VecDeque<Crossed>,
+}
+
+/// What crossed a sensor in one step.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Crossed {
+    /// Simulated time, s.
+    pub time: f64,
+    /// Net mass (along the normal − against it), kg.
+    pub mass: f64,
+    /// Mass that crossed along the normal, kg.
+    pub forward_mass: f64,
+    /// Its momentum Σ m v, kg·m/s.
+    pub momentum: [f64; 3],
+    /// Σ m |v|, kg·m/s.
+    pub speed_mass: f64,
+    /// Σ m |v|², kg·m²/s².
+    pub speed2_mass: f64,
 }
 
 /// One `/sensors/<name>` sample. Units: `time` s, `mass_flow_rate` kg/s over `window` s,
@@ -127,6 +146,18 @@ pub struct FlowSample {
     pub particles: i64,
     /// Averaging window, s.
     pub window: f64,
+    /// Mass that crossed along the normal in the window, kg.
+    pub window_mass: f64,
+    /// Its mass-weighted mean velocity, x, m/s (0 when nothing crossed).
+    pub mean_vx: f64,
+    /// Its mass-weighted mean velocity, y, m/s.
+    pub mean_vy: f64,
+    /// Its mass-weighted mean velocity, z, m/s.
+    pub mean_vz: f64,
+    /// Its mass-weighted mean speed, m/s.
+    pub mean_speed: f64,
+    /// The mass-weighted standard deviation of its speed, m/s.
+    pub speed_spread: f64,
 }
 
 impl FlowSensor {
@@ -136,31 +167,58 @@ impl FlowSensor {
     }
 
     /// Adds one step's crossings `(particle, ±1)`, in ascending particle order (the order
-    /// the mass is summed in), at time `t` (s); `m` the particles' masses (kg).
-    pub fn record(&mut self, found: impl Iterator<Item = (usize, i8)>, m: &[f64], t: f64) {
-        let mut step_mass = 0.0;
+    /// the sums are taken in), at time `t` (s); `m` the particles' masses (kg), `v` the
+    /// velocities they crossed with (m/s).
+    pub fn record(&mut self, found: impl Iterator<Item = (usize, i8)>, m: &[f64], v: &[DVec3], t: f64) {
+        let mut step = Crossed { time: t, ..Crossed::default() };
+        let mut momentum = DVec3::ZERO;
+        let mut any = false;
         for (i, c) in found {
-            step_mass += c as f64 * m[i];
+            any = true;
+            step.mass += c as f64 * m[i];
             self.state.particles += c as i64;
+            if c > 0 {
+                let speed = v[i].length();
+                step.forward_mass += m[i];
+                momentum += v[i] * m[i];
+                step.speed_mass += m[i] * speed;
+                step.speed2_mass += m[i] * speed * speed;
+            }
         }
-        if step_mass != 0.0 {
-            self.state.cumulative_mass += step_mass;
-            self.state.events.push_back((t, step_mass));
+        if any {
+            step.momentum = momentum.to_array();
+            self.state.cumulative_mass += step.mass;
+            self.state.events.push_back(step);
         }
-        while self.state.events.front().is_some_and(|(te, _)| *te <= t - self.window) {
+        while self.state.events.front().is_some_and(|e| e.time <= t - self.window) {
             self.state.events.pop_front();
         }
     }
 
     /// The sample at time `t`.
     pub fn sample(&self, t: f64) -> FlowSample {
-        let recent: f64 = self.state.events.iter().filter(|(te, _)| *te > t - self.window).map(|(_, m)| m).sum();
+        let (mut net, mut fwd, mut p, mut s1, mut s2) = (0.0, 0.0, DVec3::ZERO, 0.0, 0.0);
+        for e in self.state.events.iter().filter(|e| e.time > t - self.window) {
+            net += e.mass;
+            fwd += e.forward_mass;
+            p += DVec3::from_array(e.momentum);
+            s1 += e.speed_mass;
+            s2 += e.speed2_mass;
+        }
+        let per = |x: f64| if fwd > 0.0 { x / fwd } else { 0.0 };
+        let (v, speed) = (p * per(1.0), per(s1));
         FlowSample {
             time: t,
-            mass_flow_rate: recent / self.window,
+            mass_flow_rate: net / self.window,
             cumulative_mass: self.state.cumulative_mass,
             particles: self.state.particles,
             window: self.window,
+            window_mass: fwd,
+            mean_vx: v.x,
+            mean_vy: v.y,
+            mean_vz: v.z,
+            mean_speed: speed,
+            speed_spread: (per(s2) - speed * speed).max(0.0).sqrt(),
         }
     }
 }

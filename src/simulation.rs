@@ -47,12 +47,23 @@ pub struct RunPlan {
     pub frame_rate: f64,
     /// Statistics samples per simulated second.
     pub stats_rate: f64,
-    /// Load sensors: topic and surface index.
-    pub loads: Vec<(String, usize)>,
+    /// Load sensors.
+    pub loads: Vec<LoadSensor>,
     /// Simulated seconds between checkpoints (`None`: no checkpoints).
     pub checkpoint_every: Option<f64>,
     /// Strongest contacts per frame on `/contacts` (0: none).
     pub contacts: usize,
+}
+
+/// A load sensor: which surface, its topic, and the point its moment is taken about.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LoadSensor {
+    /// Its topic (`/surfaces/<name>/load`).
+    pub topic: String,
+    /// The surface's index.
+    pub surface: usize,
+    /// The point the moment is taken about, m.
+    pub about: crate::math::DVec3,
 }
 
 /// What the caller hears during a run; every method has a no-op default.
@@ -126,6 +137,7 @@ pub fn run(
     let mut n_frames = 0u64;
     let mut last_frame_step: Option<u64> = None;
     let mut particle_steps = 0u64;
+    let mut removal = Removal::of(world);
     let result = (|| -> Result<(), Error> {
         out(rec.setup(&SurfaceGeometry::of(world), &SurfacePose::all(world)))?;
         world.prepare();
@@ -137,7 +149,7 @@ pub fn run(
             out(rec.frame(frame(world, plan.contacts)))?;
             n_frames += 1;
             out(rec.stats(&Stats::of(world)))?;
-            samples(world, plan, rec)?;
+            samples(world, plan, rec, &mut removal)?;
         }
         let mut last_report = std::time::Instant::now();
         for k in 0..steps {
@@ -163,7 +175,7 @@ pub fn run(
             }
             if stats_due {
                 out(rec.stats(&Stats::of(world)))?;
-                samples(world, plan, rec)?;
+                samples(world, plan, rec, &mut removal)?;
             }
             for line in world.log.drain(..) {
                 hooks.log(&line);
@@ -225,7 +237,7 @@ pub fn run(
             if last_frame_step != Some(world.step) {
                 let _ = rec.frame(frame(world, plan.contacts));
                 let _ = rec.stats(&Stats::of(world));
-                let _ = samples(world, plan, rec);
+                let _ = samples(world, plan, rec, &mut removal);
             }
             if matches!(e, Error::Interrupted(_)) && plan.checkpoint_every.is_some() && rec.sync().is_ok() {
                 let _ = hooks.checkpoint(world);
@@ -236,19 +248,67 @@ pub fn run(
     }
 }
 
-/// Writes the sensor and surface-load samples of this moment.
-fn samples(world: &World, plan: &RunPlan, rec: &mut dyn Recorder) -> Result<(), Error> {
+/// What the sinks and the domain bounds had removed at the last sample: the rates on
+/// `/sinks` are taken over the interval since (from the run's start for the first).
+struct Removal {
+    /// Simulated time, s.
+    time: f64,
+    /// Each sink's removed mass, kg.
+    sinks: Vec<f64>,
+    /// Product, spill and domain totals, kg.
+    totals: [f64; 3],
+}
+
+impl Removal {
+    fn of(world: &World) -> Self {
+        let r = world.removals();
+        Removal {
+            time: world.time,
+            sinks: world.sinks.iter().map(|s| s.removed_mass).collect(),
+            totals: [r.product.mass, r.spill.mass, r.domain.mass],
+        }
+    }
+}
+
+/// Writes the sensor, surface-load and sink samples of this moment.
+fn samples(world: &World, plan: &RunPlan, rec: &mut dyn Recorder, last: &mut Removal) -> Result<(), Error> {
     for s in &world.sensors {
         let json = topics::to_json(&s.sample(world.time)).expect("sample serialises");
         let flow = topics::FLOW_JSON;
         rec.sample(&topics::sensor_topic(&s.name), flow.name, flow.schema, world.time, json).map_err(Error::Output)?;
     }
-    for (topic, i) in &plan.loads {
-        let l = world.surface_loads.get(*i).copied().unwrap_or_default();
-        let json = topics::to_json(&SurfaceLoadMessage::new(world.time, &l)).expect("load serialises");
+    for s in &plan.loads {
+        let l = world.surface_loads.get(s.surface).copied().unwrap_or_default();
+        let json = topics::to_json(&SurfaceLoadMessage::new(world.time, &l, s.about)).expect("load serialises");
         let load = topics::LOAD_JSON;
-        rec.sample(topic, load.name, load.schema, world.time, json).map_err(Error::Output)?;
+        rec.sample(&s.topic, load.name, load.schema, world.time, json).map_err(Error::Output)?;
     }
+    if world.sinks.is_empty() && world.domain.is_none() {
+        return Ok(());
+    }
+    let now = Removal::of(world);
+    let dt = now.time - last.time;
+    let rate = |a: f64, b: f64| if dt > 0.0 { (a - b) / dt } else { 0.0 };
+    for (k, s) in world.sinks.iter().enumerate() {
+        let m = topics::SinkMessage::new(world.time, s, rate(now.sinks[k], last.sinks[k]));
+        let (json, sink) = (topics::to_json(&m).expect("sink serialises"), topics::SINK_JSON);
+        rec.sample(&topics::sink_topic(&s.name), sink.name, sink.schema, world.time, json).map_err(Error::Output)?;
+    }
+    let r = world.removals();
+    let m = topics::SinksMessage {
+        domain_count: r.domain.count,
+        domain_mass: r.domain.mass,
+        product_count: r.product.count,
+        product_mass: r.product.mass,
+        product_rate: rate(now.totals[0], last.totals[0]),
+        spill_count: r.spill.count,
+        spill_mass: r.spill.mass,
+        spill_rate: rate(now.totals[1], last.totals[1]),
+        time: world.time,
+    };
+    let (json, sinks) = (topics::to_json(&m).expect("sinks serialise"), topics::SINKS_JSON);
+    rec.sample(topics::SINKS, sinks.name, sinks.schema, world.time, json).map_err(Error::Output)?;
+    *last = now;
     Ok(())
 }
 

@@ -101,6 +101,7 @@ fn factory_keeps_its_mass_rate_and_bookkeeping_closes() {
     w.factories.push(factory(Rate::Mass(2.0), Region::Box { center: DVec3::new(0.0, 0.0, 0.5), half_extents: DVec3::new(0.1, 0.1, 0.05) }));
     w.sinks.push(Sink {
         name: "pit".into(),
+        kind: sypka::world::SinkKind::Product,
         min: DVec3::new(-1.0, -1.0, -0.1),
         max: DVec3::new(1.0, 1.0, 0.25),
         removed: 0,

@@ -104,6 +104,9 @@ fn sensors_identical_for_one_and_two_threads() {
         (sa.particles, sa.cumulative_mass.to_bits(), sa.events.len()),
         (sb.particles, sb.cumulative_mass.to_bits(), sb.events.len())
     );
-    assert!(sa.events.iter().zip(&sb.events).all(|(x, y)| x.0.to_bits() == y.0.to_bits() && x.1.to_bits() == y.1.to_bits()));
+    let fields = |e: &sypka::sensors::Crossed| {
+        [e.time, e.mass, e.forward_mass, e.momentum[0], e.momentum[1], e.momentum[2], e.speed_mass, e.speed2_mass].map(f64::to_bits)
+    };
+    assert!(sa.events.iter().zip(&sb.events).all(|(x, y)| fields(x) == fields(y)));
     assert_eq!(bits(&a), bits(&b));
 }

@@ -350,6 +350,9 @@ pub struct SinkSpec {
     pub min: Triple,
     /// Upper corner, m.
     pub max: Triple,
+    /// What it takes: the product (the default) or spillage.
+    #[serde(default)]
+    pub kind: crate::world::SinkKind,
 }
 
 /// A sensor.
@@ -400,10 +403,13 @@ pub enum SensorShapeSpec {
         /// m.
         radius: f64,
     },
-    /// Forces and energies on a working surface.
+    /// Forces, moment, power and energies on a working surface.
     Load {
         /// The surface's name.
         surface: String,
+        /// The point the moment is taken about, m (default: the origin).
+        #[serde(default)]
+        about: Option<Triple>,
     },
 }
 

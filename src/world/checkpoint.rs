@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// The format version written into every checkpoint.
-pub const CHECKPOINT_VERSION: u32 = 5;
+pub const CHECKPOINT_VERSION: u32 = 6;
 
 /// Everything that changes during a run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

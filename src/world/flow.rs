@@ -4,11 +4,23 @@
 use super::World;
 use crate::math::{in_box, DVec3};
 
+/// What a sink takes: the product (material delivered where it should go) or spillage.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum SinkKind {
+    /// Material delivered (the default).
+    #[default]
+    Product,
+    /// Material lost: off a belt's edge, out of a chute's gap.
+    Spill,
+}
+
 /// A region where particles are removed (a sink), with what it has taken.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Sink {
     /// Name.
     pub name: String,
+    /// What it takes.
+    pub kind: SinkKind,
     /// Box corners, m.
     pub min: DVec3,
     /// Box corners, m.
@@ -53,6 +65,17 @@ impl Tally {
     }
 }
 
+/// What the sinks and the domain bounds have removed since t = 0.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Removals {
+    /// By the sinks of kind product.
+    pub product: Tally,
+    /// By the sinks of kind spill.
+    pub spill: Tally,
+    /// By the domain bounds.
+    pub domain: Tally,
+}
+
 /// What the drift found for the flow stages, kept until they run.
 #[derive(Clone, Debug, Default)]
 pub(super) struct FlowScratch {
@@ -72,7 +95,7 @@ impl World {
     pub(super) fn record_crossings(&mut self) {
         for (k, s) in self.sensors.iter_mut().enumerate() {
             let of_k = self.flow.crossed.iter().filter(|e| e.1 as usize == k).map(|&(i, _, c)| (i as usize, c));
-            s.record(of_k, &self.particles.mass, self.time);
+            s.record(of_k, &self.particles.mass, &self.particles.velocity, self.time);
         }
         self.flow.crossed.clear();
     }
@@ -136,6 +159,19 @@ impl World {
             let (list, p) = (&self.neighbours, &self.particles);
             self.surface_stage.candidates.append(list.version, before, list.half_skins(), &self.surfaces, p);
         }
+    }
+
+    /// What the sinks, by kind, and the domain bounds have removed.
+    pub fn removals(&self) -> Removals {
+        let mut r = Removals { domain: self.domain_removed, ..Removals::default() };
+        for s in &self.sinks {
+            let t = match s.kind {
+                SinkKind::Product => &mut r.product,
+                SinkKind::Spill => &mut r.spill,
+            };
+            (t.count, t.mass) = (t.count + s.removed, t.mass + s.removed_mass);
+        }
+        r
     }
 
     /// Mass bookkeeping: inserted = present + removed, to the particle.

@@ -15,7 +15,7 @@ mod surface_stage;
 
 pub use checkpoint::{Checkpoint, CHECKPOINT_VERSION, MAGIC};
 pub use energy::Energy;
-pub use flow::{MassBalance, Sink, Tally};
+pub use flow::{MassBalance, Removals, Sink, SinkKind, Tally};
 pub use guards::Instability;
 pub use stats::ContactStats;
 
@@ -106,10 +106,15 @@ pub struct World {
     kick_pending: bool,
 }
 
-/// What a working surface carries: the force sums of the last step (N) and the energies
-/// accumulated since t = 0 (J). `impact_energy` is the normal kinetic energy ½ m v_n² of
-/// arriving contacts; `shear_work` is Σ |F_t · v_t| Δt, the work of the tangential forces
-/// (what wears a liner).
+/// What a working surface carries: the force sums of the last step and the energies
+/// accumulated since t = 0. `normal_force` and `tangential_force` are sums of magnitudes
+/// (what presses and rubs a liner); `force` and `moment` are the vector sums the structure
+/// carries (Newton's third law: minus what the surface exerts on the particles, the moment
+/// about the world origin including the contact couples); `power` is Σ F·v_s, the rate at
+/// which the surface's motion does work on the particles (a belt's drive power, W), and
+/// `work` its integral. `impact_energy` is the normal kinetic energy ½ m v_n² of arriving
+/// contacts; `shear_work` is Σ |F_t · v_t| Δt, the work of the tangential forces (what
+/// wears a liner).
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SurfaceLoad {
     /// Σ P over the surface's contacts, N.
@@ -120,6 +125,21 @@ pub struct SurfaceLoad {
     pub impact_energy: f64,
     /// Accumulated shear work, J.
     pub shear_work: f64,
+    /// The force on the surface, N.
+    pub force: DVec3,
+    /// The moment on the surface about the world origin, N·m.
+    pub moment: DVec3,
+    /// The power the surface's motion delivers to the particles, W.
+    pub power: f64,
+    /// That power's work since t = 0, J.
+    pub work: f64,
+}
+
+impl SurfaceLoad {
+    /// The moment about `point` (m), N·m.
+    pub fn moment_about(&self, point: DVec3) -> DVec3 {
+        self.moment - point.cross(self.force)
+    }
 }
 
 impl World {

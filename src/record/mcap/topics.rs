@@ -26,6 +26,18 @@ pub const SURFACE_WEAR: &str = "/surfaces/wear";
 pub const CONTACTS: &str = "/contacts";
 /// Run statistics (JSON, [`STATS_JSON`]).
 pub const STATS: &str = "/stats";
+/// What the sinks (by kind) and the domain bounds removed (JSON, [`SINKS_JSON`]).
+pub const SINKS: &str = "/sinks";
+
+/// The topic of the sink `name` (JSON, [`SINK_JSON`]).
+///
+/// # Example
+/// ```
+/// assert_eq!(sypka::record::topics::sink_topic("spill"), "/sinks/spill");
+/// ```
+pub fn sink_topic(name: &str) -> String {
+    format!("/sinks/{name}")
+}
 
 /// The topic of the flow sensor `name` (JSON, [`FLOW_JSON`]).
 ///
@@ -81,15 +93,100 @@ pub const FLOW_SCHEMA: &str = r#"{"type":"object","title":"sypka.FlowSensor","pr
 "mass_flow_rate":{"type":"number","description":"net mass crossing per second over the window, kg/s"},
 "cumulative_mass":{"type":"number","description":"net mass crossed since t = 0, kg"},
 "particles":{"type":"integer","description":"net particles crossed since t = 0"},
-"window":{"type":"number","description":"averaging window, s"}}}"#;
+"window":{"type":"number","description":"averaging window, s"},
+"window_mass":{"type":"number","description":"mass crossed along the normal in the window, kg"},
+"mean_vx":{"type":"number","description":"its mass-weighted mean velocity, x, m/s"},
+"mean_vy":{"type":"number","description":"its mass-weighted mean velocity, y, m/s"},
+"mean_vz":{"type":"number","description":"its mass-weighted mean velocity, z, m/s"},
+"mean_speed":{"type":"number","description":"its mass-weighted mean speed, m/s"},
+"speed_spread":{"type":"number","description":"mass-weighted standard deviation of its speed, m/s"}}}"#;
 
 /// JSON schema of `/surfaces/<name>/load` ([`surface_load_topic`]).
 pub const LOAD_SCHEMA: &str = r#"{"type":"object","title":"sypka.SurfaceLoad","properties":{
 "time":{"type":"number","description":"simulated time, s"},
-"normal_force":{"type":"number","description":"sum of contact normal forces, N"},
-"tangential_force":{"type":"number","description":"sum of contact tangential forces, N"},
+"normal_force":{"type":"number","description":"sum of the magnitudes of the contact normal forces, N"},
+"tangential_force":{"type":"number","description":"sum of the magnitudes of the contact tangential forces, N"},
 "impact_energy":{"type":"number","description":"normal kinetic energy of arriving contacts since t = 0, J"},
-"shear_work":{"type":"number","description":"work of tangential forces since t = 0, J"}}}"#;
+"shear_work":{"type":"number","description":"work of tangential forces since t = 0, J"},
+"force_x":{"type":"number","description":"force on the surface, x, N"},
+"force_y":{"type":"number","description":"force on the surface, y, N"},
+"force_z":{"type":"number","description":"force on the surface, z, N"},
+"moment_x":{"type":"number","description":"moment on the surface about the sensor's point, x, N m"},
+"moment_y":{"type":"number","description":"moment on the surface about the sensor's point, y, N m"},
+"moment_z":{"type":"number","description":"moment on the surface about the sensor's point, z, N m"},
+"power":{"type":"number","description":"power the surface's motion delivers to the particles, W"},
+"work":{"type":"number","description":"that power's work since t = 0, J"}}}"#;
+
+/// JSON schema of [`SINKS`].
+pub const SINKS_SCHEMA: &str = r#"{"type":"object","title":"sypka.Sinks","properties":{
+"time":{"type":"number","description":"simulated time, s"},
+"product_mass":{"type":"number","description":"mass removed by the product sinks since t = 0, kg"},
+"product_count":{"type":"integer","description":"particles removed by the product sinks since t = 0"},
+"product_rate":{"type":"number","description":"product mass removed per second since the last sample, kg/s"},
+"spill_mass":{"type":"number","description":"mass removed by the spill sinks since t = 0 (spillage), kg"},
+"spill_count":{"type":"integer","description":"particles removed by the spill sinks since t = 0"},
+"spill_rate":{"type":"number","description":"spillage per second since the last sample, kg/s"},
+"domain_mass":{"type":"number","description":"mass that left the domain bounds since t = 0, kg"},
+"domain_count":{"type":"integer","description":"particles that left the domain bounds since t = 0"}}}"#;
+
+/// JSON schema of `/sinks/<name>` ([`sink_topic`]).
+pub const SINK_SCHEMA: &str = r#"{"type":"object","title":"sypka.Sink","properties":{
+"time":{"type":"number","description":"simulated time, s"},
+"kind":{"type":"string","description":"Product or Spill"},
+"mass":{"type":"number","description":"mass removed since t = 0, kg"},
+"count":{"type":"integer","description":"particles removed since t = 0"},
+"mass_rate":{"type":"number","description":"mass removed per second since the last sample, kg/s"}}}"#;
+
+/// The schema of [`SINKS`].
+pub const SINKS_JSON: JsonSchema = JsonSchema { name: "sypka.Sinks", schema: SINKS_SCHEMA };
+/// The schema of every [`sink_topic`].
+pub const SINK_JSON: JsonSchema = JsonSchema { name: "sypka.Sink", schema: SINK_SCHEMA };
+
+/// One [`SINKS`] message: the removals by kind (fields in alphabetical order, as every
+/// JSON message's).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct SinksMessage {
+    /// Particles that left the domain bounds since t = 0.
+    pub domain_count: u64,
+    /// Mass that left the domain bounds since t = 0, kg.
+    pub domain_mass: f64,
+    /// Particles removed by product sinks since t = 0.
+    pub product_count: u64,
+    /// Mass removed by product sinks since t = 0, kg.
+    pub product_mass: f64,
+    /// Product mass per second since the last sample, kg/s.
+    pub product_rate: f64,
+    /// Particles removed by spill sinks since t = 0.
+    pub spill_count: u64,
+    /// Spillage since t = 0, kg.
+    pub spill_mass: f64,
+    /// Spillage per second since the last sample, kg/s.
+    pub spill_rate: f64,
+    /// Simulated time, s.
+    pub time: f64,
+}
+
+/// One [`sink_topic`] message.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct SinkMessage {
+    /// Particles removed since t = 0.
+    pub count: u64,
+    /// Product or spill.
+    pub kind: crate::world::SinkKind,
+    /// Mass removed since t = 0, kg.
+    pub mass: f64,
+    /// Mass removed per second since the last sample, kg/s.
+    pub mass_rate: f64,
+    /// Simulated time, s.
+    pub time: f64,
+}
+
+impl SinkMessage {
+    /// The message of sink `s` at `time` (s), removing `mass_rate` kg/s.
+    pub fn new(time: f64, s: &crate::world::Sink, mass_rate: f64) -> Self {
+        SinkMessage { count: s.removed, kind: s.kind, mass: s.removed_mass, mass_rate, time }
+    }
+}
 
 /// The schema of [`STATS`].
 pub const STATS_JSON: JsonSchema = JsonSchema { name: "sypka.Stats", schema: STATS_SCHEMA };
@@ -104,27 +201,52 @@ pub const LOAD_JSON: JsonSchema = JsonSchema { name: "sypka.SurfaceLoad", schema
 /// in (`sypka inspect --csv` takes its columns from the first message's keys).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct SurfaceLoadMessage {
+    /// Force on the surface, x, N.
+    pub force_x: f64,
+    /// Force on the surface, y, N.
+    pub force_y: f64,
+    /// Force on the surface, z, N.
+    pub force_z: f64,
     /// Normal kinetic energy of arriving contacts since t = 0, J.
     pub impact_energy: f64,
-    /// Sum of contact normal forces, N.
+    /// Moment on the surface about the sensor's point, x, N·m.
+    pub moment_x: f64,
+    /// Moment on the surface about the sensor's point, y, N·m.
+    pub moment_y: f64,
+    /// Moment on the surface about the sensor's point, z, N·m.
+    pub moment_z: f64,
+    /// Sum of the magnitudes of the contact normal forces, N.
     pub normal_force: f64,
+    /// Power the surface's motion delivers to the particles, W.
+    pub power: f64,
     /// Work of tangential forces since t = 0, J.
     pub shear_work: f64,
-    /// Sum of contact tangential forces, N.
+    /// Sum of the magnitudes of the contact tangential forces, N.
     pub tangential_force: f64,
     /// Simulated time, s.
     pub time: f64,
+    /// The power's work since t = 0, J.
+    pub work: f64,
 }
 
 impl SurfaceLoadMessage {
-    /// The message of load `l` at simulated time `time` (s).
-    pub fn new(time: f64, l: &SurfaceLoad) -> Self {
+    /// The message of load `l` at simulated time `time` (s), its moment about `about` (m).
+    pub fn new(time: f64, l: &SurfaceLoad, about: crate::math::DVec3) -> Self {
+        let m = l.moment_about(about);
         SurfaceLoadMessage {
+            force_x: l.force.x,
+            force_y: l.force.y,
+            force_z: l.force.z,
             impact_energy: l.impact_energy,
+            moment_x: m.x,
+            moment_y: m.y,
+            moment_z: m.z,
             normal_force: l.normal_force,
+            power: l.power,
             shear_work: l.shear_work,
             tangential_force: l.tangential_force,
             time,
+            work: l.work,
         }
     }
 }

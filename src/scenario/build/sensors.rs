@@ -5,6 +5,7 @@ use super::surfaces::Surface;
 use crate::math::{vec3, DVec3};
 use crate::scenario::spec::{Scenario, SensorShapeSpec};
 use crate::sensors::{FlowSensor, SensorShape};
+use crate::simulation::LoadSensor;
 use crate::world::Sink;
 
 /// The domain, sinks and sensors made.
@@ -15,8 +16,8 @@ pub(super) struct Sensing {
     pub(super) sinks: Vec<Sink>,
     /// The flow sensors (those on a plane, rectangle or disk).
     pub(super) sensors: Vec<FlowSensor>,
-    /// The load sensors: topic and the index of the surface each reads.
-    pub(super) loads: Vec<(String, usize)>,
+    /// The load sensors.
+    pub(super) loads: Vec<LoadSensor>,
 }
 
 /// Checks the domain, sinks and sensors of `s` and makes them; a load sensor names one of
@@ -29,7 +30,7 @@ pub(super) fn sensing(pr: &mut Problems, s: &Scenario, surfaces: &[Surface]) -> 
     let mut sinks = Vec::new();
     for (k, sk) in s.sinks.iter().enumerate() {
         pr.bounds(&format!("sinks[{k}]"), sk.min, sk.max);
-        sinks.push(Sink { name: sk.name.clone(), min: vec3(sk.min), max: vec3(sk.max), removed: 0, removed_mass: 0.0 });
+        sinks.push(Sink { name: sk.name.clone(), kind: sk.kind, min: vec3(sk.min), max: vec3(sk.max), removed: 0, removed_mass: 0.0 });
     }
     let mut sensors = Vec::new();
     let mut loads = Vec::new();
@@ -58,9 +59,13 @@ pub(super) fn sensing(pr: &mut Problems, s: &Scenario, surfaces: &[Surface]) -> 
                 pr.positive(path("shape.radius"), *radius);
                 Some(SensorShape::Disk { center: vec3(*center), normal: vec3(*normal).normalize_or(DVec3::Z), radius: *radius })
             }
-            SensorShapeSpec::Load { surface } => {
+            SensorShapeSpec::Load { surface, about } => {
+                if let Some(a) = about {
+                    pr.finite(path("shape.about"), *a);
+                }
+                let about = about.map_or(DVec3::ZERO, vec3);
                 match surfaces.iter().position(|x| &x.name == surface) {
-                    Some(i) => loads.push((crate::record::topics::surface_load_topic(surface), i)),
+                    Some(i) => loads.push(LoadSensor { topic: crate::record::topics::surface_load_topic(surface), surface: i, about }),
                     None => pr.add(path("shape.surface"), format!("no surface named '{surface}'")),
                 }
                 None

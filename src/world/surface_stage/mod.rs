@@ -13,7 +13,7 @@ pub use seams::continuations;
 
 use super::stats::Overlap;
 use super::{SurfaceLoad, World};
-use crate::contact::{Body, ContactHistory, ContactLaw, Geometry, RollingModel, SurfaceHistory};
+use crate::contact::{Body, ContactHistory, ContactLaw, Geometry, RollingModel, SurfaceHistory, Velocities};
 use crate::math::{tangential, DVec3};
 use crate::surfaces::{MeshScratch, SurfaceContact};
 use crossbeam_utils::CachePadded;
@@ -81,9 +81,12 @@ impl World {
 
     /// Adds the ranges' chunks' loads, wear and statistics, in chunk order.
     pub(in crate::world) fn merge_surface_chunks(&mut self) {
+        // The impulse of a force evaluation acts over Δt (two half kicks), that of a run's
+        // first over its first half kick alone: the power's work counts it so.
+        let kicked = if self.velocities == Velocities::AtState { 0.5 * self.dt } else { self.dt };
         for l in &mut self.surface_loads {
-            l.normal_force = 0.0;
-            l.tangential_force = 0.0;
+            (l.normal_force, l.tangential_force) = (0.0, 0.0);
+            (l.force, l.moment, l.power) = (DVec3::ZERO, DVec3::ZERO, 0.0);
         }
         for ch in self.surface_stage.scratch.iter().flat_map(|s| &s.chunks) {
             for (l, x) in self.surface_loads.iter_mut().zip(&ch.loads) {
@@ -91,6 +94,10 @@ impl World {
                 l.tangential_force += x.tangential_force;
                 l.impact_energy += x.impact_energy;
                 l.shear_work += x.shear_work;
+                l.force += x.force;
+                l.moment += x.moment;
+                l.power += x.power;
+                l.work += x.power * kicked;
             }
             for hit in &ch.wear {
                 if let Some(w) = self.surface_wear[hit.surface as usize].get_mut(hit.triangle as usize) {
@@ -194,6 +201,10 @@ impl World {
             }
             let load = &mut out.loads[s];
             load.normal_force += f.normal;
+            // The particle's force and couple, seen from the surface.
+            load.force -= f.force;
+            load.moment -= c.cross(f.force) + f.torque_i;
+            load.power += f.force.dot(bj.velocity);
             load.tangential_force += f.tangential;
             let shear = tangential(f.force, g.n.into()).dot(g.v_t.into()).abs() * dt;
             let impact = if is_new && g.v_n < 0.0 { 0.5 * self.particles.mass[i] * g.v_n * g.v_n } else { 0.0 };

@@ -1,0 +1,175 @@
+//! What a chute designer reads from a run (issue 24), each against a case whose answer is
+//! known exactly.
+//!
+//! - A flow sensor's motion: particles in free flight with known, different velocities
+//!   cross a plane; the sample's mass-weighted mean velocity, mean speed and speed spread
+//!   are those of the particles that crossed along the normal within the window (1e-12
+//!   relative: the same sums in another order), and those crossing back count in the net
+//!   mass only. Fails if the mean is taken per particle instead of per kilogram (3 %
+//!   here), or if backward crossings enter the motion.
+//! - A surface's force and moment vectors: spheres of different sizes resting apart on a
+//!   plate; once at rest the plate carries their weight, Σ F = −Σ m g, and the moment about
+//!   a point p is Σ (x_i − p) × m_i g (1e-6 of m g and of m g L: a bed at rest to that).
+//!   Fails if the contact couples are left out of the moment (the sphere's rolling
+//!   resistance couple), or the force's sign is the particles'.
+//! - A belt's work: a sphere set at rest on a belt moving at V is dragged until it rolls;
+//!   the work the belt did is V · m v_final exactly (the belt's speed is constant, so its
+//!   work is V · the impulse it gave, whatever was dissipated in the slip): 1e-6 of m V².
+//!   Fails if the power is taken at the particle's velocity, not the belt's.
+//! - Sinks by kind: particles dropped into a product sink and a spill sink are counted by
+//!   kind (`World::removals`), to the particle, and the `/sinks` samples carry the totals.
+
+mod common;
+use common::*;
+use parry3d_f64::math::Pose;
+use sypka::contact::{ContactLaw, PairProperties, PairTable, RollingModel};
+use sypka::materials::Material;
+use sypka::math::DVec3;
+use sypka::record::topics;
+use sypka::record::MemoryRecorder;
+use sypka::sensors::{FlowSensor, SensorShape};
+use sypka::surfaces::{Active, Motion, SurfaceShape};
+use sypka::world::{Sink, SinkKind, World};
+
+fn ore() -> Material {
+    Material::new("ore", 2700.0, 1.0e8, 0.25)
+}
+
+#[test]
+fn a_flow_sensor_gives_the_mass_weighted_motion_of_what_crossed() {
+    let mut w = world(vec![ore()], 0.5, 0.5, ContactLaw::default(), 1e-4, DVec3::ZERO);
+    let window = 10.0;
+    w.sensors.push(FlowSensor::new("gate", SensorShape::Plane { point: DVec3::ZERO, normal: DVec3::X }, window));
+    // Particles of three sizes at x < 0 moving +x (and sideways), one moving back across
+    // from x > 0; all apart, so that none touches another.
+    let mut expected = (0.0, DVec3::ZERO, 0.0, 0.0);
+    for k in 0..12 {
+        let r = [0.005, 0.01, 0.02][k % 3];
+        let v = DVec3::new(1.0 + 0.25 * k as f64, 0.1 * (k as f64 - 5.0), -0.05 * k as f64);
+        let x = DVec3::new(-0.05 - 0.01 * k as f64, 0.1 * k as f64, 0.0);
+        let i = w.add_particle(0, r, x, v, DVec3::ZERO);
+        let m = w.particles.mass[i];
+        expected = (expected.0 + m, expected.1 + v * m, expected.2 + m * v.length(), expected.3 + m * v.length_squared());
+    }
+    let back = w.add_particle(0, 0.01, DVec3::new(0.05, -0.5, 0.0), DVec3::new(-2.0, 0.0, 0.0), DVec3::ZERO);
+    let m_back = w.particles.mass[back];
+    for _ in 0..2000 {
+        w.step().unwrap();
+    }
+    let s = w.sensors[0].sample(w.time);
+    let (m, p, s1, s2) = expected;
+    let (v, speed) = (p / m, s1 / m);
+    let spread = (s2 / m - speed * speed).sqrt();
+    assert!(rel(s.window_mass, m) < 1e-12, "{} vs {m} kg", s.window_mass);
+    assert!(rel(s.cumulative_mass, m - m_back) < 1e-12, "net {} vs {}", s.cumulative_mass, m - m_back);
+    for (got, want) in [(s.mean_vx, v.x), (s.mean_vy, v.y), (s.mean_vz, v.z), (s.mean_speed, speed), (s.speed_spread, spread)] {
+        assert!((got - want).abs() < 1e-12 * speed, "{got} vs {want} m/s");
+    }
+    // Per particle, not per kilogram, the mean would differ: the test can tell.
+    let per_particle: f64 = (0..12).map(|k| 1.0 + 0.25 * k as f64).sum::<f64>() / 12.0;
+    assert!((per_particle - v.x).abs() > 0.02 * v.x, "{per_particle} vs {}", v.x);
+}
+
+#[test]
+fn a_plate_carries_the_weight_and_its_moment() {
+    let g = DVec3::new(0.0, 0.0, -9.81);
+    // Rolling resistance, so that the spheres come to rest.
+    let (ore, plate) = (ore(), rigid());
+    let law = ContactLaw { rolling: RollingModel::Epsd, ..ContactLaw::default() };
+    let mut pairs = PairTable::new(2);
+    pairs.set(0, 0, PairProperties::new(&ore, &ore, 0.3, 0.5, 0.2, law));
+    pairs.set(0, 1, PairProperties::new(&ore, &plate, 0.3, 0.5, 0.2, law));
+    let mut w = World::new(vec![ore, plate], pairs, 2e-5, g);
+    add_plane(&mut w, 1, DVec3::ZERO, DVec3::Z);
+    let mut spheres = Vec::new();
+    for k in 0..9 {
+        let r = [0.01, 0.015, 0.02][k % 3];
+        let x = DVec3::new(0.3 * (k % 3) as f64 - 0.2, 0.25 * (k / 3) as f64 + 0.1, r * 0.999);
+        spheres.push(w.add_particle(0, r, x, DVec3::new(0.05, -0.02, 0.0), DVec3::new(1.0, -2.0, 0.0)));
+    }
+    for _ in 0..60_000 {
+        w.step().unwrap();
+    }
+    let p = DVec3::new(0.4, -0.3, 0.7);
+    let l = w.surface_loads[0];
+    let (mut weight, mut moment, mut scale) = (DVec3::ZERO, DVec3::ZERO, 0.0);
+    for &i in &spheres {
+        let m = w.particles.mass[i];
+        weight += g * m;
+        moment += (w.particles.position[i] - p).cross(g * m);
+        scale += m * 9.81 * (w.particles.position[i] - p).length();
+        assert!(w.particles.velocity[i].length() < 1e-6, "sphere {i} still moving at {}", w.particles.velocity[i]);
+    }
+    assert!((l.force - weight).length() < 1e-6 * weight.length(), "{} vs {weight} N", l.force);
+    let got = l.moment_about(p);
+    assert!((got - moment).length() < 1e-6 * scale, "{got} vs {moment} N m");
+    assert!(l.power.abs() < 1e-12, "a fixed plate delivers no power: {}", l.power);
+}
+
+#[test]
+fn a_belt_does_the_work_of_the_impulse_it_gives() {
+    let mut w = world(vec![ore(), rigid()], 0.3, 0.6, ContactLaw::default(), 2e-5, DVec3::new(0.0, 0.0, -9.81));
+    let belt = DVec3::new(2.0, 0.0, 0.0);
+    w.surfaces.add_moving("belt", 1, SurfaceShape::Plane, Pose::IDENTITY, Motion::Belt { velocity: belt }, Active::default());
+    let r = 0.01;
+    w.add_particle(0, r, DVec3::new(0.0, 0.0, r * 0.999), DVec3::ZERO, DVec3::ZERO);
+    for _ in 0..50_000 {
+        w.step().unwrap();
+    }
+    let (m, v) = (w.particles.mass[0], w.particles.velocity[0]);
+    let l = w.surface_loads[0];
+    let expected = belt.dot(v * m);
+    println!("belt work {:.6e} J, V·m v = {expected:.6e} J (v = {v})", l.work);
+    assert!(v.x > 0.2 * belt.x, "the sphere must have been dragged along: {v}");
+    assert!((l.work - expected).abs() < 1e-6 * m * belt.length_squared(), "{} vs {expected} J", l.work);
+}
+
+#[test]
+fn sinks_count_product_and_spill_apart() {
+    let mut w = world(vec![ore()], 0.3, 0.5, ContactLaw::default(), 1e-4, DVec3::new(0.0, 0.0, -9.81));
+    let sink = |name: &str, kind, x: f64| Sink {
+        name: name.into(),
+        kind,
+        min: DVec3::new(x - 0.5, -0.5, -1.0),
+        max: DVec3::new(x + 0.5, 0.5, -0.5),
+        removed: 0,
+        removed_mass: 0.0,
+    };
+    w.sinks.push(sink("belt", SinkKind::Product, 0.0));
+    w.sinks.push(sink("floor", SinkKind::Spill, 2.0));
+    w.domain = Some((DVec3::splat(-5.0), DVec3::splat(5.0)));
+    let (mut product, mut spill) = (0.0, 0.0);
+    for k in 0..10 {
+        let x = if k < 7 { 0.2 * (k as f64 - 3.0) / 3.0 } else { 2.0 + 0.1 * (k - 8) as f64 };
+        let i = w.add_particle(0, 0.01 + 0.001 * k as f64, DVec3::new(x, 0.0, 0.1 * k as f64), DVec3::ZERO, DVec3::ZERO);
+        if k < 7 {
+            product += w.particles.mass[i];
+        } else {
+            spill += w.particles.mass[i];
+        }
+    }
+    let plan = sypka::simulation::RunPlan {
+        duration: 1.0,
+        frame_rate: 10.0,
+        stats_rate: 20.0,
+        loads: Vec::new(),
+        checkpoint_every: None,
+        contacts: 0,
+    };
+    let mut rec = MemoryRecorder::default();
+    sypka::simulation::run(&mut w, &plan, &mut rec, &std::sync::atomic::AtomicUsize::new(0), &mut ()).unwrap();
+    let r = w.removals();
+    assert_eq!((r.product.count, r.spill.count, r.domain.count), (7, 3, 0));
+    assert!(rel(r.product.mass, product) < 1e-12 && rel(r.spill.mass, spill) < 1e-12);
+    let last = rec.samples.iter().rev().find(|s| s.0 == topics::SINKS).expect("a /sinks sample");
+    assert_eq!(last.2["spill_count"], 3);
+    assert!(rel(last.2["spill_mass"].as_f64().unwrap(), spill) < 1e-12);
+    let floor = rec.samples.iter().rev().find(|s| s.0 == topics::sink_topic("floor")).expect("a /sinks/floor sample");
+    assert_eq!(floor.2["kind"], "Spill");
+    // The rates integrate to the totals.
+    let rates: f64 = {
+        let s: Vec<_> = rec.samples.iter().filter(|s| s.0 == topics::SINKS).collect();
+        s.windows(2).map(|p| p[1].2["spill_rate"].as_f64().unwrap() * (p[1].1 - p[0].1)).sum()
+    };
+    assert!(rel(rates, spill) < 1e-9, "{rates} vs {spill} kg");
+}
