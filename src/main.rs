@@ -401,6 +401,9 @@ fn cmd_run(
                 let share = if m.inserted > 0.0 { 100.0 * r.spill.mass / m.inserted } else { 0.0 };
                 say!("spillage: {:.6} kg ({} particles), {share:.3} % of the mass inserted", r.spill.mass, r.spill.count);
             }
+            for b in &s.blockages {
+                say!("warning: {b}");
+            }
             for (name, steps, backlog) in &s.shortfalls {
                 say!("warning: factory '{name}' could not keep its rate in {steps} steps (largest backlog {backlog:.3} kg)");
             }

@@ -5,6 +5,7 @@ use crate::analysis::Stats;
 use crate::error::Error;
 use crate::record::topics::{self, SurfaceLoadMessage};
 use crate::record::{Frame, Recorder, SurfaceGeometry, SurfacePose};
+use crate::sensors::RegionWatch;
 use crate::world::{MassBalance, World};
 
 /// A frame of `world`, with its force network when `contacts` > 0.
@@ -49,6 +50,8 @@ pub struct RunPlan {
     pub stats_rate: f64,
     /// Load sensors.
     pub loads: Vec<LoadSensor>,
+    /// Hold-up regions.
+    pub regions: Vec<crate::sensors::HoldUpRegion>,
     /// Simulated seconds between checkpoints (`None`: no checkpoints).
     pub checkpoint_every: Option<f64>,
     /// Strongest contacts per frame on `/contacts` (0: none).
@@ -95,6 +98,8 @@ pub struct RunSummary {
     pub wall_seconds: f64,
     /// Particle-steps per wall second.
     pub particle_steps_per_second: f64,
+    /// Blockage alarms raised.
+    pub blockages: Vec<crate::sensors::Blockage>,
 }
 
 struct Schedule {
@@ -137,7 +142,8 @@ pub fn run(
     let mut n_frames = 0u64;
     let mut last_frame_step: Option<u64> = None;
     let mut particle_steps = 0u64;
-    let mut removal = Removal::of(world);
+    let mut sampler =
+        Sampler { removal: Removal::of(world), watches: vec![RegionWatch::default(); plan.regions.len()], blockages: Vec::new() };
     let result = (|| -> Result<(), Error> {
         out(rec.setup(&SurfaceGeometry::of(world), &SurfacePose::all(world)))?;
         world.prepare();
@@ -149,7 +155,7 @@ pub fn run(
             out(rec.frame(frame(world, plan.contacts)))?;
             n_frames += 1;
             out(rec.stats(&Stats::of(world)))?;
-            samples(world, plan, rec, &mut removal)?;
+            sampler.write(world, plan, rec, hooks)?;
         }
         let mut last_report = std::time::Instant::now();
         for k in 0..steps {
@@ -175,7 +181,7 @@ pub fn run(
             }
             if stats_due {
                 out(rec.stats(&Stats::of(world)))?;
-                samples(world, plan, rec, &mut removal)?;
+                sampler.write(world, plan, rec, hooks)?;
             }
             for line in world.log.drain(..) {
                 hooks.log(&line);
@@ -220,6 +226,7 @@ pub fn run(
                 frames: n_frames,
                 wall_seconds: wall,
                 particle_steps_per_second: particle_steps as f64 / wall.max(1e-12),
+                blockages: std::mem::take(&mut sampler.blockages),
             })
         }
         Err(Error::Output(e)) => {
@@ -237,7 +244,7 @@ pub fn run(
             if last_frame_step != Some(world.step) {
                 let _ = rec.frame(frame(world, plan.contacts));
                 let _ = rec.stats(&Stats::of(world));
-                let _ = samples(world, plan, rec, &mut removal);
+                let _ = sampler.write(world, plan, rec, hooks);
             }
             if matches!(e, Error::Interrupted(_)) && plan.checkpoint_every.is_some() && rec.sync().is_ok() {
                 let _ = hooks.checkpoint(world);
@@ -267,6 +274,39 @@ impl Removal {
             sinks: world.sinks.iter().map(|s| s.removed_mass).collect(),
             totals: [r.product.mass, r.spill.mass, r.domain.mass],
         }
+    }
+}
+
+/// What the samples carry from one to the next: the removals for the rates, the regions'
+/// alarms, and the alarms raised.
+struct Sampler {
+    removal: Removal,
+    watches: Vec<RegionWatch>,
+    blockages: Vec<crate::sensors::Blockage>,
+}
+
+impl Sampler {
+    /// Writes the sensor, surface-load, region and sink samples of this moment; a blockage
+    /// alarm goes to `/events` and to the hooks' log.
+    fn write(&mut self, world: &World, plan: &RunPlan, rec: &mut dyn Recorder, hooks: &mut dyn RunHooks) -> Result<(), Error> {
+        samples(world, plan, rec, &mut self.removal)?;
+        for (region, watch) in plan.regions.iter().zip(&mut self.watches) {
+            let rate = |k: usize| world.sensors.get(k).map_or(0.0, |s| s.sample(world.time).mass_flow_rate);
+            let rates = region.flows.map_or((0.0, 0.0), |(i, o)| (rate(i), rate(o)));
+            let mut s = region.sample(&world.particles, world.time, rates, watch);
+            let raised = region.watch(&s, watch);
+            s.blocked = watch.raised;
+            let (json, schema) = (topics::to_json(&s).expect("region serialises"), topics::REGION_JSON);
+            rec.sample(&topics::region_topic(&region.name), schema.name, schema.schema, world.time, json).map_err(Error::Output)?;
+            if let Some(b) = raised {
+                let event = topics::EventMessage { kind: "blockage", message: b.to_string(), source: b.region.clone(), time: b.time };
+                let (json, schema) = (topics::to_json(&event).expect("event serialises"), topics::EVENT_JSON);
+                rec.sample(topics::EVENTS, schema.name, schema.schema, world.time, json).map_err(Error::Output)?;
+                hooks.log(&b.to_string());
+                self.blockages.push(b);
+            }
+        }
+        Ok(())
     }
 }
 
@@ -331,7 +371,15 @@ mod tests {
         let mut w = World::new(vec![m], pairs, 1e-5, DVec3::new(0.0, 0.0, -9.81));
         w.surfaces.add("floor", 0, crate::surfaces::SurfaceShape::Plane, parry3d_f64::math::Pose::IDENTITY);
         w.add_particle(0, 0.005, DVec3::new(0.0, 0.0, 0.01), DVec3::ZERO, DVec3::ZERO);
-        let plan = RunPlan { duration: 0.05, frame_rate: 100.0, stats_rate: 400.0, loads: Vec::new(), checkpoint_every: None, contacts: 0 };
+        let plan = RunPlan {
+            duration: 0.05,
+            frame_rate: 100.0,
+            stats_rate: 400.0,
+            loads: Vec::new(),
+            regions: Vec::new(),
+            checkpoint_every: None,
+            contacts: 0,
+        };
         let mut rec = MemoryRecorder::default();
         run(&mut w, &plan, &mut rec, &AtomicUsize::new(0), &mut ()).unwrap();
         assert!(rec.finished && rec.surfaces.len() == 1);

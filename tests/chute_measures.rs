@@ -18,6 +18,16 @@
 //!   Fails if the power is taken at the particle's velocity, not the belt's.
 //! - Sinks by kind: particles dropped into a product sink and a spill sink are counted by
 //!   kind (`World::removals`), to the particle, and the `/sinks` samples carry the totals.
+//! - A belt profile: spheres placed 50 mm off the centreline of a belt (three rows, at 30,
+//!   50 and 70 mm) are dragged across its profile section; the load's centroid offset is
+//!   50 mm within 1 mm, the cross-belt shares fall in the bins that hold 30–70 mm, the speed
+//!   along the belt is the spheres' and the slip 1 − v/V. Fails with the across direction
+//!   reversed (−50 mm) or the bins counted from the wrong edge.
+//! - The blockage alarm: a stream falls through a region at 4 kg/s, pauses from 0.8 to
+//!   1.2 s and resumes; with the region's outlet closed meanwhile (a floor from 1.1 s) its
+//!   hold-up rises with nothing leaving and the alarm is raised 1.0–1.5 s after the stream
+//!   resumes (its `alarm_after` 1 s plus the sensors' 0.25 s window); with the outlet open
+//!   it never is (the refill after the pause, outflow lagging, lasts less than 1 s).
 
 mod common;
 use common::*;
@@ -153,6 +163,7 @@ fn sinks_count_product_and_spill_apart() {
         frame_rate: 10.0,
         stats_rate: 20.0,
         loads: Vec::new(),
+        regions: Vec::new(),
         checkpoint_every: None,
         contacts: 0,
     };
@@ -172,4 +183,108 @@ fn sinks_count_product_and_spill_apart() {
         s.windows(2).map(|p| p[1].2["spill_rate"].as_f64().unwrap() * (p[1].1 - p[0].1)).sum()
     };
     assert!(rel(rates, spill) < 1e-9, "{rates} vs {spill} kg");
+}
+
+/// A stream falling through a region watched for blockage, paused from 0.8 to 1.2 s;
+/// `closed` puts a floor in the region from t = 1.1 s, when the region is empty.
+fn falling_stream(closed: bool) -> (sypka::simulation::RunSummary, MemoryRecorder) {
+    let floor = if closed {
+        r#"(name: "gate", material: "steel", shape: Box(center: (0.0, 0.0, 0.3), half_extents: (0.3, 0.3, 0.01)), active: (from: 1.1)),"#
+    } else {
+        ""
+    };
+    let src = format!(
+        r#"Scenario(
+    version: 1, name: "stream", duration: 3.0, time_step: Auto(fraction: 0.2),
+    materials: {{ "ore": (density: 2700.0, youngs_modulus: 1.0e7, poisson_ratio: 0.25),
+                  "steel": (density: 7800.0, youngs_modulus: 2.0e11, poisson_ratio: 0.3) }},
+    interactions: [ (materials: ("ore", "ore"), restitution: 0.3, friction: 0.5),
+                    (materials: ("ore", "steel"), restitution: 0.3, friction: 0.5) ],
+    surfaces: [ {floor} ],
+    factories: [ (name: "feed", material: "ore", region: Box(center: (0.0, 0.0, 1.0), half_extents: (0.2, 0.2, 0.05)),
+                  rate: Mass(4.0), radius: Mono(0.01), velocity: (0.0, 0.0, -1.0), seed: 3, stop: 0.8),
+                 (name: "feed_again", material: "ore", region: Box(center: (0.0, 0.0, 1.0), half_extents: (0.2, 0.2, 0.05)),
+                  rate: Mass(4.0), radius: Mono(0.01), velocity: (0.0, 0.0, -1.0), seed: 4, start: 1.2) ],
+    domain: (min: (-1.0, -1.0, -1.0), max: (1.0, 1.0, 1.5)),
+    sensors: [
+        (name: "in", shape: Plane(point: (0.0, 0.0, 0.8), normal: (0.0, 0.0, -1.0)), window: 0.25),
+        (name: "out", shape: Plane(point: (0.0, 0.0, 0.2), normal: (0.0, 0.0, -1.0)), window: 0.25),
+        (name: "chute", shape: Region(min: (-0.5, -0.5, 0.2), max: (0.5, 0.5, 0.8), inflow: Some("in"), outflow: Some("out"), alarm_after: 1.0)),
+    ],
+    output: (file: "stream.mcap", frame_rate: 10.0, stats_rate: 50.0),
+    expected_speed: 6.0,
+)"#
+    );
+    let path = std::path::Path::new("stream.ron");
+    let scenario = sypka::scenario::parse(&src, path).expect("the scenario parses");
+    let mut built = sypka::scenario::build(&scenario, &src, path).expect("the scenario builds");
+    let mut rec = MemoryRecorder::default();
+    let summary =
+        sypka::simulation::run(&mut built.world, &built.plan, &mut rec, &std::sync::atomic::AtomicUsize::new(0), &mut ()).unwrap();
+    (summary, rec)
+}
+
+#[test]
+fn a_closed_outlet_raises_the_blockage_alarm_and_an_open_one_does_not() {
+    let (open, rec_open) = falling_stream(false);
+    let (closed, rec_closed) = falling_stream(true);
+    let last_mass =
+        |rec: &MemoryRecorder| rec.samples.iter().rev().find(|s| s.0 == topics::region_topic("chute")).unwrap().2["mass"].as_f64().unwrap();
+    println!(
+        "open: hold-up {:.3} kg, {:?}; closed: hold-up {:.3} kg, {:?}",
+        last_mass(&rec_open),
+        open.blockages,
+        last_mass(&rec_closed),
+        closed.blockages
+    );
+    assert!(open.blockages.is_empty(), "the open outlet raised {:?}", open.blockages);
+    assert_eq!(closed.blockages.len(), 1, "{:?}", closed.blockages);
+    let b = &closed.blockages[0];
+    assert!((2.2..=2.7).contains(&b.time), "raised at t = {} s", b.time);
+    assert!(last_mass(&rec_closed) > 2.0 * last_mass(&rec_open));
+    let event = rec_closed.samples.iter().find(|s| s.0 == topics::EVENTS).expect("an /events message");
+    assert_eq!(event.2["kind"], "blockage");
+    assert_eq!(event.2["source"], "chute");
+}
+
+#[test]
+fn a_belt_profile_finds_the_load_off_centre() {
+    let mut particles = String::new();
+    for k in 0..12 {
+        for y in [0.03, 0.05, 0.07] {
+            let x = -0.9 + 0.06 * k as f64;
+            particles += &format!("(material: \"ore\", radius: 0.01, position: ({x}, {y}, 0.00999)),\n");
+        }
+    }
+    let src = format!(
+        r#"Scenario(
+    version: 1, name: "belt", duration: 3.0, time_step: Auto(fraction: 0.2),
+    materials: {{ "ore": (density: 2700.0, youngs_modulus: 1.0e7, poisson_ratio: 0.25),
+                  "rubber": (density: 1200.0, youngs_modulus: 5.0e7, poisson_ratio: 0.45) }},
+    interactions: [ (materials: ("ore", "ore"), restitution: 0.3, friction: 0.5, rolling_friction: 0.1),
+                    (materials: ("ore", "rubber"), restitution: 0.3, friction: 0.8, rolling_friction: 0.1) ],
+    surfaces: [ (name: "belt", material: "rubber", shape: Box(center: (0.0, 0.0, -0.01), half_extents: (1.5, 0.3, 0.01)),
+                 motion: Belt(velocity: (2.0, 0.0, 0.0))) ],
+    particles: [ {particles} ],
+    sensors: [ (name: "profile", shape: Belt(surface: "belt", at: 0.5, bins: 6), window: 3.0) ],
+    output: (file: "belt.mcap", frame_rate: 10.0, stats_rate: 20.0),
+    expected_speed: 3.0,
+)"#
+    );
+    let path = std::path::Path::new("belt.ron");
+    let scenario = sypka::scenario::parse(&src, path).expect("the scenario parses");
+    let mut built = sypka::scenario::build(&scenario, &src, path).expect("the scenario builds");
+    let mut rec = MemoryRecorder::default();
+    sypka::simulation::run(&mut built.world, &built.plan, &mut rec, &std::sync::atomic::AtomicUsize::new(0), &mut ()).unwrap();
+    let s = built.world.sensors[0].sample(built.world.time);
+    let b = s.belt.clone().expect("a belt sample");
+    println!("{b:?}, {} kg crossed", s.window_mass);
+    let total: f64 = built.world.particles.mass.iter().sum();
+    assert!(rel(s.window_mass, total) < 1e-12, "every sphere must have crossed: {} of {total} kg", s.window_mass);
+    assert!((b.centroid_offset - 0.05).abs() < 1e-3, "centroid {} m", b.centroid_offset);
+    // Bins of 0.1 m from −0.3 m: 30–70 mm lies in the fourth (0 to 0.1 m).
+    assert!((b.cross_belt[3] - 1.0).abs() < 1e-12, "{:?}", b.cross_belt);
+    assert!((b.along_speed - s.mean_vx).abs() < 1e-12 && b.along_speed > 0.1, "{} vs {}", b.along_speed, s.mean_vx);
+    assert!((b.slip - (1.0 - b.along_speed / 2.0)).abs() < 1e-12 && b.belt_speed == 2.0);
+    assert!(rel(b.mass_per_metre, s.window_mass / s.window / b.along_speed) < 1e-12);
 }

@@ -372,6 +372,18 @@ fn half() -> f64 {
     0.5
 }
 
+fn ten() -> usize {
+    10
+}
+
+fn two() -> f64 {
+    2.0
+}
+
+fn four_fifths() -> f64 {
+    0.8
+}
+
 /// Sensor geometry, or a surface load.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -402,6 +414,43 @@ pub enum SensorShapeSpec {
         normal: Triple,
         /// m.
         radius: f64,
+    },
+    /// A belt's load profile at a cross-section `at` m from the belt's centre along its
+    /// motion: the flow, the load's centroid across the belt, its distribution in `bins`,
+    /// its mass per metre and its speed against the belt's (the belt a `Box` with
+    /// `motion: Belt`).
+    Belt {
+        /// The belt surface's name.
+        surface: String,
+        /// Where along the belt, from its centre in the direction of motion, m.
+        #[serde(default)]
+        at: f64,
+        /// Bins across the belt's width (default 10).
+        #[serde(default = "ten")]
+        bins: usize,
+        /// How high above the belt the section reaches, m (default 0.5).
+        #[serde(default = "half")]
+        height: f64,
+    },
+    /// The mass inside a box over time (the hold-up), and with `inflow` and `outflow` (the
+    /// names of the flow sensors measuring what enters and leaves) the blockage alarm.
+    Region {
+        /// Lower corner, m.
+        min: Triple,
+        /// Upper corner, m.
+        max: Triple,
+        /// The flow sensor measuring what enters.
+        #[serde(default)]
+        inflow: Option<String>,
+        /// The flow sensor measuring what leaves.
+        #[serde(default)]
+        outflow: Option<String>,
+        /// The alarm: how long the hold-up must rise with the outflow short, s (default 2).
+        #[serde(default = "two")]
+        alarm_after: f64,
+        /// The alarm: the outflow share of the inflow below which it is short (default 0.8).
+        #[serde(default = "four_fifths")]
+        outflow_share: f64,
     },
     /// Forces, moment, power and energies on a working surface.
     Load {

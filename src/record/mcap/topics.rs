@@ -29,6 +29,19 @@ pub const STATS: &str = "/stats";
 /// What the sinks (by kind) and the domain bounds removed (JSON, [`SINKS_JSON`]).
 pub const SINKS: &str = "/sinks";
 
+/// Alarms raised during the run: a region blocking (JSON, [`EVENT_JSON`]).
+pub const EVENTS: &str = "/events";
+
+/// The topic of the hold-up region `name` (JSON, [`REGION_JSON`]).
+///
+/// # Example
+/// ```
+/// assert_eq!(sypka::record::topics::region_topic("chute"), "/regions/chute");
+/// ```
+pub fn region_topic(name: &str) -> String {
+    format!("/regions/{name}")
+}
+
 /// The topic of the sink `name` (JSON, [`SINK_JSON`]).
 ///
 /// # Example
@@ -136,6 +149,40 @@ pub const SINK_SCHEMA: &str = r#"{"type":"object","title":"sypka.Sink","properti
 "mass":{"type":"number","description":"mass removed since t = 0, kg"},
 "count":{"type":"integer","description":"particles removed since t = 0"},
 "mass_rate":{"type":"number","description":"mass removed per second since the last sample, kg/s"}}}"#;
+
+/// JSON schema of `/regions/<name>` ([`region_topic`]).
+pub const REGION_SCHEMA: &str = r#"{"type":"object","title":"sypka.Region","properties":{
+"time":{"type":"number","description":"simulated time, s"},
+"mass":{"type":"number","description":"mass of the particles whose centre is inside (the hold-up), kg"},
+"count":{"type":"integer","description":"particles inside"},
+"inflow_rate":{"type":"number","description":"the inflow sensor's mass-flow rate, kg/s"},
+"outflow_rate":{"type":"number","description":"the outflow sensor's mass-flow rate, kg/s"},
+"blocked":{"type":"boolean","description":"the blockage alarm has been raised"}}}"#;
+
+/// JSON schema of [`EVENTS`].
+pub const EVENT_SCHEMA: &str = r#"{"type":"object","title":"sypka.Event","properties":{
+"time":{"type":"number","description":"simulated time, s"},
+"kind":{"type":"string","description":"what happened: blockage"},
+"source":{"type":"string","description":"the region (or other part) it concerns"},
+"message":{"type":"string","description":"the warning, in a sentence"}}}"#;
+
+/// The schema of every [`region_topic`].
+pub const REGION_JSON: JsonSchema = JsonSchema { name: "sypka.Region", schema: REGION_SCHEMA };
+/// The schema of [`EVENTS`].
+pub const EVENT_JSON: JsonSchema = JsonSchema { name: "sypka.Event", schema: EVENT_SCHEMA };
+
+/// One [`EVENTS`] message.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct EventMessage {
+    /// What happened: `blockage`.
+    pub kind: &'static str,
+    /// The warning, in a sentence.
+    pub message: String,
+    /// The region (or other part) it concerns.
+    pub source: String,
+    /// Simulated time, s.
+    pub time: f64,
+}
 
 /// The schema of [`SINKS`].
 pub const SINKS_JSON: JsonSchema = JsonSchema { name: "sypka.Sinks", schema: SINKS_SCHEMA };

@@ -119,6 +119,7 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
             frame_rate: s.output.frame_rate,
             stats_rate: s.output.stats_rate,
             loads: sensing.loads,
+            regions: sensing.regions,
             checkpoint_every: s.output.checkpoint_every,
             contacts: s.output.contacts,
         },

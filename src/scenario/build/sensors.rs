@@ -4,8 +4,9 @@ use super::problems::Problems;
 use super::surfaces::Surface;
 use crate::math::{vec3, DVec3};
 use crate::scenario::spec::{Scenario, SensorShapeSpec};
-use crate::sensors::{FlowSensor, SensorShape};
+use crate::sensors::{BeltProfile, FlowSensor, HoldUpRegion, SensorShape};
 use crate::simulation::LoadSensor;
+use crate::surfaces::{Motion, SurfaceShape};
 use crate::world::Sink;
 
 /// The domain, sinks and sensors made.
@@ -18,6 +19,8 @@ pub(super) struct Sensing {
     pub(super) sensors: Vec<FlowSensor>,
     /// The load sensors.
     pub(super) loads: Vec<LoadSensor>,
+    /// The hold-up regions.
+    pub(super) regions: Vec<HoldUpRegion>,
 }
 
 /// Checks the domain, sinks and sensors of `s` and makes them; a load sensor names one of
@@ -34,9 +37,26 @@ pub(super) fn sensing(pr: &mut Problems, s: &Scenario, surfaces: &[Surface]) -> 
     }
     let mut sensors = Vec::new();
     let mut loads = Vec::new();
+    let mut regions = Vec::new();
+
+    let flow_index = |name: &str| {
+        s.sensors
+            .iter()
+            .filter(|x| {
+                matches!(
+                    x.shape,
+                    SensorShapeSpec::Plane { .. }
+                        | SensorShapeSpec::Rectangle { .. }
+                        | SensorShapeSpec::Disk { .. }
+                        | SensorShapeSpec::Belt { .. }
+                )
+            })
+            .position(|x| x.name == name)
+    };
     for (k, se) in s.sensors.iter().enumerate() {
         let path = |x: &str| format!("sensors[{k}].{x}");
         pr.positive(path("window"), se.window);
+        let mut profile: Option<BeltProfile> = None;
         let shape = match &se.shape {
             SensorShapeSpec::Plane { point, normal } => {
                 pr.finite(path("shape.point"), *point);
@@ -59,6 +79,55 @@ pub(super) fn sensing(pr: &mut Problems, s: &Scenario, surfaces: &[Surface]) -> 
                 pr.positive(path("shape.radius"), *radius);
                 Some(SensorShape::Disk { center: vec3(*center), normal: vec3(*normal).normalize_or(DVec3::Z), radius: *radius })
             }
+            SensorShapeSpec::Belt { surface, at, bins, height } => {
+                pr.positive(path("shape.height"), *height);
+                if *bins == 0 {
+                    pr.add(path("shape.bins"), "must be at least 1");
+                }
+                match surfaces.iter().find(|x| &x.name == surface) {
+                    None => {
+                        pr.add(path("shape.surface"), format!("no surface named '{surface}'"));
+                        None
+                    }
+                    Some(belt) => match belt_section(belt, *at, (*bins).max(1), *height) {
+                        Ok((shape, p)) => {
+                            profile = Some(p);
+                            Some(shape)
+                        }
+                        Err(e) => {
+                            pr.add(path("shape.surface"), e);
+                            None
+                        }
+                    },
+                }
+            }
+            SensorShapeSpec::Region { min, max, inflow, outflow, alarm_after, outflow_share } => {
+                pr.bounds(&path("shape"), *min, *max);
+                pr.positive(path("shape.alarm_after"), *alarm_after);
+                if !(*outflow_share > 0.0 && *outflow_share <= 1.0) {
+                    pr.add(path("shape.outflow_share"), format!("must be in (0, 1], got {outflow_share}"));
+                }
+                let mut find = |field: &str, name: &Option<String>| {
+                    let found = name.as_deref().map(|n| (n, flow_index(n)));
+                    if let Some((n, None)) = found {
+                        pr.add(path(field), format!("no flow sensor named '{n}' (a Plane, Rectangle or Disk sensor)"));
+                    }
+                    found.and_then(|f| f.1)
+                };
+                let (i, o) = (find("shape.inflow", inflow), find("shape.outflow", outflow));
+                if inflow.is_some() != outflow.is_some() {
+                    pr.add(path("shape"), "the blockage alarm needs both inflow and outflow (or neither)");
+                }
+                regions.push(HoldUpRegion {
+                    name: se.name.clone(),
+                    min: vec3(*min),
+                    max: vec3(*max),
+                    flows: i.zip(o),
+                    after: *alarm_after,
+                    outflow_share: *outflow_share,
+                });
+                None
+            }
             SensorShapeSpec::Load { surface, about } => {
                 if let Some(a) = about {
                     pr.finite(path("shape.about"), *a);
@@ -72,8 +141,35 @@ pub(super) fn sensing(pr: &mut Problems, s: &Scenario, surfaces: &[Surface]) -> 
             }
         };
         if let Some(sh) = shape {
-            sensors.push(FlowSensor::new(&se.name, sh, se.window));
+            sensors.push(FlowSensor { profile, ..FlowSensor::new(&se.name, sh, se.window) });
         }
     }
-    Sensing { domain, sinks, sensors, loads }
+    Sensing { domain, sinks, sensors, loads, regions }
+}
+
+/// The cross-section of the belt `belt` (a box with a belt motion) `at` m from its centre
+/// along its motion, `height` m high, and its frame: the rectangle a flow sensor counts
+/// through and the profile's centreline, across direction, width and speed.
+fn belt_section(belt: &Surface, at: f64, bins: usize, height: f64) -> Result<(SensorShape, BeltProfile), String> {
+    let (SurfaceShape::Box { half_extents }, Motion::Belt { velocity }) = (&belt.shape, belt.motion) else {
+        return Err(format!("'{}' is not a belt: a Box with motion: Belt(velocity)", belt.name));
+    };
+    let r = belt.pose.rotation;
+    let normal = r * DVec3::Z;
+    let along = crate::math::tangential(velocity, normal);
+    let speed = along.length();
+    if speed <= 0.0 {
+        return Err(format!("belt '{}' does not move along its top face", belt.name));
+    }
+    let along = along / speed;
+    let across = normal.cross(along);
+    let half_width = (0..3).map(|k| (r * (DVec3::AXES[k] * half_extents[k])).dot(across).abs()).sum::<f64>();
+    let centre = belt.pose.translation + normal * half_extents.z + along * at;
+    let shape = SensorShape::Rectangle {
+        center: centre + normal * (0.5 * height),
+        normal: along,
+        u: across,
+        half_extents: (half_width, 0.5 * height),
+    };
+    Ok((shape, BeltProfile { centre, across, along, half_width, bins, belt_speed: speed }))
 }

@@ -100,8 +100,28 @@ pub struct FlowSensor {
     pub shape: SensorShape,
     /// Averaging window of the flow rate, s.
     pub window: f64,
+    /// On a belt's cross-section: the belt's frame, for the load profile.
+    pub profile: Option<BeltProfile>,
     /// The accumulators (saved in checkpoints).
     pub state: SensorState,
+}
+
+/// A belt's cross-section as a profile sensor sees it: the load's centroid across the
+/// belt, its distribution in bins, its mass per metre and its speed along the belt.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BeltProfile {
+    /// A point on the belt's centreline at the section, m.
+    pub centre: DVec3,
+    /// Unit vector across the belt (the belt's direction × its normal), −.
+    pub across: DVec3,
+    /// Unit vector along the belt's motion, −.
+    pub along: DVec3,
+    /// Half the belt's width, m.
+    pub half_width: f64,
+    /// Bins across the width.
+    pub bins: usize,
+    /// The belt's speed, m/s.
+    pub belt_speed: f64,
 }
 
 /// A flow sensor's accumulators.
@@ -116,7 +136,7 @@ pub struct SensorState {
 }
 
 /// What crossed a sensor in one step.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Crossed {
     /// Simulated time, s.
     pub time: f64,
@@ -130,11 +150,17 @@ pub struct Crossed {
     pub speed_mass: f64,
     /// Σ m |v|², kg·m²/s².
     pub speed2_mass: f64,
+    /// Belt profiles: Σ m × the offset across the belt, kg·m.
+    #[serde(default)]
+    pub offset_mass: f64,
+    /// Belt profiles: the mass in each bin across the belt, kg.
+    #[serde(default)]
+    pub bins: Vec<f64>,
 }
 
 /// One `/sensors/<name>` sample. Units: `time` s, `mass_flow_rate` kg/s over `window` s,
 /// `cumulative_mass` kg.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct FlowSample {
     /// Simulated time, s.
     pub time: f64,
@@ -158,19 +184,43 @@ pub struct FlowSample {
     pub mean_speed: f64,
     /// The mass-weighted standard deviation of its speed, m/s.
     pub speed_spread: f64,
+    /// On a belt's cross-section: the load profile.
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pub belt: Option<BeltSample>,
+}
+
+/// What a belt profile sensor adds to its sample, of the mass that crossed in the window.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct BeltSample {
+    /// The load's centroid across the belt from the centreline, m (+ along the `across`
+    /// direction: the belt's direction × its normal, to the left looking downstream).
+    pub centroid_offset: f64,
+    /// The load's share in each bin across the belt, from −half width to +half width, −.
+    pub cross_belt: Vec<f64>,
+    /// Mass per metre of belt, kg/m: the mass-flow rate over the speed along the belt.
+    pub mass_per_metre: f64,
+    /// The mass-weighted mean speed along the belt, m/s.
+    pub along_speed: f64,
+    /// The belt's speed, m/s.
+    pub belt_speed: f64,
+    /// 1 − along_speed / belt_speed: how far the load lags the belt, −.
+    pub slip: f64,
 }
 
 impl FlowSensor {
     /// A sensor with empty accumulators.
     pub fn new(name: &str, shape: SensorShape, window: f64) -> Self {
-        FlowSensor { name: name.into(), shape, window, state: SensorState::default() }
+        FlowSensor { name: name.into(), shape, window, profile: None, state: SensorState::default() }
     }
 
     /// Adds one step's crossings `(particle, ±1)`, in ascending particle order (the order
     /// the sums are taken in), at time `t` (s); `m` the particles' masses (kg), `v` the
-    /// velocities they crossed with (m/s).
-    pub fn record(&mut self, found: impl Iterator<Item = (usize, i8)>, m: &[f64], v: &[DVec3], t: f64) {
+    /// velocities they crossed with (m/s), `x` their positions just after (m).
+    pub fn record(&mut self, found: impl Iterator<Item = (usize, i8)>, m: &[f64], v: &[DVec3], x: &[DVec3], t: f64) {
         let mut step = Crossed { time: t, ..Crossed::default() };
+        if let Some(b) = &self.profile {
+            step.bins = vec![0.0; b.bins];
+        }
         let mut momentum = DVec3::ZERO;
         let mut any = false;
         for (i, c) in found {
@@ -183,6 +233,12 @@ impl FlowSensor {
                 momentum += v[i] * m[i];
                 step.speed_mass += m[i] * speed;
                 step.speed2_mass += m[i] * speed * speed;
+                if let Some(b) = &self.profile {
+                    let offset = (x[i] - b.centre).dot(b.across);
+                    step.offset_mass += m[i] * offset;
+                    let k = ((offset + b.half_width) / (2.0 * b.half_width) * b.bins as f64).floor();
+                    step.bins[(k.max(0.0) as usize).min(b.bins - 1)] += m[i];
+                }
             }
         }
         if any {
@@ -197,13 +253,18 @@ impl FlowSensor {
 
     /// The sample at time `t`.
     pub fn sample(&self, t: f64) -> FlowSample {
-        let (mut net, mut fwd, mut p, mut s1, mut s2) = (0.0, 0.0, DVec3::ZERO, 0.0, 0.0);
+        let (mut net, mut fwd, mut p, mut s1, mut s2, mut off) = (0.0, 0.0, DVec3::ZERO, 0.0, 0.0, 0.0);
+        let mut bins = vec![0.0; self.profile.map_or(0, |b| b.bins)];
         for e in self.state.events.iter().filter(|e| e.time > t - self.window) {
             net += e.mass;
             fwd += e.forward_mass;
             p += DVec3::from_array(e.momentum);
             s1 += e.speed_mass;
             s2 += e.speed2_mass;
+            off += e.offset_mass;
+            for (b, x) in bins.iter_mut().zip(&e.bins) {
+                *b += x;
+            }
         }
         let per = |x: f64| if fwd > 0.0 { x / fwd } else { 0.0 };
         let (v, speed) = (p * per(1.0), per(s1));
@@ -219,6 +280,17 @@ impl FlowSensor {
             mean_vz: v.z,
             mean_speed: speed,
             speed_spread: (per(s2) - speed * speed).max(0.0).sqrt(),
+            belt: self.profile.map(|b| {
+                let along = v.dot(b.along);
+                BeltSample {
+                    centroid_offset: per(off),
+                    cross_belt: bins.iter().map(|&m| per(m)).collect(),
+                    mass_per_metre: if along > 0.0 { fwd / self.window / along } else { 0.0 },
+                    along_speed: along,
+                    belt_speed: b.belt_speed,
+                    slip: if b.belt_speed > 0.0 { 1.0 - along / b.belt_speed } else { 0.0 },
+                }
+            }),
         }
     }
 }
