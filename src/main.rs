@@ -404,6 +404,27 @@ fn cmd_run(
             for b in &s.blockages {
                 say!("warning: {b}");
             }
+            for l in &s.liners {
+                let (Some(p), Some(w)) = (l.peak(|t| t.pressure), l.peak(|t| t.wear_rate_mm_per_mt.max(t.wear_depth_mm))) else { continue };
+                let wear = if w.wear_rate_mm_per_mt > 0.0 {
+                    format!("{:.3} mm per million tonnes ({:.3e} mm so far)", w.wear_rate_mm_per_mt, w.wear_depth_mm)
+                } else if w.wear_depth_mm > 0.0 {
+                    format!("{:.3e} mm so far (name output.throughput for a rate)", w.wear_depth_mm)
+                } else {
+                    "no wear law".into()
+                };
+                say!(
+                    "liner '{}': mean pressure up to {:.2} kPa at ({:.2}, {:.2}, {:.2}) m; wear up to {wear} at ({:.2}, {:.2}, {:.2}) m",
+                    l.surface,
+                    p.pressure / 1e3,
+                    p.x,
+                    p.y,
+                    p.z,
+                    w.x,
+                    w.y,
+                    w.z
+                );
+            }
             for (name, steps, backlog) in &s.shortfalls {
                 say!("warning: factory '{name}' could not keep its rate in {steps} steps (largest backlog {backlog:.3} kg)");
             }

@@ -1,6 +1,7 @@
 //! Running a world for a duration: the step loop with its frame and statistics schedule,
 //! interrupt checks and the guarantee that output is closed whatever happens.
 
+use crate::analysis::liner::LinerReport;
 use crate::analysis::Stats;
 use crate::error::Error;
 use crate::record::topics::{self, SurfaceLoadMessage};
@@ -52,6 +53,11 @@ pub struct RunPlan {
     pub loads: Vec<LoadSensor>,
     /// Hold-up regions.
     pub regions: Vec<crate::sensors::HoldUpRegion>,
+    /// The mesh surfaces whose liner maps are written at the end (`/surfaces/<name>/liner`),
+    /// with their wear law (k −, H Pa) if their material has one.
+    pub liners: Vec<(usize, Option<(f64, f64)>)>,
+    /// The flow sensor (index) whose cumulative mass is the liners' throughput.
+    pub throughput: Option<usize>,
     /// Simulated seconds between checkpoints (`None`: no checkpoints).
     pub checkpoint_every: Option<f64>,
     /// Strongest contacts per frame on `/contacts` (0: none).
@@ -100,6 +106,8 @@ pub struct RunSummary {
     pub particle_steps_per_second: f64,
     /// Blockage alarms raised.
     pub blockages: Vec<crate::sensors::Blockage>,
+    /// The liner maps at the end.
+    pub liners: Vec<crate::analysis::liner::LinerReport>,
 }
 
 struct Schedule {
@@ -213,6 +221,7 @@ pub fn run(
                 out(rec.sync())?;
                 hooks.checkpoint(world).map_err(|e| Error::Output(crate::record::RecordError(e)))?;
             }
+            let liners = write_liners(world, plan, rec)?;
             out(rec.finish())?;
             Ok(RunSummary {
                 mass: world.mass_balance(),
@@ -227,6 +236,7 @@ pub fn run(
                 wall_seconds: wall,
                 particle_steps_per_second: particle_steps as f64 / wall.max(1e-12),
                 blockages: std::mem::take(&mut sampler.blockages),
+                liners,
             })
         }
         Err(Error::Output(e)) => {
@@ -246,6 +256,7 @@ pub fn run(
                 let _ = rec.stats(&Stats::of(world));
                 let _ = sampler.write(world, plan, rec, hooks);
             }
+            let _ = write_liners(world, plan, rec);
             if matches!(e, Error::Interrupted(_)) && plan.checkpoint_every.is_some() && rec.sync().is_ok() {
                 let _ = hooks.checkpoint(world);
             }
@@ -308,6 +319,19 @@ impl Sampler {
         }
         Ok(())
     }
+}
+
+/// Writes the liner maps of this moment on `/surfaces/<name>/liner` and returns them.
+fn write_liners(world: &World, plan: &RunPlan, rec: &mut dyn Recorder) -> Result<Vec<LinerReport>, Error> {
+    let throughput = plan.throughput.and_then(|k| world.sensors.get(k)).map_or(0.0, |s| s.state.cumulative_mass.max(0.0));
+    let mut reports = Vec::new();
+    for &(surface, law) in &plan.liners {
+        let Some(r) = LinerReport::of(world, surface, law, throughput) else { continue };
+        let (json, schema) = (topics::to_json(&r).expect("liner serialises"), topics::LINER_JSON);
+        rec.sample(&topics::liner_topic(&r.surface), schema.name, schema.schema, world.time, json).map_err(Error::Output)?;
+        reports.push(r);
+    }
+    Ok(reports)
 }
 
 /// Writes the sensor, surface-load and sink samples of this moment.
@@ -377,6 +401,8 @@ mod tests {
             stats_rate: 400.0,
             loads: Vec::new(),
             regions: Vec::new(),
+            liners: Vec::new(),
+            throughput: None,
             checkpoint_every: None,
             contacts: 0,
         };

@@ -219,9 +219,9 @@ fn load_map_accumulates_per_triangle() {
         w.step().unwrap();
     }
     let wear = &w.surface_wear[0];
-    let total: f64 = wear.iter().map(|x| x[0]).sum();
+    let total: f64 = wear.iter().map(|x| x.shear_work).sum();
     let load = w.surface_loads[0].shear_work;
-    let touched = wear.iter().filter(|x| x[0] > 0.0).count();
+    let touched = wear.iter().filter(|x| x.shear_work > 0.0).count();
     println!("shear work {load:.4e} J over {touched} of {} triangles", wear.len());
     assert!(load > 0.0 && rel(total, load) < 1e-12);
     // It slides ~0.33 m (μ g decelerates it to rolling) along y = −0.3 in the bottom row of quads.

@@ -23,6 +23,11 @@
 //!   50 mm within 1 mm, the cross-belt shares fall in the bins that hold 30–70 mm, the speed
 //!   along the belt is the spheres' and the slip 1 − v/V. Fails with the across direction
 //!   reversed (−50 mm) or the bins counted from the wrong edge.
+//! - A liner map: nine spheres resting on a meshed plate (a 6 × 6 grid, 72 triangles)
+//!   for 1 s; Σ time-averaged pressure × triangle area is their weight within 1 % (the
+//!   only departure is their first wobble, 1e-4), the pressure sits under the spheres alone,
+//!   and the Archard depth and rate follow k W/(H A) and the throughput. Fails if the
+//!   impulse is summed without Δt or divided by the area twice.
 //! - The blockage alarm: a stream falls through a region at 4 kg/s, pauses from 0.8 to
 //!   1.2 s and resumes; with the region's outlet closed meanwhile (a floor from 1.1 s) its
 //!   hold-up rises with nothing leaving and the alarm is raised 1.0–1.5 s after the stream
@@ -164,6 +169,8 @@ fn sinks_count_product_and_spill_apart() {
         stats_rate: 20.0,
         loads: Vec::new(),
         regions: Vec::new(),
+        liners: Vec::new(),
+        throughput: None,
         checkpoint_every: None,
         contacts: 0,
     };
@@ -287,4 +294,56 @@ fn a_belt_profile_finds_the_load_off_centre() {
     assert!((b.along_speed - s.mean_vx).abs() < 1e-12 && b.along_speed > 0.1, "{} vs {}", b.along_speed, s.mean_vx);
     assert!((b.slip - (1.0 - b.along_speed / 2.0)).abs() < 1e-12 && b.belt_speed == 2.0);
     assert!(rel(b.mass_per_metre, s.window_mass / s.window / b.along_speed) < 1e-12);
+}
+
+#[test]
+fn a_liner_map_carries_the_weight_on_its_triangles() {
+    let g = 9.81;
+    let (vs, ts) = {
+        let (mut v, mut t) = (Vec::new(), Vec::new());
+        let (cells, h) = (6, 0.2);
+        for j in 0..=cells {
+            for i in 0..=cells {
+                v.push(DVec3::new(-0.6 + h * i as f64, -0.6 + h * j as f64, 0.0));
+            }
+        }
+        for j in 0..cells {
+            for i in 0..cells {
+                let a = (j * (cells + 1) + i) as u32;
+                let (b, c, d) = (a + 1, a + cells as u32 + 2, a + cells as u32 + 1);
+                t.push([a, b, c]);
+                t.push([a, c, d]);
+            }
+        }
+        (v, t)
+    };
+    let mut w = world(vec![ore(), rigid()], 0.3, 0.5, ContactLaw::default(), 2e-5, DVec3::new(0.0, 0.0, -g));
+    w.surfaces.add("plate", 1, sypka::surfaces::mesh_shape(vs, ts).unwrap(), Pose::IDENTITY);
+    let mut weight = 0.0;
+    for k in 0..9 {
+        let r = 0.02;
+        let d0 = resting_overlap(&w, r, 2700.0, g);
+        let x = DVec3::new(0.1 + 0.2 * (k % 3) as f64 - 0.3, 0.1 + 0.2 * (k / 3) as f64 - 0.3, r - d0);
+        let i = w.add_particle(0, r, x, DVec3::ZERO, DVec3::ZERO);
+        weight += w.particles.mass[i] * g;
+    }
+    for _ in 0..50_000 {
+        w.step().unwrap();
+    }
+    let law = Some((1e-5, 2e9));
+    let liner = sypka::analysis::liner::LinerReport::of(&w, 0, law, 2.0e6).expect("a mesh");
+    assert_eq!(liner.triangles.len(), 72);
+    let f = liner.mean_normal_force();
+    println!("Σ p A = {f:.6} N against the weight {weight:.6} N");
+    assert!(rel(f, weight) < 0.01, "{f} vs {weight} N");
+    let loaded = liner.triangles.iter().filter(|t| t.pressure > 0.0).count();
+    assert!((9..=36).contains(&loaded), "{loaded} triangles under nine spheres");
+    for t in &liner.triangles {
+        let wear = w.surface_wear[0][t.triangle as usize];
+        let depth = 1e3 * 1e-5 * wear.shear_work / (2e9 * t.area);
+        assert!(
+            (t.wear_depth_mm - depth).abs() <= 1e-12 * depth.max(1e-30)
+                && (t.wear_rate_mm_per_mt - depth / 2e-3).abs() <= 1e-9 * depth / 2e-3 + 1e-300
+        );
+    }
 }

@@ -24,7 +24,7 @@ pub struct Frame {
     /// Poses of the surfaces that move or appear and disappear.
     pub surfaces: Vec<SurfacePose>,
     /// Per mesh surface: its index and per-triangle (shear work, impact energy), J.
-    pub wear: Vec<(usize, Vec<[f64; 2]>)>,
+    pub wear: Vec<(usize, Vec<crate::world::TriangleWear>)>,
     /// The strongest contacts (centres m, normal force N), when `/contacts` is on.
     pub contacts: Vec<(DVec3, DVec3, f64)>,
 }

@@ -222,6 +222,20 @@ fn read_chunk(
         .collect()
 }
 
+/// A JSON value as a CSV field: strings unquoted, a value holding a comma or a quote (a
+/// list) in double quotes.
+fn csv_field(v: &serde_json::Value) -> String {
+    let s = match v {
+        serde_json::Value::String(s) => s.clone(),
+        v => v.to_string(),
+    };
+    if s.contains(',') || s.contains('"') {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s
+    }
+}
+
 /// Writes one CSV per JSON topic into `dir` (`/sensors/exit` → `sensors_exit.csv`),
 /// columns in the order of the first message's keys.
 pub fn write_csv(ins: &Inspection, dir: &Path) -> Result<Vec<std::path::PathBuf>, String> {
@@ -229,7 +243,9 @@ pub fn write_csv(ins: &Inspection, dir: &Path) -> Result<Vec<std::path::PathBuf>
     let mut written = Vec::new();
     for (topic, rows) in &ins.series {
         let Some(serde_json::Value::Object(first)) = rows.first() else { continue };
-        let mut keys: Vec<&String> = first.keys().collect();
+        // Lists of objects get CSVs of their own (below).
+        let mut keys: Vec<&String> =
+            first.keys().filter(|k| !first[k.as_str()].as_array().is_some_and(|a| a.iter().any(|x| x.is_object()))).collect();
         if let Some(p) = keys.iter().position(|k| *k == "time") {
             let t = keys.remove(p);
             keys.insert(0, t);
@@ -237,14 +253,30 @@ pub fn write_csv(ins: &Inspection, dir: &Path) -> Result<Vec<std::path::PathBuf>
         let mut s = keys.iter().map(|k| k.as_str()).collect::<Vec<_>>().join(",");
         s.push('\n');
         for r in rows {
-            let line: Vec<String> = keys.iter().map(|k| r.get(k.as_str()).map_or(String::new(), |v| v.to_string())).collect();
+            let line: Vec<String> = keys.iter().map(|k| r.get(k.as_str()).map_or(String::new(), csv_field)).collect();
             s.push_str(&line.join(","));
             s.push('\n');
         }
-        let name = topic.trim_start_matches('/').replace('/', "_") + ".csv";
-        let p = dir.join(name);
+        let name = topic.trim_start_matches('/').replace('/', "_");
+        let p = dir.join(format!("{name}.csv"));
         std::fs::write(&p, s).map_err(|e| format!("cannot write {}: {e}", p.display()))?;
         written.push(p);
+        // A field holding a list of objects (a liner's triangles) gets a CSV of its own, one
+        // row per object of the last message.
+        for (key, value) in rows.last().and_then(|r| r.as_object()).into_iter().flatten() {
+            let Some(items) = value.as_array().filter(|a| a.first().is_some_and(|x| x.is_object())) else { continue };
+            let cols: Vec<&String> = items[0].as_object().map(|o| o.keys().collect()).unwrap_or_default();
+            let mut s = cols.iter().map(|k| k.as_str()).collect::<Vec<_>>().join(",");
+            s.push('\n');
+            for item in items {
+                let line: Vec<String> = cols.iter().map(|k| item.get(k.as_str()).map_or(String::new(), csv_field)).collect();
+                s.push_str(&line.join(","));
+                s.push('\n');
+            }
+            let p = dir.join(format!("{name}_{key}.csv"));
+            std::fs::write(&p, s).map_err(|e| format!("cannot write {}: {e}", p.display()))?;
+            written.push(p);
+        }
     }
     Ok(written)
 }

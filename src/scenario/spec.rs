@@ -561,6 +561,10 @@ pub struct OutputSpec {
     /// `<name>.ckpt`, and also when the run is interrupted.
     #[serde(default)]
     pub checkpoint_every: Option<f64>,
+    /// The flow sensor whose cumulative mass is the throughput the liners' wear rates are
+    /// taken per (mm per million tonnes; default: none).
+    #[serde(default)]
+    pub throughput: Option<String>,
 }
 
 fn default_frame_rate() -> f64 {
@@ -579,6 +583,7 @@ impl Default for OutputSpec {
             color_by: crate::record::ColorBy::Speed,
             contacts: 0,
             checkpoint_every: None,
+            throughput: None,
         }
     }
 }

@@ -43,8 +43,8 @@ pub struct Checkpoint {
     pub surface_history: Vec<Vec<SurfaceHistory>>,
     /// Surface loads (last step's forces and the accumulated energies).
     pub surface_loads: Vec<SurfaceLoad>,
-    /// Per-triangle (shear work, impact energy), J, of mesh surfaces.
-    pub surface_wear: Vec<Vec<[f64; 2]>>,
+    /// What each triangle of the mesh surfaces has taken.
+    pub surface_wear: Vec<Vec<super::TriangleWear>>,
     /// Factories in scenario order.
     pub factories: Vec<FactoryState>,
     /// What each sink removed.

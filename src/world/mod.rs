@@ -71,7 +71,7 @@ pub struct World {
     pub surface_loads: Vec<SurfaceLoad>,
     /// Per mesh triangle of each surface: accumulated shear work and impact energy, J
     /// (empty for analytic surfaces) — the wear picture.
-    pub surface_wear: Vec<Vec<[f64; 2]>>,
+    pub surface_wear: Vec<Vec<TriangleWear>>,
     /// Particle factories.
     pub factories: Vec<Factory>,
     /// Removal regions.
@@ -133,6 +133,17 @@ pub struct SurfaceLoad {
     pub power: f64,
     /// That power's work since t = 0, J.
     pub work: f64,
+}
+
+/// What one mesh triangle has taken since t = 0.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct TriangleWear {
+    /// Shear work Σ |F_t · v_t| Δt, J.
+    pub shear_work: f64,
+    /// Normal kinetic energy of arriving contacts, J.
+    pub impact_energy: f64,
+    /// Normal impulse Σ P Δt, N·s (over the time and the area: the mean pressure).
+    pub normal_impulse: f64,
 }
 
 impl SurfaceLoad {

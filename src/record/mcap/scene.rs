@@ -326,15 +326,17 @@ impl Drawer {
 ///
 /// # Example
 /// ```
-/// let v = sypka::record::wear_values(&[[2.0, 0.0]], &[0.5], Some((1e-4, 1e9)));
+/// use sypka::world::TriangleWear;
+/// let w = TriangleWear { shear_work: 2.0, ..TriangleWear::default() };
+/// let v = sypka::record::wear_values(&[w], &[0.5], Some((1e-4, 1e9)));
 /// assert!((v[0] - 1e-4 * 2.0 / (1e9 * 0.5)).abs() < 1e-24);
 /// ```
-pub fn wear_values(w: &[[f64; 2]], area: &[f64], law: Option<(f64, f64)>) -> Vec<f64> {
+pub fn wear_values(w: &[crate::world::TriangleWear], area: &[f64], law: Option<(f64, f64)>) -> Vec<f64> {
     w.iter()
         .zip(area)
         .map(|(x, a)| match law {
-            Some((k, h)) => k * x[0] / (h * a.max(1e-30)),
-            None => x[0] / a.max(1e-30),
+            Some((k, h)) => k * x.shear_work / (h * a.max(1e-30)),
+            None => x.shear_work / a.max(1e-30),
         })
         .collect()
 }

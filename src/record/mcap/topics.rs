@@ -42,6 +42,16 @@ pub fn region_topic(name: &str) -> String {
     format!("/regions/{name}")
 }
 
+/// The topic of the liner map of the mesh surface `name` (JSON, [`LINER_JSON`]).
+///
+/// # Example
+/// ```
+/// assert_eq!(sypka::record::topics::liner_topic("spoon"), "/surfaces/spoon/liner");
+/// ```
+pub fn liner_topic(name: &str) -> String {
+    format!("/surfaces/{name}/liner")
+}
+
 /// The topic of the sink `name` (JSON, [`SINK_JSON`]).
 ///
 /// # Example
@@ -165,6 +175,16 @@ pub const EVENT_SCHEMA: &str = r#"{"type":"object","title":"sypka.Event","proper
 "kind":{"type":"string","description":"what happened: blockage"},
 "source":{"type":"string","description":"the region (or other part) it concerns"},
 "message":{"type":"string","description":"the warning, in a sentence"}}}"#;
+
+/// JSON schema of `/surfaces/<name>/liner` ([`liner_topic`]).
+pub const LINER_SCHEMA: &str = r#"{"type":"object","title":"sypka.Liner","properties":{
+"time":{"type":"number","description":"simulated time, s"},
+"surface":{"type":"string"},
+"throughput_mass":{"type":"number","description":"the throughput the wear rate is taken per, kg"},
+"triangles":{"type":"array","description":"per triangle: triangle, x, y, z (centroid, m), area (m2), pressure (time-averaged, Pa), impact_energy_density (J/m2), shear_work_density (J/m2), wear_depth_mm (mm), wear_rate_mm_per_mt (mm per million tonnes)","items":{"type":"object"}}}}"#;
+
+/// The schema of every [`liner_topic`].
+pub const LINER_JSON: JsonSchema = JsonSchema { name: "sypka.Liner", schema: LINER_SCHEMA };
 
 /// The schema of every [`region_topic`].
 pub const REGION_JSON: JsonSchema = JsonSchema { name: "sypka.Region", schema: REGION_SCHEMA };

@@ -96,6 +96,7 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
 
     let estimate = resources::estimate(s, &factories.list, &surfaces.list);
     let style = style::style(s, &materials.list, &surfaces.list, &occurrence.smallest, largest, speed);
+    let surface_is_mesh: Vec<bool> = surfaces.list.iter().map(|x| matches!(x.shape, crate::surfaces::SurfaceShape::Mesh(_))).collect();
     let world = world::world(
         s,
         world::Parts {
@@ -120,6 +121,8 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
             stats_rate: s.output.stats_rate,
             loads: sensing.loads,
             regions: sensing.regions,
+            liners: style.wear_law.iter().enumerate().filter(|(k, _)| surface_is_mesh[*k]).map(|(k, l)| (k, *l)).collect(),
+            throughput: sensing.throughput,
             checkpoint_every: s.output.checkpoint_every,
             contacts: s.output.contacts,
         },

@@ -21,6 +21,8 @@ pub(super) struct Sensing {
     pub(super) loads: Vec<LoadSensor>,
     /// The hold-up regions.
     pub(super) regions: Vec<HoldUpRegion>,
+    /// The flow sensor (index) whose mass is the liners' throughput.
+    pub(super) throughput: Option<usize>,
 }
 
 /// Checks the domain, sinks and sensors of `s` and makes them; a load sensor names one of
@@ -144,7 +146,14 @@ pub(super) fn sensing(pr: &mut Problems, s: &Scenario, surfaces: &[Surface]) -> 
             sensors.push(FlowSensor { profile, ..FlowSensor::new(&se.name, sh, se.window) });
         }
     }
-    Sensing { domain, sinks, sensors, loads, regions }
+    let throughput = s.output.throughput.as_deref().and_then(|name| {
+        let k = flow_index(name);
+        if k.is_none() {
+            pr.add("output.throughput", format!("no flow sensor named '{name}' (a Plane, Rectangle, Disk or Belt sensor)"));
+        }
+        k
+    });
+    Sensing { domain, sinks, sensors, loads, regions, throughput }
 }
 
 /// The cross-section of the belt `belt` (a box with a belt motion) `at` m from its centre

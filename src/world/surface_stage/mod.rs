@@ -12,7 +12,7 @@ pub use histories::{HistoryPart, Run, SurfaceHistories};
 pub use seams::continuations;
 
 use super::stats::Overlap;
-use super::{SurfaceLoad, World};
+use super::{SurfaceLoad, TriangleWear, World};
 use crate::contact::{Body, ContactHistory, ContactLaw, Geometry, RollingModel, SurfaceHistory, Velocities};
 use crate::math::{tangential, DVec3};
 use crate::surfaces::{MeshScratch, SurfaceContact};
@@ -43,7 +43,9 @@ impl World {
                 .surfaces
                 .iter()
                 .map(|s| match &s.shape {
-                    crate::surfaces::SurfaceShape::Mesh(m) => vec![[0.0; 2]; m.as_trimesh().map_or(0, |t| t.num_triangles())],
+                    crate::surfaces::SurfaceShape::Mesh(m) => {
+                        vec![TriangleWear::default(); m.as_trimesh().map_or(0, |t| t.num_triangles())]
+                    }
                     _ => Vec::new(),
                 })
                 .collect();
@@ -101,8 +103,9 @@ impl World {
             }
             for hit in &ch.wear {
                 if let Some(w) = self.surface_wear[hit.surface as usize].get_mut(hit.triangle as usize) {
-                    w[0] += hit.shear;
-                    w[1] += hit.impact;
+                    w.shear_work += hit.shear;
+                    w.impact_energy += hit.impact;
+                    w.normal_impulse += hit.normal_impulse;
                 }
             }
             self.stats.surface_contacts += ch.count;
@@ -211,7 +214,7 @@ impl World {
             load.shear_work += shear;
             load.impact_energy += impact;
             if matches!(surf.shape, crate::surfaces::SurfaceShape::Mesh(_)) {
-                out.wear.push(WearHit { surface: s as u16, triangle: k.feature, shear, impact });
+                out.wear.push(WearHit { surface: s as u16, triangle: k.feature, shear, impact, normal_impulse: f.normal * dt });
             }
             out.worst.note(k.delta, r, i);
             out.count += (k.delta > 0.0) as usize;
@@ -259,6 +262,8 @@ struct WearHit {
     shear: f64,
     /// Impact energy, J.
     impact: f64,
+    /// Normal impulse P Δt, N·s.
+    normal_impulse: f64,
 }
 
 impl SurfaceChunk {

@@ -1,4 +1,7 @@
-//! Run statistics: energies, counts and the worst overlap.
+//! What a run's numbers mean to its user: the run statistics (energies, counts, the worst
+//! overlap) and the liner maps ([`liner`]).
+
+pub mod liner;
 
 use crate::world::World;
 use serde::Serialize;
