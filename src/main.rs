@@ -341,8 +341,14 @@ fn cmd_run(
     };
     let layout_path = out.with_extension("layout.json");
     let (center, extent) = sypka::record::scene_bounds(&built.world);
-    let sensors: Vec<String> = built.world.sensors.iter().map(|s| s.name.clone()).collect();
-    if let Err(e) = sypka::files::write_by_rename(&layout_path, sypka::record::layout_json(center, extent, &sensors).as_bytes()) {
+    let w = &built.world;
+    let measured = sypka::record::Measured {
+        sensors: w.sensors.iter().map(|s| s.name.clone()).collect(),
+        belts: w.sensors.iter().filter(|s| s.profile.is_some()).map(|s| s.name.clone()).collect(),
+        regions: built.plan.regions.iter().map(|r| r.name.clone()).collect(),
+        sinks: !w.sinks.is_empty(),
+    };
+    if let Err(e) = sypka::files::write_by_rename(&layout_path, sypka::record::layout_json(center, extent, &measured).as_bytes()) {
         tell!("warning: cannot write the Foxglove layout {}: {e}", layout_path.display());
     }
     let interrupt = Arc::new(AtomicUsize::new(0));

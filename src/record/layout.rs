@@ -27,17 +27,35 @@ pub fn scene_bounds(world: &World) -> (DVec3, f64) {
     (0.5 * (lo + hi), (0.5 * (hi - lo).max_element()).max(0.05))
 }
 
+/// What a run measures, for the layout's plots: the flow sensors, the belt profile sensors
+/// among them, the hold-up regions, and whether it has sinks.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Measured {
+    /// Flow sensors (`/sensors/<name>`).
+    pub sensors: Vec<String>,
+    /// Those on a belt's cross-section.
+    pub belts: Vec<String>,
+    /// Hold-up regions (`/regions/<name>`).
+    pub regions: Vec<String>,
+    /// Whether there are sinks (`/sinks`).
+    pub sinks: bool,
+}
+
 /// Layout JSON (Studio's `LayoutData`) for a scene centred at `center` with half-size
 /// `extent` (m): the 3D panel with surfaces, particles and the wear map, a plot of the
 /// energies, and one of contacts — or, when the run has flow sensors (`/sensors/<name>`),
-/// of their mass-flow rates.
+/// of their mass-flow rates, with a plot of their mean speeds against the belts' speeds and
+/// one of the hold-up regions' masses and the spillage, where the run has them.
 ///
 /// # Example
 /// ```
-/// let l = sypka::record::layout_json(sypka::math::DVec3::ZERO, 0.1, &["exit".to_string()]);
-/// assert!(l.contains("\"/particles\"") && l.contains("/sensors/exit.mass_flow_rate"));
+/// use sypka::record::{layout_json, Measured};
+/// let m = Measured { sensors: vec!["exit".into()], ..Measured::default() };
+/// let l = layout_json(sypka::math::DVec3::ZERO, 0.1, &m);
+/// assert!(l.contains("\"/particles\"") && l.contains("/sensors/exit.mass_flow_rate") && l.contains("/sensors/exit.mean_speed"));
 /// ```
-pub fn layout_json(center: DVec3, extent: f64, sensors: &[String]) -> String {
+pub fn layout_json(center: DVec3, extent: f64, measured: &Measured) -> String {
+    let sensors = &measured.sensors;
     // A time plot of the message paths `paths`.
     let plot = |paths: Vec<String>| {
         let paths: Vec<serde_json::Value> =
@@ -46,6 +64,12 @@ pub fn layout_json(center: DVec3, extent: f64, sensors: &[String]) -> String {
     };
     let flow: Vec<String> = sensors.iter().map(|s| field_path(&topics::sensor_topic(s), "mass_flow_rate")).collect();
     let second_plot = plot(if flow.is_empty() { vec![field_path(topics::STATS, "contacts")] } else { flow });
+    let mut speeds: Vec<String> = sensors.iter().map(|s| field_path(&topics::sensor_topic(s), "mean_speed")).collect();
+    speeds.extend(measured.belts.iter().map(|s| field_path(&topics::sensor_topic(s), "belt_speed")));
+    let mut held: Vec<String> = measured.regions.iter().map(|r| field_path(&topics::region_topic(r), "mass")).collect();
+    if measured.sinks {
+        held.push(field_path(topics::SINKS, "spill_mass"));
+    }
     let grid = (extent * 4.0 * 10.0).round().max(1.0) / 10.0;
     let v = json!({
         "configById": {
@@ -74,14 +98,25 @@ pub fn layout_json(center: DVec3, extent: f64, sensors: &[String]) -> String {
                 }
             },
             "Plot!energy": plot(vec![field_path(topics::STATS, "kinetic_energy"), field_path(topics::STATS, "rotational_energy")]),
-            "Plot!contacts": second_plot
+            "Plot!contacts": second_plot,
+            "Plot!speeds": plot(speeds),
+            "Plot!holdup": plot(held)
         },
         "globalVariables": {},
         "userNodes": {},
         "playbackConfig": { "speed": 0.1 },
         "layout": {
             "first": "3D!sypka",
-            "second": { "first": "Plot!energy", "second": "Plot!contacts", "direction": "column", "splitPercentage": 50 },
+            "second": if sensors.is_empty() {
+                json!({ "first": "Plot!energy", "second": "Plot!contacts", "direction": "column", "splitPercentage": 50 })
+            } else {
+                json!({
+                    "first": { "first": "Plot!energy", "second": "Plot!contacts", "direction": "column", "splitPercentage": 50 },
+                    "second": { "first": "Plot!speeds", "second": "Plot!holdup", "direction": "column", "splitPercentage": 50 },
+                    "direction": "column",
+                    "splitPercentage": 50
+                })
+            },
             "direction": "row",
             "splitPercentage": 65
         }

@@ -13,7 +13,7 @@ mod recorder;
 
 pub use colors::{category, id_color, ramp, ColorBy};
 pub use frame::{Frame, Style, SurfaceGeometry, SurfacePose};
-pub use layout::{layout_json, scene_bounds};
+pub use layout::{layout_json, scene_bounds, Measured};
 pub use mcap::{topics, wear_values, McapRecorder};
 pub use memory::MemoryRecorder;
 pub use recorder::{RecordError, Recorder};
