@@ -16,6 +16,10 @@
 //!   the work the belt did is V · m v_final exactly (the belt's speed is constant, so its
 //!   work is V · the impulse it gave, whatever was dissipated in the slip): 1e-6 of m V².
 //!   Fails if the power is taken at the particle's velocity, not the belt's.
+//! - A belt's drive power at steady state: ore fed onto a level belt at ṁ with no speed
+//!   along it needs P = ṁ V² (half of it dissipated in the slip) within 3 %, and ore fed
+//!   at the belt's speed needs almost none (< 3 % of ṁ V²). Fails if the power is taken
+//!   per contact magnitude or at the particles' velocity.
 //! - Sinks by kind: particles dropped into a product sink and a spill sink are counted by
 //!   kind (`World::removals`), to the particle, and the `/sinks` samples carry the totals.
 //! - A belt profile: spheres placed 50 mm off the centreline of a belt (three rows, at 30,
@@ -346,4 +350,55 @@ fn a_liner_map_carries_the_weight_on_its_triangles() {
                 && (t.wear_rate_mm_per_mt - depth / 2e-3).abs() <= 1e-9 * depth / 2e-3 + 1e-300
         );
     }
+}
+
+/// Ore fed at 5 kg/s onto a level belt at 2 m/s with `speed` along it, taken off at the
+/// head by a product sink; the belt's mean power from 2 to 3 s and the feed rate then.
+fn belt_drive(speed: f64) -> (f64, f64) {
+    let src = format!(
+        r#"Scenario(
+    version: 1, name: "drive", duration: 3.0, time_step: Auto(fraction: 0.2),
+    materials: {{ "ore": (density: 2700.0, youngs_modulus: 1.0e7, poisson_ratio: 0.25),
+                  "rubber": (density: 1200.0, youngs_modulus: 5.0e7, poisson_ratio: 0.45) }},
+    interactions: [ (materials: ("ore", "ore"), restitution: 0.2, friction: 0.6, rolling_friction: 0.3),
+                    (materials: ("ore", "rubber"), restitution: 0.2, friction: 0.8, rolling_friction: 0.3) ],
+    surfaces: [ (name: "belt", material: "rubber", shape: Box(center: (0.0, 0.0, -0.01), half_extents: (1.5, 0.3, 0.01)),
+                 motion: Belt(velocity: (2.0, 0.0, 0.0))) ],
+    factories: [ (name: "feed", material: "ore", region: Box(center: (-1.2, 0.0, 0.05), half_extents: (0.1, 0.2, 0.02)),
+                  rate: Mass(5.0), radius: Uniform(min: 0.008, max: 0.012), velocity: ({speed}, 0.0, 0.0), seed: 5) ],
+    sinks: [ (name: "head", min: (1.5, -1.0, -1.0), max: (3.0, 1.0, 1.0)) ],
+    domain: (min: (-2.0, -1.0, -1.0), max: (3.0, 1.0, 1.0)),
+    sensors: [ (name: "fed", shape: Plane(point: (-0.8, 0.0, 0.0), normal: (1.0, 0.0, 0.0)), window: 1.0),
+               (name: "belt", shape: Load(surface: "belt")) ],
+    output: (file: "drive.mcap", frame_rate: 10.0, stats_rate: 50.0),
+    expected_speed: 3.0,
+)"#
+    );
+    let path = std::path::Path::new("drive.ron");
+    let scenario = sypka::scenario::parse(&src, path).expect("the scenario parses");
+    let mut built = sypka::scenario::build(&scenario, &src, path).expect("the scenario builds");
+    let mut rec = MemoryRecorder::default();
+    sypka::simulation::run(&mut built.world, &built.plan, &mut rec, &std::sync::atomic::AtomicUsize::new(0), &mut ()).unwrap();
+    let work_at = |t: f64| {
+        let s = rec
+            .samples
+            .iter()
+            .filter(|s| s.0 == topics::surface_load_topic("belt"))
+            .min_by(|a, b| (a.1 - t).abs().total_cmp(&(b.1 - t).abs()))
+            .unwrap();
+        (s.1, s.2["work"].as_f64().unwrap())
+    };
+    let ((t0, w0), (t1, w1)) = (work_at(2.0), work_at(3.0));
+    (((w1 - w0) / (t1 - t0)), built.world.sensors[0].sample(built.world.time).mass_flow_rate)
+}
+
+#[test]
+fn a_belt_needs_mass_rate_times_speed_squared_to_bring_the_feed_up_to_speed() {
+    let v: f64 = 2.0;
+    let (p, m) = belt_drive(0.0);
+    println!("fed at rest: P = {p:.3} W, ṁ V² = {:.3} W (ṁ = {m:.3} kg/s)", m * v * v);
+    assert!(rel(p, m * v * v) < 0.03, "{p} W against {} W", m * v * v);
+    let (p, m) = belt_drive(v);
+    println!("fed at belt speed: P = {p:.3} W against ṁ V² = {:.3} W", m * v * v);
+    assert!(p.abs() < 0.03 * m * v * v, "{p} W");
 }
