@@ -25,8 +25,11 @@
 //! - A belt profile: spheres placed 50 mm off the centreline of a belt (three rows, at 30,
 //!   50 and 70 mm) are dragged across its profile section; the load's centroid offset is
 //!   50 mm within 1 mm, the cross-belt shares fall in the bins that hold 30–70 mm, the speed
-//!   along the belt is the spheres' and the slip 1 − v/V. Fails with the across direction
-//!   reversed (−50 mm) or the bins counted from the wrong edge.
+//!   along the belt is the spheres' and the slip 1 − v/V, on a flat belt and on a 35°
+//!   three-roll troughed conveyor alike. Fails with the across direction reversed (−50 mm)
+//!   or the bins counted from the wrong edge.
+//! - A troughed conveyor: a sphere set on its 35° wing rolls into the centre panel and
+//!   rides there at the belt's speed (1e-3 m/s), the belt carrying its weight (1 %).
 //! - A liner map: nine spheres resting on a meshed plate (a 6 × 6 grid, 72 triangles)
 //!   for 1 s; Σ time-averaged pressure × triangle area is their weight within 1 % (the
 //!   only departure is their first wobble, 1e-4), the pressure sits under the spheres alone,
@@ -260,6 +263,46 @@ fn a_closed_outlet_raises_the_blockage_alarm_and_an_open_one_does_not() {
 
 #[test]
 fn a_belt_profile_finds_the_load_off_centre() {
+    belt_profile(r#"Box(center: (0.0, 0.0, -0.01), half_extents: (1.5, 0.3, 0.01))"#);
+}
+
+#[test]
+fn a_belt_profile_finds_the_load_off_centre_on_a_troughed_belt() {
+    belt_profile(r#"Conveyor(width: 0.9, length: 3.0, trough_angle: 35.0, rolls: 3)"#);
+}
+
+#[test]
+fn a_troughed_belt_gathers_a_sphere_from_its_wing_into_its_centre() {
+    // Set on a 35° wing, it rolls down and across and comes to ride on the centre panel.
+    let src = r#"Scenario(
+    version: 1, name: "trough", duration: 3.0, time_step: Auto(fraction: 0.2),
+    materials: { "ore": (density: 2700.0, youngs_modulus: 1.0e7, poisson_ratio: 0.25),
+                 "rubber": (density: 1200.0, youngs_modulus: 5.0e7, poisson_ratio: 0.45) },
+    interactions: [ (materials: ("ore", "rubber"), restitution: 0.2, friction: 0.8, rolling_friction: 0.3) ],
+    surfaces: [ (name: "belt", material: "rubber", shape: Conveyor(width: 0.9, length: 3.0, trough_angle: 35.0, rolls: 3),
+                 motion: Belt(velocity: (0.4, 0.0, 0.0))),
+                (name: "load", material: "rubber", shape: Plane(point: (0.0, 0.0, -5.0), normal: (0.0, 0.0, 1.0))) ],
+    particles: [ (material: "ore", radius: 0.02, position: (-1.3, 0.3, 0.25)) ],
+    sensors: [ (name: "belt_load", shape: Load(surface: "belt")) ],
+    output: (file: "trough.mcap", frame_rate: 10.0, stats_rate: 20.0),
+    expected_speed: 3.0,
+)"#;
+    let path = std::path::Path::new("trough.ron");
+    let scenario = sypka::scenario::parse(src, path).expect("the scenario parses");
+    let mut built = sypka::scenario::build(&scenario, src, path).expect("the scenario builds");
+    let mut rec = MemoryRecorder::default();
+    sypka::simulation::run(&mut built.world, &built.plan, &mut rec, &std::sync::atomic::AtomicUsize::new(0), &mut ()).unwrap();
+    let w = &built.world;
+    let (x, v, m) = (w.particles.position[0], w.particles.velocity[0], w.particles.mass[0]);
+    println!("after 3 s: x = {x}, v = {v}");
+    assert!((v - DVec3::new(0.4, 0.0, 0.0)).length() < 1e-3, "it must ride with the belt: {v}");
+    // The centre panel spans |y| ≤ 0.15 m; resting on it the centre sits r above it.
+    assert!(x.y.abs() < 0.15 && (x.z - 0.02).abs() < 1e-3, "{x}");
+    let l = w.surface_loads[0];
+    assert!(rel(-l.force.z, m * 9.81) < 0.01, "the belt carries {} N of {} N", -l.force.z, m * 9.81);
+}
+
+fn belt_profile(belt: &str) {
     let mut particles = String::new();
     for k in 0..12 {
         for y in [0.03, 0.05, 0.07] {
@@ -274,7 +317,7 @@ fn a_belt_profile_finds_the_load_off_centre() {
                   "rubber": (density: 1200.0, youngs_modulus: 5.0e7, poisson_ratio: 0.45) }},
     interactions: [ (materials: ("ore", "ore"), restitution: 0.3, friction: 0.5, rolling_friction: 0.1),
                     (materials: ("ore", "rubber"), restitution: 0.3, friction: 0.8, rolling_friction: 0.1) ],
-    surfaces: [ (name: "belt", material: "rubber", shape: Box(center: (0.0, 0.0, -0.01), half_extents: (1.5, 0.3, 0.01)),
+    surfaces: [ (name: "belt", material: "rubber", shape: {belt},
                  motion: Belt(velocity: (2.0, 0.0, 0.0))) ],
     particles: [ {particles} ],
     sensors: [ (name: "profile", shape: Belt(surface: "belt", at: 0.5, bins: 6), window: 3.0) ],
@@ -293,7 +336,8 @@ fn a_belt_profile_finds_the_load_off_centre() {
     let total: f64 = built.world.particles.mass.iter().sum();
     assert!(rel(s.window_mass, total) < 1e-12, "every sphere must have crossed: {} of {total} kg", s.window_mass);
     assert!((b.centroid_offset - 0.05).abs() < 1e-3, "centroid {} m", b.centroid_offset);
-    // Bins of 0.1 m from −0.3 m: 30–70 mm lies in the fourth (0 to 0.1 m).
+    // Six bins across (0.1 m from −0.3 m on the box, 0.13 m from −0.40 m on the trough):
+    // 30–70 mm lies in the fourth.
     assert!((b.cross_belt[3] - 1.0).abs() < 1e-12, "{:?}", b.cross_belt);
     assert!((b.along_speed - s.mean_vx).abs() < 1e-12 && b.along_speed > 0.1, "{} vs {}", b.along_speed, s.mean_vx);
     assert!((b.slip - (1.0 - b.along_speed / 2.0)).abs() < 1e-12 && b.belt_speed == 2.0);

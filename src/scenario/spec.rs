@@ -494,6 +494,24 @@ pub enum ShapeSpec {
         #[serde(default)]
         inside: bool,
     },
+    /// A conveyor belt's carrying strand, flat or troughed on three- or five-roll idler
+    /// sets: in its own frame (`pose`) it runs along x over `length` m, centred at the
+    /// origin, its centre panel at z = 0; `rolls: 3` gives a centre panel and two wings at
+    /// `trough_angle` degrees, each a third of the `width`; `rolls: 5` five panels of a fifth,
+    /// the inner wings at half the angle. Rigid: the belt does not sag between idlers. Give it
+    /// `motion: Belt(velocity)` along its x to make it move.
+    Conveyor {
+        /// Belt width (along the troughed profile), m.
+        width: f64,
+        /// Length of the strand, m.
+        length: f64,
+        /// Trough angle of the wing rolls, degrees (0–45; default 0: flat).
+        #[serde(default)]
+        trough_angle: f64,
+        /// Rolls per idler set: 1, 3 or 5 (default 3).
+        #[serde(default = "three")]
+        rolls: u32,
+    },
     /// A triangle mesh file (STL binary/ASCII, OBJ), relative to the scenario file.
     Mesh {
         /// Path.
@@ -506,6 +524,10 @@ pub enum ShapeSpec {
 
 fn one() -> f64 {
     1.0
+}
+
+fn three() -> u32 {
+    3
 }
 
 /// A rigid placement.

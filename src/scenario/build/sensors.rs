@@ -156,13 +156,12 @@ pub(super) fn sensing(pr: &mut Problems, s: &Scenario, surfaces: &[Surface]) -> 
     Sensing { domain, sinks, sensors, loads, regions, throughput }
 }
 
-/// The cross-section of the belt `belt` (a box with a belt motion) `at` m from its centre
-/// along its motion, `height` m high, and its frame: the rectangle a flow sensor counts
-/// through and the profile's centreline, across direction, width and speed.
+/// The cross-section of the belt `belt` (a box or a conveyor with a belt motion) `at` m
+/// from its centre along its motion, `height` m high, and its frame: the rectangle a flow
+/// sensor counts through and the profile's centreline, across direction, width and speed.
 fn belt_section(belt: &Surface, at: f64, bins: usize, height: f64) -> Result<(SensorShape, BeltProfile), String> {
-    let (SurfaceShape::Box { half_extents }, Motion::Belt { velocity }) = (&belt.shape, belt.motion) else {
-        return Err(format!("'{}' is not a belt: a Box with motion: Belt(velocity)", belt.name));
-    };
+    let not_a_belt = || format!("'{}' is not a belt: a Box or a Conveyor with motion: Belt(velocity)", belt.name);
+    let Motion::Belt { velocity } = belt.motion else { return Err(not_a_belt()) };
     let r = belt.pose.rotation;
     let normal = r * DVec3::Z;
     let along = crate::math::tangential(velocity, normal);
@@ -172,8 +171,21 @@ fn belt_section(belt: &Surface, at: f64, bins: usize, height: f64) -> Result<(Se
     }
     let along = along / speed;
     let across = normal.cross(along);
-    let half_width = (0..3).map(|k| (r * (DVec3::AXES[k] * half_extents[k])).dot(across).abs()).sum::<f64>();
-    let centre = belt.pose.translation + normal * half_extents.z + along * at;
+    // The top's centre and the half width across: a box's from its extents, a conveyor's
+    // (its frame's origin on the centre panel) from its profile.
+    let (top, half_width) = match &belt.shape {
+        SurfaceShape::Box { half_extents } => {
+            let hw = (0..3).map(|k| (r * (DVec3::AXES[k] * half_extents[k])).dot(across).abs()).sum::<f64>();
+            (belt.pose.translation + normal * half_extents.z, hw)
+        }
+        SurfaceShape::Mesh(m) => {
+            let mesh = m.as_trimesh().ok_or_else(not_a_belt)?;
+            let hw = mesh.vertices().iter().map(|v| (r * *v).dot(across).abs()).fold(0.0, f64::max);
+            (belt.pose.translation, hw)
+        }
+        _ => return Err(not_a_belt()),
+    };
+    let centre = top + along * at;
     let shape = SensorShape::Rectangle {
         center: centre + normal * (0.5 * height),
         normal: along,

@@ -98,6 +98,25 @@ pub(super) fn surfaces(pr: &mut Problems, s: &Scenario, materials: &Materials, f
                     Pose::from_parts(vec3(*b), DQuat::from_rotation_arc(DVec3::Z, ax)),
                 ))
             }
+            ShapeSpec::Conveyor { width, length, trough_angle, rolls } => {
+                pr.positive(path("shape.width"), *width);
+                pr.positive(path("shape.length"), *length);
+                if !(0.0..=45.0).contains(trough_angle) {
+                    pr.add(path("shape.trough_angle"), format!("must be within 0 and 45 degrees, got {trough_angle}"));
+                }
+                if ![1, 3, 5].contains(rolls) {
+                    pr.add(path("shape.rolls"), format!("must be 1, 3 or 5, got {rolls}"));
+                }
+                if !matches!(sf.motion, None | Some(MotionSpec::Belt { .. })) {
+                    pr.add(path("motion"), "a Conveyor moves as a belt: motion: Belt(velocity)");
+                }
+                let (v, t) = conveyor_mesh(*width, *length, *trough_angle, *rolls);
+                if *width > 0.0 && *length > 0.0 && [1, 3, 5].contains(rolls) {
+                    mesh_shape(v, t).ok().map(|shape| (shape, pose_of(sf.pose)))
+                } else {
+                    None
+                }
+            }
             ShapeSpec::Mesh { file: f, scale } => {
                 pr.positive(path("shape.scale"), *scale);
                 let full = base.join(f);
@@ -175,4 +194,43 @@ pub(super) fn surfaces(pr: &mut Problems, s: &Scenario, materials: &Materials, f
         }
     }
     Surfaces { list: surfaces, speed: surface_speed, warnings, inputs }
+}
+
+/// A conveyor's carrying strand as a mesh in its own frame (x along, z up): the troughed
+/// cross-section (`rolls` panels of equal width over `width`, the wings at `trough_deg`,
+/// the inner wings of a five-roll set at half of it) extruded over `length`, in segments of
+/// about a quarter of the width so that its liner map resolves along the belt.
+pub(super) fn conveyor_mesh(width: f64, length: f64, trough_deg: f64, rolls: u32) -> (Vec<DVec3>, Vec<[u32; 3]>) {
+    let lambda = trough_deg.to_radians();
+    let panel = width / rolls.max(1) as f64;
+    // The panels' angles from the centre outwards.
+    let angles: Vec<f64> = match rolls {
+        5 => vec![0.5 * lambda, lambda],
+        3 => vec![lambda],
+        _ => Vec::new(),
+    };
+    // One side's profile points (y, z), from the centre panel's edge out.
+    let mut side = vec![(0.5 * panel, 0.0)];
+    for a in &angles {
+        let (y, z) = *side.last().expect("a point");
+        side.push((y + panel * a.cos(), z + panel * a.sin()));
+    }
+    let mut profile: Vec<(f64, f64)> = side.iter().rev().map(|&(y, z)| (-y, z)).collect();
+    profile.extend(side);
+    let segments = ((length / (0.25 * width)).ceil() as usize).max(1);
+    let mut v = Vec::new();
+    for i in 0..=segments {
+        let x = -0.5 * length + length * i as f64 / segments as f64;
+        v.extend(profile.iter().map(|&(y, z)| DVec3::new(x, y, z)));
+    }
+    let m = profile.len() as u32;
+    let mut t = Vec::new();
+    for i in 0..segments as u32 {
+        for j in 0..m - 1 {
+            let (a, b, c, d) = (i * m + j, i * m + j + 1, (i + 1) * m + j + 1, (i + 1) * m + j);
+            t.push([a, b, c]);
+            t.push([a, c, d]);
+        }
+    }
+    (v, t)
 }
