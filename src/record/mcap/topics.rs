@@ -122,7 +122,13 @@ pub const FLOW_SCHEMA: &str = r#"{"type":"object","title":"sypka.FlowSensor","pr
 "mean_vy":{"type":"number","description":"its mass-weighted mean velocity, y, m/s"},
 "mean_vz":{"type":"number","description":"its mass-weighted mean velocity, z, m/s"},
 "mean_speed":{"type":"number","description":"its mass-weighted mean speed, m/s"},
-"speed_spread":{"type":"number","description":"mass-weighted standard deviation of its speed, m/s"}}}"#;
+"speed_spread":{"type":"number","description":"mass-weighted standard deviation of its speed, m/s"},
+"centroid_offset":{"type":"number","description":"belt profiles: the load's centroid across the belt from its centreline, m (+ to its left looking downstream)"},
+"cross_belt":{"type":"array","description":"belt profiles: the load's share per bin across the belt, from its right edge","items":{"type":"number"}},
+"mass_per_metre":{"type":"number","description":"belt profiles: mass per metre of belt, kg/m"},
+"along_speed":{"type":"number","description":"belt profiles: mass-weighted mean speed along the belt, m/s"},
+"belt_speed":{"type":"number","description":"belt profiles: the belt's speed, m/s"},
+"slip":{"type":"number","description":"belt profiles: 1 - along_speed / belt_speed"}}}"#;
 
 /// JSON schema of `/surfaces/<name>/load` ([`surface_load_topic`]).
 pub const LOAD_SCHEMA: &str = r#"{"type":"object","title":"sypka.SurfaceLoad","properties":{
@@ -181,7 +187,15 @@ pub const LINER_SCHEMA: &str = r#"{"type":"object","title":"sypka.Liner","proper
 "time":{"type":"number","description":"simulated time, s"},
 "surface":{"type":"string"},
 "throughput_mass":{"type":"number","description":"the throughput the wear rate is taken per, kg"},
-"triangles":{"type":"array","description":"per triangle: triangle, x, y, z (centroid, m), area (m2), pressure (time-averaged, Pa), impact_energy_density (J/m2), shear_work_density (J/m2), wear_depth_mm (mm), wear_rate_mm_per_mt (mm per million tonnes)","items":{"type":"object"}}}}"#;
+"triangles":{"type":"array","description":"one entry per mesh triangle","items":{"type":"object","properties":{
+"triangle":{"type":"integer","description":"index in the mesh"},
+"x":{"type":"number","description":"centroid x, m"},"y":{"type":"number","description":"centroid y, m"},"z":{"type":"number","description":"centroid z, m"},
+"area":{"type":"number","description":"m2"},
+"pressure":{"type":"number","description":"time-averaged normal pressure, Pa"},
+"impact_energy_density":{"type":"number","description":"impact energy per area since t = 0, J/m2"},
+"shear_work_density":{"type":"number","description":"shear work per area since t = 0, J/m2"},
+"wear_depth_mm":{"type":"number","description":"Archard wear depth, mm"},
+"wear_rate_mm_per_mt":{"type":"number","description":"wear depth per million tonnes of throughput, mm/Mt"}}}}}}"#;
 
 /// The schema of every [`liner_topic`].
 pub const LINER_JSON: JsonSchema = JsonSchema { name: "sypka.Liner", schema: LINER_SCHEMA };
