@@ -412,24 +412,20 @@ fn cmd_run(
             }
             for l in &s.liners {
                 let (Some(p), Some(w)) = (l.peak(|t| t.pressure), l.peak(|t| t.wear_rate_mm_per_mt.max(t.wear_depth_mm))) else { continue };
+                let at = |t: &sypka::analysis::liner::TriangleReport| format!("({:.2}, {:.2}, {:.2}) m", t.x, t.y, t.z);
                 let wear = if w.wear_rate_mm_per_mt > 0.0 {
-                    format!("{:.3} mm per million tonnes ({:.3e} mm so far)", w.wear_rate_mm_per_mt, w.wear_depth_mm)
+                    format!(
+                        "; wear up to {:.3} mm per million tonnes ({:.3e} mm so far) at {}",
+                        w.wear_rate_mm_per_mt,
+                        w.wear_depth_mm,
+                        at(w)
+                    )
                 } else if w.wear_depth_mm > 0.0 {
-                    format!("{:.3e} mm so far (name output.throughput for a rate)", w.wear_depth_mm)
+                    format!("; wear up to {:.3e} mm so far at {} (name output.throughput for a rate)", w.wear_depth_mm, at(w))
                 } else {
-                    "no wear law".into()
+                    " (no wear law)".into()
                 };
-                say!(
-                    "liner '{}': mean pressure up to {:.2} kPa at ({:.2}, {:.2}, {:.2}) m; wear up to {wear} at ({:.2}, {:.2}, {:.2}) m",
-                    l.surface,
-                    p.pressure / 1e3,
-                    p.x,
-                    p.y,
-                    p.z,
-                    w.x,
-                    w.y,
-                    w.z
-                );
+                say!("liner '{}': mean pressure up to {:.2} kPa at {}{wear}", l.surface, p.pressure / 1e3, at(p));
             }
             for (name, steps, backlog) in &s.shortfalls {
                 say!("warning: factory '{name}' could not keep its rate in {steps} steps (largest backlog {backlog:.3} kg)");
