@@ -41,7 +41,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 /// `duration` s of simulated time; `frame_rate` and `stats_rate` per simulated second.
 /// A frame is written at the start, at the first step with t ≥ k/frame_rate (stamped
 /// with that step's time) and at the end; statistics likewise at `stats_rate`.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct RunPlan {
     /// Simulated end time, s (the run goes on from the world's current time).
     pub duration: f64,
@@ -395,17 +395,7 @@ mod tests {
         let mut w = World::new(vec![m], pairs, 1e-5, DVec3::new(0.0, 0.0, -9.81));
         w.surfaces.add("floor", 0, crate::surfaces::SurfaceShape::Plane, parry3d_f64::math::Pose::IDENTITY);
         w.add_particle(0, 0.005, DVec3::new(0.0, 0.0, 0.01), DVec3::ZERO, DVec3::ZERO);
-        let plan = RunPlan {
-            duration: 0.05,
-            frame_rate: 100.0,
-            stats_rate: 400.0,
-            loads: Vec::new(),
-            regions: Vec::new(),
-            liners: Vec::new(),
-            throughput: None,
-            checkpoint_every: None,
-            contacts: 0,
-        };
+        let plan = RunPlan { duration: 0.05, frame_rate: 100.0, stats_rate: 400.0, ..RunPlan::default() };
         let mut rec = MemoryRecorder::default();
         run(&mut w, &plan, &mut rec, &AtomicUsize::new(0), &mut ()).unwrap();
         assert!(rec.finished && rec.surfaces.len() == 1);

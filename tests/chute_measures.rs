@@ -170,17 +170,7 @@ fn sinks_count_product_and_spill_apart() {
             spill += w.particles.mass[i];
         }
     }
-    let plan = sypka::simulation::RunPlan {
-        duration: 1.0,
-        frame_rate: 10.0,
-        stats_rate: 20.0,
-        loads: Vec::new(),
-        regions: Vec::new(),
-        liners: Vec::new(),
-        throughput: None,
-        checkpoint_every: None,
-        contacts: 0,
-    };
+    let plan = sypka::simulation::RunPlan { duration: 1.0, frame_rate: 10.0, stats_rate: 20.0, ..Default::default() };
     let mut rec = MemoryRecorder::default();
     sypka::simulation::run(&mut w, &plan, &mut rec, &std::sync::atomic::AtomicUsize::new(0), &mut ()).unwrap();
     let r = w.removals();

@@ -236,6 +236,18 @@ fn csv_field(v: &serde_json::Value) -> String {
     }
 }
 
+/// A CSV of `rows` (JSON objects) in the columns `cols`, with a header line.
+fn csv_table(cols: &[&String], rows: &[serde_json::Value]) -> String {
+    let mut s = cols.iter().map(|k| k.as_str()).collect::<Vec<_>>().join(",");
+    s.push('\n');
+    for r in rows {
+        let line: Vec<String> = cols.iter().map(|k| r.get(k.as_str()).map_or(String::new(), csv_field)).collect();
+        s.push_str(&line.join(","));
+        s.push('\n');
+    }
+    s
+}
+
 /// Writes one CSV per JSON topic into `dir` (`/sensors/exit` → `sensors_exit.csv`),
 /// columns in the order of the first message's keys.
 pub fn write_csv(ins: &Inspection, dir: &Path) -> Result<Vec<std::path::PathBuf>, String> {
@@ -250,31 +262,17 @@ pub fn write_csv(ins: &Inspection, dir: &Path) -> Result<Vec<std::path::PathBuf>
             let t = keys.remove(p);
             keys.insert(0, t);
         }
-        let mut s = keys.iter().map(|k| k.as_str()).collect::<Vec<_>>().join(",");
-        s.push('\n');
-        for r in rows {
-            let line: Vec<String> = keys.iter().map(|k| r.get(k.as_str()).map_or(String::new(), csv_field)).collect();
-            s.push_str(&line.join(","));
-            s.push('\n');
-        }
         let name = topic.trim_start_matches('/').replace('/', "_");
         let p = dir.join(format!("{name}.csv"));
-        std::fs::write(&p, s).map_err(|e| format!("cannot write {}: {e}", p.display()))?;
+        std::fs::write(&p, csv_table(&keys, rows)).map_err(|e| format!("cannot write {}: {e}", p.display()))?;
         written.push(p);
         // A field holding a list of objects (a liner's triangles) gets a CSV of its own, one
         // row per object of the last message.
         for (key, value) in rows.last().and_then(|r| r.as_object()).into_iter().flatten() {
             let Some(items) = value.as_array().filter(|a| a.first().is_some_and(|x| x.is_object())) else { continue };
             let cols: Vec<&String> = items[0].as_object().map(|o| o.keys().collect()).unwrap_or_default();
-            let mut s = cols.iter().map(|k| k.as_str()).collect::<Vec<_>>().join(",");
-            s.push('\n');
-            for item in items {
-                let line: Vec<String> = cols.iter().map(|k| item.get(k.as_str()).map_or(String::new(), csv_field)).collect();
-                s.push_str(&line.join(","));
-                s.push('\n');
-            }
             let p = dir.join(format!("{name}_{key}.csv"));
-            std::fs::write(&p, s).map_err(|e| format!("cannot write {}: {e}", p.display()))?;
+            std::fs::write(&p, csv_table(&cols, items)).map_err(|e| format!("cannot write {}: {e}", p.display()))?;
             written.push(p);
         }
     }
