@@ -203,7 +203,8 @@ pub struct BeltSample {
     pub along_speed: f64,
     /// The belt's speed, m/s.
     pub belt_speed: f64,
-    /// 1 − along_speed / belt_speed: how far the load lags the belt, −.
+    /// 1 − along_speed / belt_speed: how far the load lags the belt, − (0 while nothing
+    /// crossed).
     pub slip: f64,
 }
 
@@ -288,7 +289,7 @@ impl FlowSensor {
                     mass_per_metre: if along > 0.0 { fwd / self.window / along } else { 0.0 },
                     along_speed: along,
                     belt_speed: b.belt_speed,
-                    slip: if b.belt_speed > 0.0 { 1.0 - along / b.belt_speed } else { 0.0 },
+                    slip: if b.belt_speed > 0.0 && fwd > 0.0 { 1.0 - along / b.belt_speed } else { 0.0 },
                 }
             }),
         }
