@@ -100,7 +100,9 @@ fn repair_never_writes_over_its_own_input() {
         assert!(text.contains("that is the file being repaired"), "{text}");
         assert_eq!(std::fs::read(&file).unwrap(), before, "the input changed");
     }
-    // No temporary file is left beside it.
+    // No temporary file of these targets is left beside them (other tests write theirs in
+    // the same folder meanwhile).
     let dir = file.parent().unwrap();
-    assert!(!std::fs::read_dir(dir).unwrap().any(|e| e.unwrap().file_name().to_string_lossy().contains(".part-")));
+    let ours = |n: &str| n.starts_with(".only_copy") && n.contains(".part-");
+    assert!(!std::fs::read_dir(dir).unwrap().any(|e| ours(&e.unwrap().file_name().to_string_lossy())));
 }
