@@ -116,11 +116,14 @@ fn kill_9_leaves_recoverable_chunks() {
 fn kill_9_and_resume_lose_no_frame() {
     let full = scenario("union_full.ron", "None");
     let a = tmp("union_full.mcap");
-    let t0 = std::time::Instant::now();
     run(&["run", full.to_str().unwrap(), "-o", a.to_str().unwrap(), "-q", "--threads", "1"]);
-    let wall = t0.elapsed().as_secs_f64();
     let (sa, _) = states(&a);
     let cut = scenario("union_cut.ron", "Some(0.01)");
+    // The kills are timed on a whole run with its checkpoints (each one synced to disk).
+    let timed = tmp("union_timed.mcap");
+    let t0 = std::time::Instant::now();
+    run(&["run", cut.to_str().unwrap(), "-o", timed.to_str().unwrap(), "-q", "--threads", "1"]);
+    let wall = t0.elapsed().as_secs_f64();
     let mut trials = 0;
     for (k, when) in [0.2, 0.35, 0.5, 0.65, 0.8].into_iter().enumerate() {
         let b = tmp(&format!("union_killed{k}.mcap"));
