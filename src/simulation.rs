@@ -273,18 +273,13 @@ struct Removal {
     time: f64,
     /// Each sink's removed mass, kg.
     sinks: Vec<f64>,
-    /// Product, spill and domain totals, kg.
-    totals: [f64; 3],
+    /// The totals by kind.
+    totals: crate::world::Removals,
 }
 
 impl Removal {
     fn of(world: &World) -> Self {
-        let r = world.removals();
-        Removal {
-            time: world.time,
-            sinks: world.sinks.iter().map(|s| s.removed_mass).collect(),
-            totals: [r.product.mass, r.spill.mass, r.domain.mass],
-        }
+        Removal { time: world.time, sinks: world.sinks.iter().map(|s| s.removed_mass).collect(), totals: world.removals() }
     }
 }
 
@@ -304,15 +299,13 @@ impl Sampler {
         for (region, watch) in plan.regions.iter().zip(&mut self.watches) {
             let rate = |k: usize| world.sensors.get(k).map_or(0.0, |s| s.sample(world.time).mass_flow_rate);
             let rates = region.flows.map_or((0.0, 0.0), |(i, o)| (rate(i), rate(o)));
-            let mut s = region.sample(&world.particles, world.time, rates, watch);
+            let mut s = region.sample(&world.particles, world.time, rates);
             let raised = region.watch(&s, watch);
             s.blocked = watch.raised;
-            let (json, schema) = (topics::to_json(&s).expect("region serialises"), topics::REGION_JSON);
-            rec.sample(&topics::region_topic(&region.name), schema.name, schema.schema, world.time, json).map_err(Error::Output)?;
+            put(rec, &topics::region_topic(&region.name), topics::REGION_JSON, world.time, &s)?;
             if let Some(b) = raised {
                 let event = topics::EventMessage { kind: "blockage", message: b.to_string(), source: b.region.clone(), time: b.time };
-                let (json, schema) = (topics::to_json(&event).expect("event serialises"), topics::EVENT_JSON);
-                rec.sample(topics::EVENTS, schema.name, schema.schema, world.time, json).map_err(Error::Output)?;
+                put(rec, topics::EVENTS, topics::EVENT_JSON, world.time, &event)?;
                 hooks.log(&b.to_string());
                 self.blockages.push(b);
             }
@@ -321,14 +314,19 @@ impl Sampler {
     }
 }
 
+/// Writes one JSON message on `topic` with its schema, stamped with the world's time.
+fn put(rec: &mut dyn Recorder, topic: &str, schema: topics::JsonSchema, time: f64, message: &impl serde::Serialize) -> Result<(), Error> {
+    let json = topics::to_json(message).expect("a message serialises");
+    rec.sample(topic, schema.name, schema.schema, time, json).map_err(Error::Output)
+}
+
 /// Writes the liner maps of this moment on `/surfaces/<name>/liner` and returns them.
 fn write_liners(world: &World, plan: &RunPlan, rec: &mut dyn Recorder) -> Result<Vec<LinerReport>, Error> {
     let throughput = plan.throughput.and_then(|k| world.sensors.get(k)).map_or(0.0, |s| s.state.cumulative_mass.max(0.0));
     let mut reports = Vec::new();
     for &(surface, law) in &plan.liners {
         let Some(r) = LinerReport::of(world, surface, law, throughput) else { continue };
-        let (json, schema) = (topics::to_json(&r).expect("liner serialises"), topics::LINER_JSON);
-        rec.sample(&topics::liner_topic(&r.surface), schema.name, schema.schema, world.time, json).map_err(Error::Output)?;
+        put(rec, &topics::liner_topic(&r.surface), topics::LINER_JSON, world.time, &r)?;
         reports.push(r);
     }
     Ok(reports)
@@ -337,15 +335,11 @@ fn write_liners(world: &World, plan: &RunPlan, rec: &mut dyn Recorder) -> Result
 /// Writes the sensor, surface-load and sink samples of this moment.
 fn samples(world: &World, plan: &RunPlan, rec: &mut dyn Recorder, last: &mut Removal) -> Result<(), Error> {
     for s in &world.sensors {
-        let json = topics::to_json(&s.sample(world.time)).expect("sample serialises");
-        let flow = topics::FLOW_JSON;
-        rec.sample(&topics::sensor_topic(&s.name), flow.name, flow.schema, world.time, json).map_err(Error::Output)?;
+        put(rec, &topics::sensor_topic(&s.name), topics::FLOW_JSON, world.time, &s.sample(world.time))?;
     }
     for s in &plan.loads {
         let l = world.surface_loads.get(s.surface).copied().unwrap_or_default();
-        let json = topics::to_json(&SurfaceLoadMessage::new(world.time, &l, s.about)).expect("load serialises");
-        let load = topics::LOAD_JSON;
-        rec.sample(&s.topic, load.name, load.schema, world.time, json).map_err(Error::Output)?;
+        put(rec, &s.topic, topics::LOAD_JSON, world.time, &SurfaceLoadMessage::new(world.time, &l, s.about))?;
     }
     if world.sinks.is_empty() && world.domain.is_none() {
         return Ok(());
@@ -355,23 +349,21 @@ fn samples(world: &World, plan: &RunPlan, rec: &mut dyn Recorder, last: &mut Rem
     let rate = |a: f64, b: f64| if dt > 0.0 { (a - b) / dt } else { 0.0 };
     for (k, s) in world.sinks.iter().enumerate() {
         let m = topics::SinkMessage::new(world.time, s, rate(now.sinks[k], last.sinks[k]));
-        let (json, sink) = (topics::to_json(&m).expect("sink serialises"), topics::SINK_JSON);
-        rec.sample(&topics::sink_topic(&s.name), sink.name, sink.schema, world.time, json).map_err(Error::Output)?;
+        put(rec, &topics::sink_topic(&s.name), topics::SINK_JSON, world.time, &m)?;
     }
-    let r = world.removals();
+    let r = now.totals;
     let m = topics::SinksMessage {
         domain_count: r.domain.count,
         domain_mass: r.domain.mass,
         product_count: r.product.count,
         product_mass: r.product.mass,
-        product_rate: rate(now.totals[0], last.totals[0]),
+        product_rate: rate(r.product.mass, last.totals.product.mass),
         spill_count: r.spill.count,
         spill_mass: r.spill.mass,
-        spill_rate: rate(now.totals[1], last.totals[1]),
+        spill_rate: rate(r.spill.mass, last.totals.spill.mass),
         time: world.time,
     };
-    let (json, sinks) = (topics::to_json(&m).expect("sinks serialise"), topics::SINKS_JSON);
-    rec.sample(topics::SINKS, sinks.name, sinks.schema, world.time, json).map_err(Error::Output)?;
+    put(rec, topics::SINKS, topics::SINKS_JSON, world.time, &m)?;
     *last = now;
     Ok(())
 }

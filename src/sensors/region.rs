@@ -81,8 +81,9 @@ pub struct RegionWatch {
 }
 
 impl HoldUpRegion {
-    /// The region's hold-up now, with the rates `(inflow, outflow)` (kg/s).
-    pub fn sample(&self, p: &Particles, time: f64, (inflow, outflow): (f64, f64), watch: &RegionWatch) -> RegionSample {
+    /// The region's hold-up now, with the rates `(inflow, outflow)` (kg/s); `blocked` is
+    /// left for the caller, who knows the alarm.
+    pub fn sample(&self, p: &Particles, time: f64, (inflow, outflow): (f64, f64)) -> RegionSample {
         let (mut mass, mut count) = (0.0, 0);
         for (x, m) in p.position.iter().zip(&p.mass) {
             if in_box(*x, self.min, self.max) {
@@ -90,7 +91,7 @@ impl HoldUpRegion {
                 count += 1;
             }
         }
-        RegionSample { blocked: watch.raised, count, inflow_rate: inflow, mass, outflow_rate: outflow, time }
+        RegionSample { blocked: false, count, inflow_rate: inflow, mass, outflow_rate: outflow, time }
     }
 
     /// Updates the alarm with a sample; returns the alarm when it is raised by this one.
