@@ -219,9 +219,6 @@ impl FlowSensor {
     /// velocities they crossed with (m/s), `x` their positions just after (m).
     pub fn record(&mut self, found: impl Iterator<Item = (usize, i8)>, m: &[f64], v: &[DVec3], x: &[DVec3], t: f64) {
         let mut step = Crossed { time: t, ..Crossed::default() };
-        if let Some(b) = &self.profile {
-            step.bins = vec![0.0; b.bins];
-        }
         let mut momentum = DVec3::ZERO;
         let mut any = false;
         for (i, c) in found {
@@ -238,6 +235,8 @@ impl FlowSensor {
                     let offset = (x[i] - b.centre).dot(b.across);
                     step.offset_mass += m[i] * offset;
                     let k = ((offset + b.half_width) / (2.0 * b.half_width) * b.bins as f64).floor();
+                    // The bins only for a step with a crossing along the normal (most have none).
+                    step.bins.resize(b.bins, 0.0);
                     step.bins[(k.max(0.0) as usize).min(b.bins - 1)] += m[i];
                 }
             }
