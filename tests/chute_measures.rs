@@ -20,6 +20,16 @@
 //!   along it needs P = ṁ V² (half of it dissipated in the slip) within 3 %, and ore fed
 //!   at the belt's speed needs almost none (< 3 % of ṁ V²). Fails if the power is taken
 //!   per contact magnitude or at the particles' velocity.
+//! - An inclined conveyor loop: ore fed at the belt's velocity onto a 10° troughed belt
+//!   with pulleys rides 3.6 m up it and leaves over the head pulley; the belt's mean power
+//!   is the lift alone, P = ṁ g Δh (Δh = 3.6 m · sin 10°), within 3 % (the 0.2 mm drop onto
+//!   the belt costs 0.1 %), and the ore leaves over the head at the belt's velocity (V²/R
+//!   = 20 m/s² > g: it takes off where the wrap begins): the mean horizontal speed of what
+//!   crosses a plane beyond it is V cos 10° within 2 %. Fails if the power misses the work
+//!   against gravity along the incline (it would be ≈ 0, as on the level belt fed at its
+//!   speed), or if a transition or the pulley stands proud of the strand (the ore is
+//!   kicked up). The
+//!   pulleys' own motion (Ω = V/R about their axes) is checked in `surfaces::conveyor`.
 //! - Sinks by kind: particles dropped into a product sink and a spill sink are counted by
 //!   kind (`World::removals`), to the particle, and the `/sinks` samples carry the totals.
 //! - A belt profile: spheres placed 50 mm off the centreline of a belt (three rows, at 30,
@@ -35,6 +45,10 @@
 //!   only departure is their first wobble, 1e-4), the pressure sits under the spheres alone,
 //!   and the Archard depth and rate follow k W/(H A) and the throughput. Fails if the
 //!   impulse is summed without Δt or divided by the area twice.
+//! - Liner grids: the same nine spheres at rest on a box's top and on a solid cylinder's
+//!   end cap; Σ pressure × area is their weight within 1 %, and only triangles of the top
+//!   within a cell of a sphere are loaded. Fails if a contact is put on the wrong face's or
+//!   cell's triangle, or the grid's areas do not match its numbering.
 //! - The blockage alarm: a stream falls through a region at 4 kg/s, pauses from 0.8 to
 //!   1.2 s and resumes; with the region's outlet closed meanwhile (a floor from 1.1 s) its
 //!   hold-up rises with nothing leaving and the alarm is raised 1.0–1.5 s after the stream
@@ -386,6 +400,52 @@ fn a_liner_map_carries_the_weight_on_its_triangles() {
     }
 }
 
+/// Nine spheres (r 20 mm) at rest for 1 s on the top, at z = 0, of a box or a solid
+/// cylinder standing on its axis: the surface's liner report and their weight.
+fn bed_on_grid(shape: SurfaceShape, pose: Pose) -> (sypka::analysis::liner::LinerReport, f64) {
+    let g = 9.81;
+    let mut w = world(vec![ore(), rigid()], 0.3, 0.5, ContactLaw::default(), 2e-5, DVec3::new(0.0, 0.0, -g));
+    w.surfaces.add("plate", 1, shape, pose);
+    let mut weight = 0.0;
+    for k in 0..9 {
+        let r = 0.02;
+        let d0 = resting_overlap(&w, r, 2700.0, g);
+        let x = DVec3::new(0.13 + 0.2 * (k % 3) as f64 - 0.3, 0.07 + 0.2 * (k / 3) as f64 - 0.3, r - d0);
+        let i = w.add_particle(0, r, x, DVec3::ZERO, DVec3::ZERO);
+        weight += w.particles.mass[i] * g;
+    }
+    for _ in 0..50_000 {
+        w.step().unwrap();
+    }
+    (sypka::analysis::liner::LinerReport::of(&w, 0, None, 0.0).expect("a liner grid"), weight)
+}
+
+#[test]
+fn boxes_and_cylinders_get_liner_maps_that_carry_the_weight() {
+    let top = |z: f64| Pose::from_translation(DVec3::new(0.0, 0.0, z));
+    for (what, shape, pose) in [
+        ("box", SurfaceShape::Box { half_extents: DVec3::new(0.6, 0.5, 0.05) }, top(-0.05)),
+        ("cylinder", SurfaceShape::Cylinder { radius: 0.55, height: 0.3, inside: false }, top(-0.3)),
+    ] {
+        let (liner, weight) = bed_on_grid(shape, pose);
+        let f = liner.mean_normal_force();
+        let loaded: Vec<_> = liner.triangles.iter().filter(|t| t.pressure > 0.0).collect();
+        println!("{what}: {} triangles, Σ p A = {f:.6} N against the weight {weight:.6} N on {}", liner.triangles.len(), loaded.len());
+        assert!(rel(f, weight) < 0.01, "{what}: {f} vs {weight} N");
+        // Each sphere's load sits on the top: on the box, on a triangle whose centroid is
+        // within a cell (0.075 m) of it; on the cylinder's cap (a fan of 48), on the sectors
+        // that hold the nine spheres (two share one).
+        assert!((8..=18).contains(&loaded.len()), "{what}: {} triangles under nine spheres", loaded.len());
+        for t in loaded {
+            let near = (0..9).any(|k| {
+                let (x, y) = (0.13 + 0.2 * (k % 3) as f64 - 0.3, 0.07 + 0.2 * (k / 3) as f64 - 0.3);
+                (t.x - x).hypot(t.y - y) < 0.08
+            });
+            assert!(t.z.abs() < 1e-9 && (near || what == "cylinder"), "{what}: triangle {} at ({}, {}, {}) is loaded", t.triangle, t.x, t.y, t.z);
+        }
+    }
+}
+
 /// Ore fed at 5 kg/s onto a level belt at 2 m/s with `speed` along it, taken off at the
 /// head by a product sink; the belt's mean power from 2 to 3 s and the feed rate then.
 fn belt_drive(speed: f64) -> (f64, f64) {
@@ -435,4 +495,75 @@ fn a_belt_needs_mass_rate_times_speed_squared_to_bring_the_feed_up_to_speed() {
     let (p, m) = belt_drive(v);
     println!("fed at belt speed: P = {p:.3} W against ṁ V² = {:.3} W", m * v * v);
     assert!(p.abs() < 0.03 * m * v * v, "{p} W");
+}
+
+/// Ore (r 10 mm) fed at 5 kg/s, at the belt's velocity, 0.2 mm above the centre panel of a
+/// 10° inclined 3-roll conveyor loop (20° trough, pulleys r 0.2 m, 4 m between them,
+/// 2 m/s), 3.6 m from its head; the belt's mean power from 2.2 to 3.2 s, the feed rate then
+/// and the mean horizontal velocity of the ore thrown over the head pulley.
+fn inclined_drive() -> (f64, f64, f64) {
+    let (c, s) = (10f64.to_radians().cos(), 10f64.to_radians().sin());
+    // The belt's frame: local x along the belt (rising), z its normal.
+    let at = |x: f64, z: f64| (x * c - z * s, x * s + z * c);
+    let (fx, fz) = at(-1.6, 0.0102);
+    let (ex, ez) = at(2.0, 0.0);
+    let src = format!(
+        r#"Scenario(
+    version: 1, name: "lift", duration: 3.2, time_step: Auto(fraction: 0.2),
+    materials: {{ "ore": (density: 2700.0, youngs_modulus: 1.0e7, poisson_ratio: 0.25),
+                  "rubber": (density: 1200.0, youngs_modulus: 5.0e7, poisson_ratio: 0.45) }},
+    interactions: [ (materials: ("ore", "ore"), restitution: 0.2, friction: 0.6, rolling_friction: 0.3),
+                    (materials: ("ore", "rubber"), restitution: 0.2, friction: 0.8, rolling_friction: 0.3) ],
+    surfaces: [ (name: "belt", material: "rubber",
+                 shape: Conveyor(width: 0.6, length: 4.0, trough_angle: 20.0, rolls: 3, pulley_radius: 0.2),
+                 pose: (rotation: (0.0, -10.0, 0.0)), motion: Belt(velocity: ({vx}, 0.0, {vz}))) ],
+    factories: [ (name: "feed", material: "ore", region: Disk(center: ({fx}, 0.0, {fz}), normal: ({nx}, 0.0, {nz}), radius: 0.08),
+                  rate: Mass(5.0), radius: Mono(0.01), velocity: ({vx}, 0.0, {vz}), seed: 5) ],
+    sinks: [ (name: "head", min: ({sx}, -1.0, -1.5), max: (3.5, 1.0, 1.5)) ],
+    domain: (min: (-2.5, -1.0, -1.5), max: (3.5, 1.0, 1.5)),
+    sensors: [ (name: "fed", shape: Rectangle(center: ({ux}, 0.0, {uz}), normal: ({c}, 0.0, {s}), axis: (0.0, 1.0, 0.0), half_extents: (0.3, 0.1)), window: 1.0),
+               (name: "thrown", shape: Rectangle(center: ({tx}, 0.0, {tz}), normal: (1.0, 0.0, 0.0), axis: (0.0, 1.0, 0.0), half_extents: (0.3, 0.15)), window: 1.0),
+               (name: "belt", shape: Load(surface: "belt")) ],
+    output: (file: "lift.mcap", frame_rate: 10.0, stats_rate: 50.0),
+    expected_speed: 3.0,
+)"#,
+        vx = 2.0 * c,
+        vz = 2.0 * s,
+        nx = -s,
+        nz = c,
+        ux = at(-1.2, 0.0).0,
+        uz = at(-1.2, 0.0).1,
+        // 0.25 m beyond the pulley's top, from the belt's level up.
+        tx = ex + 0.25,
+        tz = ez + 0.12,
+        sx = ex + 0.4,
+    );
+    let path = std::path::Path::new("lift.ron");
+    let scenario = sypka::scenario::parse(&src, path).expect("the scenario parses");
+    let mut built = sypka::scenario::build(&scenario, &src, path).expect("the scenario builds");
+    let mut rec = MemoryRecorder::default();
+    sypka::simulation::run(&mut built.world, &built.plan, &mut rec, &std::sync::atomic::AtomicUsize::new(0), &mut ()).unwrap();
+    let work_at = |t: f64| {
+        let s = rec
+            .samples
+            .iter()
+            .filter(|s| s.0 == topics::surface_load_topic("belt"))
+            .min_by(|a, b| (a.1 - t).abs().total_cmp(&(b.1 - t).abs()))
+            .unwrap();
+        (s.1, s.2["work"].as_f64().unwrap())
+    };
+    let ((t0, w0), (t1, w1)) = (work_at(2.2), work_at(3.2));
+    let t = built.world.time;
+    let (fed, thrown) = (built.world.sensors[0].sample(t), built.world.sensors[1].sample(t));
+    ((w1 - w0) / (t1 - t0), fed.mass_flow_rate, thrown.mean_vx)
+}
+
+#[test]
+fn an_inclined_belt_needs_the_lift_and_its_pulley_throws_at_belt_speed() {
+    let (p, m, vx) = inclined_drive();
+    let (g, dh, v) = (9.81, 3.6 * 10f64.to_radians().sin(), 2.0);
+    let lift = m * g * dh;
+    println!("inclined belt: P = {p:.3} W, ṁ g Δh = {lift:.3} W (ṁ = {m:.3} kg/s); thrown at vx = {vx:.4} m/s, V cos 10° = {:.4}", v * 10f64.to_radians().cos());
+    assert!(rel(p, lift) < 0.03, "{p} W against {lift} W");
+    assert!(rel(vx, v * 10f64.to_radians().cos()) < 0.02, "{vx} m/s");
 }

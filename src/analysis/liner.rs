@@ -1,10 +1,10 @@
-//! Liner maps with numbers: per triangle of a mesh surface, what it has taken since t = 0
+//! Liner maps with numbers: per triangle of a surface (a mesh's own, a box's or cylinder's
+//! liner grid, `surfaces::BoxGrid`, `surfaces::CylinderGrid`), what it has taken since t = 0
 //! turned into what a liner designer reads — the time-averaged normal pressure, the impact
 //! energy and shear work per area, and with an Archard wear law (k, H) the wear depth
 //! k W_shear / (H A) and the wear rate per million tonnes of throughput.
 
 use crate::math::DVec3;
-use crate::surfaces::SurfaceShape;
 use crate::world::World;
 use serde::Serialize;
 
@@ -48,14 +48,13 @@ pub struct LinerReport {
 }
 
 impl LinerReport {
-    /// The map of surface `index` of `world` (a mesh; `None` otherwise), with the wear law
+    /// The map of surface `index` of `world` (`None` for a plane), with the wear law
     /// (k −, H Pa) if its material has one and `throughput` kg through the named sensor.
     pub fn of(world: &World, index: usize, law: Option<(f64, f64)>, throughput: f64) -> Option<Self> {
         let s = world.surfaces.surfaces.get(index)?;
-        let SurfaceShape::Mesh(m) = &s.shape else { return None };
-        let mesh = m.as_trimesh()?;
-        let vertices: Vec<DVec3> = mesh.vertices().iter().map(|v| s.pose.transform_point(*v)).collect();
-        let (name, triangles) = (&s.name, mesh.indices());
+        let (local, triangles) = s.shape.liner()?;
+        let vertices: Vec<DVec3> = local.iter().map(|v| s.pose.transform_point(*v)).collect();
+        let name = &s.name;
         let wear = world.surface_wear.get(index)?;
         let t = world.time;
         let rows = triangles

@@ -139,7 +139,23 @@ pub enum SurfaceGeometry {
         vertices: Vec<DVec3>,
         /// Triangles.
         triangles: Vec<[u32; 3]>,
+        /// The belt, when the mesh is a moving conveyor (drawn with stripes travelling round
+        /// its loop).
+        belt: Option<BeltLoop>,
     },
+}
+
+/// A moving conveyor as drawn: its shape, frame and speed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BeltLoop {
+    /// The belt's shape in its own frame.
+    pub conveyor: crate::surfaces::Conveyor,
+    /// The frame's origin, m.
+    pub translation: DVec3,
+    /// The frame's orientation (x, y, z, w).
+    pub rotation: [f64; 4],
+    /// Belt speed along the carrying strand's +x, m/s.
+    pub speed: f64,
 }
 
 impl SurfacePose {
@@ -155,6 +171,35 @@ impl SurfacePose {
 }
 
 impl SurfaceGeometry {
+    /// The surface's name.
+    pub fn name(&self) -> &str {
+        match self {
+            SurfaceGeometry::Plane { name, .. }
+            | SurfaceGeometry::Box { name, .. }
+            | SurfaceGeometry::Cylinder { name, .. }
+            | SurfaceGeometry::Mesh { name, .. } => name,
+        }
+    }
+
+    /// The liner map's triangles in world coordinates at t = 0 (vertices m, triangles), as
+    /// `SurfaceShape::liner` numbers them; `None` for a plane.
+    pub fn liner(&self) -> Option<(Vec<DVec3>, Vec<[u32; 3]>)> {
+        use crate::surfaces::{BoxGrid, CylinderGrid};
+        let (local, pose) = match self {
+            SurfaceGeometry::Plane { .. } => return None,
+            SurfaceGeometry::Mesh { vertices, triangles, .. } => return Some((vertices.clone(), triangles.clone())),
+            SurfaceGeometry::Box { center, rotation, size, .. } => {
+                (BoxGrid::new(*size * 0.5).mesh(), (*center, crate::math::DQuat::from_array(*rotation)))
+            }
+            SurfaceGeometry::Cylinder { base, axis, radius, height, inside, .. } => (
+                CylinderGrid::new(*radius, *height, !*inside).mesh(),
+                (*base, crate::math::DQuat::from_rotation_arc(DVec3::Z, *axis)),
+            ),
+        };
+        let (v, t) = local;
+        Some((v.into_iter().map(|p| pose.0 + pose.1 * p).collect(), t))
+    }
+
     /// Builds the drawable geometry of every surface in `world`.
     pub fn of(world: &World) -> Vec<SurfaceGeometry> {
         use crate::surfaces::SurfaceShape;
@@ -194,6 +239,15 @@ impl SurfaceGeometry {
                             name,
                             vertices: m.vertices().iter().map(|v| pose.transform_point(*v)).collect(),
                             triangles: m.indices().to_vec(),
+                            belt: match s.motion {
+                                crate::surfaces::Motion::Conveyor { conveyor, frame, speed } => Some(BeltLoop {
+                                    conveyor,
+                                    translation: frame.translation,
+                                    rotation: frame.rotation.to_array(),
+                                    speed,
+                                }),
+                                _ => None,
+                            },
                         }
                     }
                 }

@@ -12,7 +12,7 @@ mod memory;
 mod recorder;
 
 pub use colors::{category, id_color, ramp, ColorBy};
-pub use frame::{Frame, Style, SurfaceGeometry, SurfacePose};
+pub use frame::{BeltLoop, Frame, Style, SurfaceGeometry, SurfacePose};
 pub use layout::{layout_json, scene_bounds, Measured};
 pub use mcap::{topics, wear_values, McapRecorder};
 pub use memory::MemoryRecorder;

@@ -494,11 +494,14 @@ pub enum ShapeSpec {
         #[serde(default)]
         inside: bool,
     },
-    /// A conveyor belt's carrying strand, flat or troughed on three- or five-roll idler
-    /// sets: in its own frame (`pose`) it runs along x over `length` m, centred at the
-    /// origin, its centre panel at z = 0; `rolls: 3` gives a centre panel and two wings at
+    /// A conveyor belt, flat or troughed on three- or five-roll idler sets: in its own frame
+    /// (`pose`) its carrying strand runs along x over `length` m, centred at the origin, its
+    /// centre panel at z = 0; `rolls: 3` gives a centre panel and two wings at
     /// `trough_angle` degrees, each a third of the `width`; `rolls: 5` five panels of a fifth,
-    /// the inner wings at half the angle. Rigid: the belt does not sag between idlers. Give it
+    /// the inner wings at half the angle. With a `pulley_radius` the belt is the whole loop:
+    /// it wraps a head pulley (axis along y at x = length/2, z = −radius) and a tail pulley
+    /// (x = −length/2), the trough flattening over one belt width before each, and returns
+    /// underneath. Rigid: the belt does not sag between idlers. Give it
     /// `motion: Belt(velocity)` along its x to make it move.
     Conveyor {
         /// Belt width (along the troughed profile), m.
@@ -511,6 +514,9 @@ pub enum ShapeSpec {
         /// Rolls per idler set: 1, 3 or 5 (default 3).
         #[serde(default = "three")]
         rolls: u32,
+        /// Head and tail pulley radius, m (default 0: the carrying strand alone).
+        #[serde(default)]
+        pulley_radius: f64,
     },
     /// A triangle mesh file (STL binary/ASCII, OBJ), relative to the scenario file.
     Mesh {

@@ -1,6 +1,7 @@
 //! Prescribed motion of working surfaces: conveyor belts, rotating drums and pulleys,
 //! translating gates, and the time window in which a surface exists.
 
+use super::Conveyor;
 use crate::math::{DQuat, DVec3};
 use parry3d_f64::math::Pose;
 
@@ -15,6 +16,16 @@ pub enum Motion {
     Belt {
         /// Belt velocity, m/s.
         velocity: DVec3,
+    },
+    /// A conveyor belt's loop: the surface stays put in `frame` and its material moves at
+    /// `speed` along the loop of `conveyor` (see [`Conveyor::velocity`]).
+    Conveyor {
+        /// The belt's shape in its own frame.
+        conveyor: Conveyor,
+        /// Its frame in the world.
+        frame: Pose,
+        /// Belt speed along the carrying strand's +x, m/s.
+        speed: f64,
     },
     /// Rigid rotation about the axis through `axis_point` along unit `axis`.
     Rotating {
@@ -41,7 +52,7 @@ impl Motion {
     /// The pose at time `t` (s) of a surface whose pose at t = 0 is `pose0`.
     pub fn pose_at(&self, pose0: &Pose, t: f64) -> Pose {
         match *self {
-            Motion::Fixed | Motion::Belt { .. } => *pose0,
+            Motion::Fixed | Motion::Belt { .. } | Motion::Conveyor { .. } => *pose0,
             Motion::Rotating { axis_point, axis, angular_velocity } => {
                 let q = DQuat::from_axis_angle(axis, angular_velocity * t);
                 Pose::from_parts(axis_point + q * (pose0.translation - axis_point), q * pose0.rotation)
@@ -66,16 +77,21 @@ impl Motion {
         match *self {
             Motion::Fixed => DVec3::ZERO,
             Motion::Belt { velocity } => velocity - n * velocity.dot(n),
+            Motion::Conveyor { conveyor, frame, speed } => {
+                let v = frame.rotation * conveyor.velocity(frame.inverse_transform_point(p), speed);
+                v - n * v.dot(n)
+            }
             Motion::Rotating { axis_point, axis, angular_velocity } => (axis * angular_velocity).cross(p - axis_point),
             Motion::Translating { velocity } => velocity,
         }
     }
 
-    /// Angular velocity of the surface, rad/s.
+    /// Angular velocity of the surface's material at world point `p`, rad/s.
     #[inline]
-    pub fn angular_velocity(&self) -> DVec3 {
+    pub fn angular_velocity_at(&self, p: DVec3) -> DVec3 {
         match *self {
             Motion::Rotating { axis, angular_velocity, .. } => axis * angular_velocity,
+            Motion::Conveyor { conveyor, frame, speed } => frame.rotation * conveyor.spin(frame.inverse_transform_point(p), speed),
             _ => DVec3::ZERO,
         }
     }
@@ -85,6 +101,7 @@ impl Motion {
         match *self {
             Motion::Fixed => 0.0,
             Motion::Belt { velocity } | Motion::Translating { velocity } => velocity.length(),
+            Motion::Conveyor { speed, .. } => speed.abs(),
             Motion::Rotating { angular_velocity, .. } => angular_velocity.abs() * reach,
         }
     }

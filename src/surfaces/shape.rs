@@ -1,5 +1,6 @@
 //! Working-surface shapes and their analytic sphere contacts, in the shape's local frame.
 
+use super::liner_grid::{BoxGrid, CylinderGrid};
 use super::{sphere_mesh_contacts, MeshScratch, SurfaceContact};
 use crate::math::DVec3;
 use parry3d_f64::query::PointQuery;
@@ -46,6 +47,7 @@ impl SurfaceShape {
     /// assert!((out[0].delta - 0.001).abs() < 1e-15 && out[0].normal == -DVec3::Z);
     /// ```
     pub fn contacts(&self, c: DVec3, r: f64, scratch: &mut MeshScratch, out: &mut Vec<SurfaceContact>) {
+        let start = out.len();
         match self {
             SurfaceShape::Plane => {
                 if c.z < r {
@@ -78,6 +80,40 @@ impl SurfaceShape {
                     sphere_mesh_contacts(m, c, r, scratch, out)
                 }
             }
+        }
+        // A box's or cylinder's contacts name the liner grid's triangle they fall in.
+        match self {
+            SurfaceShape::Box { half_extents } => {
+                let grid = BoxGrid::new(*half_extents);
+                out[start..].iter_mut().for_each(|k| k.feature = grid.triangle(k.point));
+            }
+            SurfaceShape::Cylinder { radius, height, inside } => {
+                let grid = CylinderGrid::new(*radius, *height, !*inside);
+                out[start..].iter_mut().for_each(|k| k.feature = grid.triangle(k.point));
+            }
+            _ => {}
+        }
+    }
+
+    /// The surface's liner map triangles in its local frame (vertices m, triangles), which
+    /// contacts' `feature` numbers: a mesh's own, a box's or cylinder's grid; `None` for the
+    /// unbounded plane.
+    pub fn liner(&self) -> Option<(Vec<DVec3>, Vec<[u32; 3]>)> {
+        match self {
+            SurfaceShape::Plane => None,
+            SurfaceShape::Box { half_extents } => Some(BoxGrid::new(*half_extents).mesh()),
+            SurfaceShape::Cylinder { radius, height, inside } => Some(CylinderGrid::new(*radius, *height, !*inside).mesh()),
+            SurfaceShape::Mesh(m) => m.as_trimesh().map(|t| (t.vertices().to_vec(), t.indices().to_vec())),
+        }
+    }
+
+    /// How many liner triangles [`Self::liner`] gives, without making them.
+    pub fn liner_len(&self) -> usize {
+        match self {
+            SurfaceShape::Plane => 0,
+            SurfaceShape::Box { half_extents } => BoxGrid::new(*half_extents).len(),
+            SurfaceShape::Cylinder { radius, height, inside } => CylinderGrid::new(*radius, *height, !*inside).len(),
+            SurfaceShape::Mesh(m) => m.as_trimesh().map_or(0, |t| t.num_triangles()),
         }
     }
 

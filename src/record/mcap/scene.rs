@@ -3,7 +3,7 @@
 
 use super::convert::{pose, stamp};
 use crate::math::{DQuat, DVec3};
-use crate::record::{category, id_color, ramp, ColorBy, Frame, Style, SurfaceGeometry, SurfacePose};
+use crate::record::{category, id_color, ramp, BeltLoop, ColorBy, Frame, Style, SurfaceGeometry, SurfacePose};
 use foxglove::messages::{
     Color, CubePrimitive, CylinderPrimitive, LinePrimitive, Point3, Pose, Quaternion, SceneEntity, SceneEntityDeletion, SceneUpdate,
     SpherePrimitive, TextPrimitive, TriangleListPrimitive, Vector3,
@@ -39,7 +39,7 @@ struct WearMesh {
 
 impl WearMesh {
     fn of(g: &SurfaceGeometry) -> Self {
-        let SurfaceGeometry::Mesh { vertices, triangles, .. } = g else { return WearMesh::default() };
+        let Some((vertices, triangles)) = g.liner() else { return WearMesh::default() };
         let mut m = WearMesh { points: Vec::with_capacity(6 * triangles.len()), ..Default::default() };
         for t in triangles {
             let (a, b, c) = (vertices[t[0] as usize], vertices[t[1] as usize], vertices[t[2] as usize]);
@@ -55,6 +55,39 @@ impl WearMesh {
         m.centre = vertices.iter().fold(DVec3::ZERO, |a, v| a + *v) / vertices.len().max(1) as f64;
         m
     }
+}
+
+/// A conveyor's stripes at `t`: cross-belt lines every 0.25 m round its loop, 2 mm off its
+/// outer face, travelling at the belt's speed.
+fn belt_stripes(name: &str, b: &BeltLoop, t: f64) -> SceneEntity {
+    let c = &b.conveyor;
+    let length = c.loop_length();
+    let n = (length / 0.25).round().max(1.0);
+    let spacing = length / n;
+    let shift = (b.speed * t).rem_euclid(spacing);
+    let q = DQuat::from_array(b.rotation);
+    let mut points = Vec::new();
+    for k in 0..n as usize {
+        let section = c.section(shift + k as f64 * spacing, 2e-3);
+        for w in section.windows(2) {
+            for p in w {
+                let p = b.translation + q * *p;
+                points.push(Point3 { x: p.x, y: p.y, z: p.z });
+            }
+        }
+    }
+    let mut e = entity(&format!("{name}:stripes"), t);
+    e.lines.push(LinePrimitive {
+        r#type: 2,
+        pose: Some(pose(DVec3::ZERO, DQuat::IDENTITY)),
+        thickness: 0.02,
+        scale_invariant: false,
+        points,
+        color: color(0.95, 0.75, 0.2, 1.0),
+        colors: vec![],
+        indices: vec![],
+    });
+    e
 }
 
 fn rgba(c: [f64; 3], a: f64) -> Option<Color> {
@@ -154,12 +187,15 @@ impl Drawer {
                 });
                 out.push(e);
             }
-            SurfaceGeometry::Mesh { name, vertices, triangles } => {
+            SurfaceGeometry::Mesh { name, vertices, triangles, belt } => {
+                if let Some(b) = belt {
+                    out.push(belt_stripes(name, b, t));
+                }
                 let mut e = entity(name, t);
                 e.triangles.push(TriangleListPrimitive {
                     pose: Some(pose(dt, dq)),
                     points: vertices.iter().map(|v| Point3 { x: v.x, y: v.y, z: v.z }).collect(),
-                    color: color(0.35, 0.45, 0.6, 1.0),
+                    color: if belt.is_some() { color(0.18, 0.18, 0.2, 0.9) } else { color(0.35, 0.45, 0.6, 1.0) },
                     colors: vec![],
                     indices: triangles.iter().flatten().copied().collect(),
                 });
@@ -196,6 +232,11 @@ impl Drawer {
                 continue;
             }
             self.present[k] = true;
+            if let SurfaceGeometry::Mesh { name, belt: Some(b), .. } = &self.surfaces[k] {
+                // A conveyor stays put: only its stripes move.
+                u.entities.push(belt_stripes(name, b, f.time));
+                continue;
+            }
             let d = self.delta(k, sp);
             u.entities.extend(self.surface_entities(k, f.time, d));
         }
@@ -286,28 +327,37 @@ impl Drawer {
         SceneUpdate { deletions: vec![], entities: vec![e] }
     }
 
-    /// `/surfaces/wear`: every mesh coloured per triangle by Archard wear depth
-    /// k·W_shear/(H·A) where its material has a wear law, else by shear work per area.
+    /// `/surfaces/wear`: every surface's liner triangles that have taken load, coloured by
+    /// Archard wear depth k·W_shear/(H·A) where its material has a wear law, else by shear
+    /// work per area.
     pub(super) fn wear(&self, f: &Frame) -> Option<SceneUpdate> {
         if f.wear.is_empty() {
             return None;
         }
         let mut u = SceneUpdate { deletions: vec![], entities: vec![] };
         for (k, w) in &f.wear {
-            let Some(SurfaceGeometry::Mesh { name, .. }) = self.surfaces.get(*k) else { continue };
+            let Some(name) = self.surfaces.get(*k).map(|g| g.name()) else { continue };
             let mesh = &self.wear_mesh[*k];
+            if mesh.area.len() != w.len() {
+                continue;
+            }
             let law = self.style.wear_law.get(*k).copied().flatten();
             let value = wear_values(w, &mesh.area, law);
             let vmax = value.iter().cloned().fold(0.0, f64::max);
+            if vmax <= 0.0 {
+                continue;
+            }
             let mut e = entity(&format!("{name}:wear"), f.time);
-            let mut colors = Vec::with_capacity(mesh.points.len());
-            for v in &value {
-                let c = ramp(if vmax > 0.0 { (v / vmax).sqrt() } else { 0.0 });
+            // Only the triangles that have taken load: the rest show as /geometry.
+            let (mut points, mut colors) = (Vec::new(), Vec::new());
+            for (t, v) in value.iter().enumerate().filter(|(_, v)| **v > 0.0) {
+                let c = ramp((v / vmax).sqrt());
+                points.extend_from_slice(&mesh.points[6 * t..6 * t + 6]);
                 colors.extend(std::iter::repeat_n(Color { r: c[0], g: c[1], b: c[2], a: 1.0 }, 6));
             }
             e.triangles.push(TriangleListPrimitive {
                 pose: Some(pose(DVec3::ZERO, DQuat::IDENTITY)),
-                points: mesh.points.clone(),
+                points,
                 color: None,
                 colors,
                 indices: vec![],

@@ -96,7 +96,7 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
 
     let estimate = resources::estimate(s, &factories.list, &surfaces.list);
     let style = style::style(s, &materials.list, &surfaces.list, &occurrence.smallest, largest, speed);
-    let surface_is_mesh: Vec<bool> = surfaces.list.iter().map(|x| matches!(x.shape, crate::surfaces::SurfaceShape::Mesh(_))).collect();
+    let has_liner: Vec<bool> = surfaces.list.iter().map(|x| x.shape.liner_len() > 0).collect();
     let world = world::world(
         s,
         world::Parts {
@@ -121,7 +121,7 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
             stats_rate: s.output.stats_rate,
             loads: sensing.loads,
             regions: sensing.regions,
-            liners: style.wear_law.iter().enumerate().filter(|(k, _)| surface_is_mesh[*k]).map(|(k, l)| (k, *l)).collect(),
+            liners: style.wear_law.iter().enumerate().filter(|(k, _)| has_liner[*k]).map(|(k, l)| (k, *l)).collect(),
             throughput: sensing.throughput,
             checkpoint_every: s.output.checkpoint_every,
             contacts: s.output.contacts,

@@ -161,30 +161,26 @@ pub(super) fn sensing(pr: &mut Problems, s: &Scenario, surfaces: &[Surface]) -> 
 /// sensor counts through and the profile's centreline, across direction, width and speed.
 fn belt_section(belt: &Surface, at: f64, bins: usize, height: f64) -> Result<(SensorShape, BeltProfile), String> {
     let not_a_belt = || format!("'{}' is not a belt: a Box or a Conveyor with motion: Belt(velocity)", belt.name);
-    let Motion::Belt { velocity } = belt.motion else { return Err(not_a_belt()) };
     let r = belt.pose.rotation;
     let normal = r * DVec3::Z;
-    let along = crate::math::tangential(velocity, normal);
-    let speed = along.length();
-    if speed <= 0.0 {
-        return Err(format!("belt '{}' does not move along its top face", belt.name));
-    }
-    let along = along / speed;
-    let across = normal.cross(along);
-    // The top's centre and the half width across: a box's from its extents, a conveyor's
-    // (its frame's origin on the centre panel) from its profile.
-    let (top, half_width) = match &belt.shape {
-        SurfaceShape::Box { half_extents } => {
+    // The belt's direction and speed, the top's centre and the half width across: a box's
+    // from its extents, a conveyor's (its frame's origin on the centre panel) from its profile.
+    let (along, speed, top, half_width) = match (&belt.motion, &belt.shape) {
+        (Motion::Belt { velocity }, SurfaceShape::Box { half_extents }) => {
+            let along = crate::math::tangential(*velocity, normal);
+            let across = normal.cross(along.normalize_or_zero());
             let hw = (0..3).map(|k| (r * (DVec3::AXES[k] * half_extents[k])).dot(across).abs()).sum::<f64>();
-            (belt.pose.translation + normal * half_extents.z, hw)
+            (along.normalize_or_zero(), along.length(), belt.pose.translation + normal * half_extents.z, hw)
         }
-        SurfaceShape::Mesh(m) => {
-            let mesh = m.as_trimesh().ok_or_else(not_a_belt)?;
-            let hw = mesh.vertices().iter().map(|v| (r * *v).dot(across).abs()).fold(0.0, f64::max);
-            (belt.pose.translation, hw)
+        (Motion::Conveyor { conveyor, frame, speed }, _) => {
+            (frame.rotation * DVec3::X * speed.signum(), speed.abs(), frame.translation, conveyor.half_span())
         }
         _ => return Err(not_a_belt()),
     };
+    if speed <= 0.0 {
+        return Err(format!("belt '{}' does not move along its top face", belt.name));
+    }
+    let across = normal.cross(along);
     let centre = top + along * at;
     let shape = SensorShape::Rectangle {
         center: centre + normal * (0.5 * height),

@@ -4,7 +4,7 @@ use super::materials::Materials;
 use super::problems::Problems;
 use crate::math::{vec3, DQuat, DVec3};
 use crate::scenario::spec::{MotionSpec, PoseSpec, Scenario, ShapeSpec, Triple};
-use crate::surfaces::{mesh_io, mesh_shape, Active, Motion, SurfaceShape};
+use crate::surfaces::{mesh_io, mesh_shape, Active, Conveyor, Motion, SurfaceShape};
 use parry3d_f64::math::Pose;
 use std::path::{Path, PathBuf};
 
@@ -63,6 +63,7 @@ pub(super) fn surfaces(pr: &mut Problems, s: &Scenario, materials: &Materials, f
             pr.finite(path("pose.translation"), p.translation);
             pr.finite(path("pose.rotation"), p.rotation);
         }
+        let mut conveyor = None;
         let shape = match &sf.shape {
             ShapeSpec::Plane { point, normal } => {
                 pr.finite(path("shape.point"), *point);
@@ -98,7 +99,7 @@ pub(super) fn surfaces(pr: &mut Problems, s: &Scenario, materials: &Materials, f
                     Pose::from_parts(vec3(*b), DQuat::from_rotation_arc(DVec3::Z, ax)),
                 ))
             }
-            ShapeSpec::Conveyor { width, length, trough_angle, rolls } => {
+            ShapeSpec::Conveyor { width, length, trough_angle, rolls, pulley_radius } => {
                 pr.positive(path("shape.width"), *width);
                 pr.positive(path("shape.length"), *length);
                 if !(0.0..=45.0).contains(trough_angle) {
@@ -107,11 +108,23 @@ pub(super) fn surfaces(pr: &mut Problems, s: &Scenario, materials: &Materials, f
                 if ![1, 3, 5].contains(rolls) {
                     pr.add(path("shape.rolls"), format!("must be 1, 3 or 5, got {rolls}"));
                 }
+                if !(pulley_radius.is_finite() && *pulley_radius >= 0.0) {
+                    pr.add(path("shape.pulley_radius"), format!("must be 0 (no pulleys) or a radius in m, got {pulley_radius}"));
+                }
                 if !matches!(sf.motion, None | Some(MotionSpec::Belt { .. })) {
                     pr.add(path("motion"), "a Conveyor moves as a belt: motion: Belt(velocity)");
                 }
-                let (v, t) = conveyor_mesh(*width, *length, *trough_angle, *rolls);
-                if *width > 0.0 && *length > 0.0 && [1, 3, 5].contains(rolls) {
+                let ok = *width > 0.0 && *length > 0.0 && [1, 3, 5].contains(rolls) && *pulley_radius >= 0.0;
+                let c = Conveyor {
+                    width: *width,
+                    length: *length,
+                    trough: trough_angle.clamp(0.0, 45.0).to_radians(),
+                    rolls: *rolls,
+                    pulley_radius: *pulley_radius,
+                };
+                conveyor = ok.then_some(c);
+                let (v, t) = if ok { c.mesh() } else { (Vec::new(), Vec::new()) };
+                if ok {
                     mesh_shape(v, t).ok().map(|shape| (shape, pose_of(sf.pose)))
                 } else {
                     None
@@ -157,7 +170,26 @@ pub(super) fn surfaces(pr: &mut Problems, s: &Scenario, materials: &Materials, f
             None => Motion::Fixed,
             Some(MotionSpec::Belt { velocity }) => {
                 pr.finite(path("motion.velocity"), velocity);
-                Motion::Belt { velocity: vec3(velocity) }
+                let velocity = vec3(velocity);
+                match (conveyor, &shape) {
+                    (Some(conveyor), Some((_, frame))) => {
+                        // A conveyor's belt runs along its length: the x of its frame.
+                        let along = frame.rotation * DVec3::X;
+                        let speed = velocity.dot(along);
+                        if (velocity - along * speed).length() > 1e-3 * velocity.length().max(1e-12) {
+                            let a = along * speed;
+                            pr.add(
+                                path("motion.velocity"),
+                                format!(
+                                    "a Conveyor's belt runs along its length (the x of its pose, here ({:.4}, {:.4}, {:.4})): give velocity ({:.4}, {:.4}, {:.4}) or turn the pose",
+                                    along.x, along.y, along.z, a.x, a.y, a.z
+                                ),
+                            );
+                        }
+                        Motion::Conveyor { conveyor, frame: *frame, speed }
+                    }
+                    _ => Motion::Belt { velocity },
+                }
             }
             Some(MotionSpec::Translating { velocity }) => {
                 pr.finite(path("motion.velocity"), velocity);
@@ -194,43 +226,4 @@ pub(super) fn surfaces(pr: &mut Problems, s: &Scenario, materials: &Materials, f
         }
     }
     Surfaces { list: surfaces, speed: surface_speed, warnings, inputs }
-}
-
-/// A conveyor's carrying strand as a mesh in its own frame (x along, z up): the troughed
-/// cross-section (`rolls` panels of equal width over `width`, the wings at `trough_deg`,
-/// the inner wings of a five-roll set at half of it) extruded over `length`, in segments of
-/// about a quarter of the width so that its liner map resolves along the belt.
-pub(super) fn conveyor_mesh(width: f64, length: f64, trough_deg: f64, rolls: u32) -> (Vec<DVec3>, Vec<[u32; 3]>) {
-    let lambda = trough_deg.to_radians();
-    let panel = width / rolls.max(1) as f64;
-    // The panels' angles from the centre outwards.
-    let angles: Vec<f64> = match rolls {
-        5 => vec![0.5 * lambda, lambda],
-        3 => vec![lambda],
-        _ => Vec::new(),
-    };
-    // One side's profile points (y, z), from the centre panel's edge out.
-    let mut side = vec![(0.5 * panel, 0.0)];
-    for a in &angles {
-        let (y, z) = *side.last().expect("a point");
-        side.push((y + panel * a.cos(), z + panel * a.sin()));
-    }
-    let mut profile: Vec<(f64, f64)> = side.iter().rev().map(|&(y, z)| (-y, z)).collect();
-    profile.extend(side);
-    let segments = ((length / (0.25 * width)).ceil() as usize).max(1);
-    let mut v = Vec::new();
-    for i in 0..=segments {
-        let x = -0.5 * length + length * i as f64 / segments as f64;
-        v.extend(profile.iter().map(|&(y, z)| DVec3::new(x, y, z)));
-    }
-    let m = profile.len() as u32;
-    let mut t = Vec::new();
-    for i in 0..segments as u32 {
-        for j in 0..m - 1 {
-            let (a, b, c, d) = (i * m + j, i * m + j + 1, (i + 1) * m + j + 1, (i + 1) * m + j);
-            t.push([a, b, c]);
-            t.push([a, c, d]);
-        }
-    }
-    (v, t)
 }

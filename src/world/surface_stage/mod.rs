@@ -37,18 +37,13 @@ impl World {
         self.surface_loads.resize(ns, SurfaceLoad::default());
         let (list, p) = (&self.neighbours, &self.particles);
         self.surface_stage.candidates.refresh(list.version, list.half_skins(), &self.surfaces, p);
-        if self.surface_wear.len() != ns {
-            self.surface_wear = self
-                .surfaces
-                .surfaces
-                .iter()
-                .map(|s| match &s.shape {
-                    crate::surfaces::SurfaceShape::Mesh(m) => {
-                        vec![TriangleWear::default(); m.as_trimesh().map_or(0, |t| t.num_triangles())]
-                    }
-                    _ => Vec::new(),
-                })
-                .collect();
+        // One slot per liner triangle of each surface (a checkpoint may hold none).
+        self.surface_wear.resize_with(ns, Vec::new);
+        for (w, s) in self.surface_wear.iter_mut().zip(&self.surfaces.surfaces) {
+            let n = s.shape.liner_len();
+            if w.len() != n {
+                w.resize(n, TriangleWear::default());
+            }
         }
     }
 
@@ -181,7 +176,7 @@ impl World {
                 // At the particle's contact point, midway into the overlap (where the
                 // relative velocity is taken), not on the surface: a drum's Ω δ/2 apart.
                 velocity: surf.motion.velocity_at(k.point + k.normal * (0.5 * k.delta), k.normal),
-                angular_velocity: surf.motion.angular_velocity(),
+                angular_velocity: surf.motion.angular_velocity_at(k.point),
                 radius: 0.0,
                 curvature: k.curvature,
                 mass: f64::INFINITY,
@@ -213,7 +208,7 @@ impl World {
             let impact = if is_new && g.v_n < 0.0 { 0.5 * self.particles.mass[i] * g.v_n * g.v_n } else { 0.0 };
             load.shear_work += shear;
             load.impact_energy += impact;
-            if matches!(surf.shape, crate::surfaces::SurfaceShape::Mesh(_)) {
+            if !matches!(surf.shape, crate::surfaces::SurfaceShape::Plane) {
                 out.wear.push(WearHit { surface: s as u16, triangle: k.feature, shear, impact, normal_impulse: f.normal * dt });
             }
             out.worst.note(k.delta, r, i);
