@@ -150,8 +150,7 @@ pub fn run(
     let mut n_frames = 0u64;
     let mut last_frame_step: Option<u64> = None;
     let mut particle_steps = 0u64;
-    let mut sampler =
-        Sampler { removal: Removal::of(world), watches: vec![RegionWatch::default(); plan.regions.len()], blockages: Vec::new() };
+    let mut sampler = Sampler { removal: Removal::of(world) };
     let result = (|| -> Result<(), Error> {
         out(rec.setup(&SurfaceGeometry::of(world), &SurfacePose::all(world)))?;
         world.prepare();
@@ -235,7 +234,7 @@ pub fn run(
                 frames: n_frames,
                 wall_seconds: wall,
                 particle_steps_per_second: particle_steps as f64 / wall.max(1e-12),
-                blockages: std::mem::take(&mut sampler.blockages),
+                blockages: world.region_watches.iter().filter_map(|w| w.alarm.clone()).collect(),
                 liners,
             })
         }
@@ -283,33 +282,33 @@ impl Removal {
     }
 }
 
-/// What the samples carry from one to the next: the removals for the rates, the regions'
-/// alarms, and the alarms raised.
+/// What the samples carry from one to the next: the removals for the rates (the regions'
+/// alarms live in the world, so that checkpoints keep them).
 struct Sampler {
     removal: Removal,
-    watches: Vec<RegionWatch>,
-    blockages: Vec<crate::sensors::Blockage>,
 }
 
 impl Sampler {
     /// Writes the sensor, surface-load, region and sink samples of this moment; a blockage
     /// alarm goes to `/events` and to the hooks' log.
-    fn write(&mut self, world: &World, plan: &RunPlan, rec: &mut dyn Recorder, hooks: &mut dyn RunHooks) -> Result<(), Error> {
+    fn write(&mut self, world: &mut World, plan: &RunPlan, rec: &mut dyn Recorder, hooks: &mut dyn RunHooks) -> Result<(), Error> {
         samples(world, plan, rec, &mut self.removal)?;
-        for (region, watch) in plan.regions.iter().zip(&mut self.watches) {
+        let mut watches = std::mem::take(&mut world.region_watches);
+        watches.resize_with(plan.regions.len(), RegionWatch::default);
+        for (region, watch) in plan.regions.iter().zip(&mut watches) {
             let rate = |k: usize| world.sensors.get(k).map_or(0.0, |s| s.sample(world.time).mass_flow_rate);
             let rates = region.flows.map_or((0.0, 0.0), |(i, o)| (rate(i), rate(o)));
             let mut s = region.sample(&world.particles, world.time, rates);
             let raised = region.watch(&s, watch);
-            s.blocked = watch.raised;
+            s.blocked = watch.alarm.is_some();
             put(rec, &topics::region_topic(&region.name), topics::REGION_JSON, world.time, &s)?;
             if let Some(b) = raised {
                 let event = topics::EventMessage { kind: "blockage", message: b.to_string(), source: b.region.clone(), time: b.time };
                 put(rec, topics::EVENTS, topics::EVENT_JSON, world.time, &event)?;
                 hooks.log(&b.to_string());
-                self.blockages.push(b);
             }
         }
+        world.region_watches = watches;
         Ok(())
     }
 }

@@ -4,6 +4,8 @@
 //!   uninterrupted run — particles from a factory, belt and mesh contacts, a sink, sensors —
 //!   and its MCAP continues the series without repeating a frame; a finished run's final
 //!   checkpoint extends it with a longer duration.
+//! - A region's blockage alarm, once raised, is kept by a checkpoint (a resumed run's
+//!   summary and `/regions` samples still report it).
 //! - A damaged checkpoint (any bit flipped), one of a changed scenario, or one at or past
 //!   the duration is refused with a sentence (exit 2); before, 27 of 30 bit flips resumed
 //!   silently.
@@ -27,6 +29,9 @@ const SCENARIO: &str = r#"Scenario(version: 1, name: "ck", duration: 0.3, time_s
                   rate: Count(2000.0), radius: Uniform(min: 0.002, max: 0.003), velocity_spread: 0.2, seed: 9) ],
     sinks: [ (name: "edge", min: (0.05, -1.0, -1.0), max: (1.0, 1.0, 1.0)) ],
     sensors: [ (name: "line", shape: Plane(point: (0.03, 0.0, 0.0), normal: (1.0, 0.0, 0.0))),
+               (name: "fall", shape: Plane(point: (0.0, 0.0, 0.045), normal: (0.0, 0.0, -1.0)), window: 0.02),
+               (name: "bed", shape: Region(min: (-0.03, -0.03, -0.01), max: (0.03, 0.03, 0.045), inflow: Some("fall"), outflow: Some("line"),
+                                           alarm_after: 0.03, outflow_share: 0.9)),
                (name: "plate", shape: Load(surface: "plate")) ],
     output: (frame_rate: 50.0, stats_rate: 100.0, checkpoint_every: CKPT))"#;
 
@@ -80,7 +85,7 @@ fn resume_is_bit_identical_and_continues_the_series() {
     assert_eq!(sa.last().unwrap().0, sc.last().unwrap().0, "same end time");
     assert!(sa.last().unwrap().1.len() > 84 * 50, "particles must have been inserted");
     assert_eq!(sa.last().unwrap().1, sc.last().unwrap().1, "final particle state must be bit-identical");
-    for topic in ["/sensors/line", "/surfaces/plate/load", "/stats"] {
+    for topic in ["/sensors/line", "/surfaces/plate/load", "/stats", "/regions/bed"] {
         assert_eq!(la[topic], lc[topic], "{topic}");
     }
     // The run cut at 0.2 s left its final checkpoint (after the one at 0.13 s), and the
@@ -90,6 +95,23 @@ fn resume_is_bit_identical_and_continues_the_series() {
     assert!(sc.first().unwrap().0 > t_ck);
     let later: Vec<u64> = sa.iter().map(|x| x.0).filter(|&t| t > t_ck).collect();
     assert_eq!(later, sc.iter().map(|x| x.0).collect::<Vec<_>>());
+}
+
+#[test]
+fn a_raised_blockage_alarm_survives_a_checkpoint() {
+    let path = scenario("alarm.ron", "None");
+    let src = std::fs::read_to_string(&path).unwrap();
+    let build = || sypka::scenario::build(&sypka::scenario::parse(&src, &path).unwrap(), &src, &path).unwrap();
+    let mut a = build();
+    let alarm = sypka::sensors::Blockage { region: "bed".into(), time: 0.2, since: 0.1, mass: (0.01, 0.03), rates: (0.4, 0.1) };
+    let mut watch = sypka::sensors::RegionWatch::default();
+    watch.alarm = Some(alarm);
+    a.world.region_watches = vec![watch];
+    let ck = tmp("alarm.ckpt");
+    a.world.checkpoint("ck").save(&ck).unwrap();
+    let mut b = build();
+    b.world.restore(sypka::world::Checkpoint::load(&ck).unwrap()).unwrap();
+    assert_eq!(b.world.region_watches, a.world.region_watches);
 }
 
 #[cfg(unix)]

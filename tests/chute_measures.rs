@@ -441,7 +441,14 @@ fn boxes_and_cylinders_get_liner_maps_that_carry_the_weight() {
                 let (x, y) = (0.13 + 0.2 * (k % 3) as f64 - 0.3, 0.07 + 0.2 * (k / 3) as f64 - 0.3);
                 (t.x - x).hypot(t.y - y) < 0.08
             });
-            assert!(t.z.abs() < 1e-9 && (near || what == "cylinder"), "{what}: triangle {} at ({}, {}, {}) is loaded", t.triangle, t.x, t.y, t.z);
+            assert!(
+                t.z.abs() < 1e-9 && (near || what == "cylinder"),
+                "{what}: triangle {} at ({}, {}, {}) is loaded",
+                t.triangle,
+                t.x,
+                t.y,
+                t.z
+            );
         }
     }
 }
@@ -563,7 +570,10 @@ fn an_inclined_belt_needs_the_lift_and_its_pulley_throws_at_belt_speed() {
     let (p, m, vx) = inclined_drive();
     let (g, dh, v) = (9.81, 3.6 * 10f64.to_radians().sin(), 2.0);
     let lift = m * g * dh;
-    println!("inclined belt: P = {p:.3} W, ṁ g Δh = {lift:.3} W (ṁ = {m:.3} kg/s); thrown at vx = {vx:.4} m/s, V cos 10° = {:.4}", v * 10f64.to_radians().cos());
+    println!(
+        "inclined belt: P = {p:.3} W, ṁ g Δh = {lift:.3} W (ṁ = {m:.3} kg/s); thrown at vx = {vx:.4} m/s, V cos 10° = {:.4}",
+        v * 10f64.to_radians().cos()
+    );
     assert!(rel(p, lift) < 0.03, "{p} W against {lift} W");
     assert!(rel(vx, v * 10f64.to_radians().cos()) < 0.02, "{vx} m/s");
 }

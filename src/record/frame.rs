@@ -191,10 +191,9 @@ impl SurfaceGeometry {
             SurfaceGeometry::Box { center, rotation, size, .. } => {
                 (BoxGrid::new(*size * 0.5).mesh(), (*center, crate::math::DQuat::from_array(*rotation)))
             }
-            SurfaceGeometry::Cylinder { base, axis, radius, height, inside, .. } => (
-                CylinderGrid::new(*radius, *height, !*inside).mesh(),
-                (*base, crate::math::DQuat::from_rotation_arc(DVec3::Z, *axis)),
-            ),
+            SurfaceGeometry::Cylinder { base, axis, radius, height, inside, .. } => {
+                (CylinderGrid::new(*radius, *height, !*inside).mesh(), (*base, crate::math::DQuat::from_rotation_arc(DVec3::Z, *axis)))
+            }
         };
         let (v, t) = local;
         Some((v.into_iter().map(|p| pose.0 + pose.1 * p).collect(), t))
@@ -240,12 +239,9 @@ impl SurfaceGeometry {
                             vertices: m.vertices().iter().map(|v| pose.transform_point(*v)).collect(),
                             triangles: m.indices().to_vec(),
                             belt: match s.motion {
-                                crate::surfaces::Motion::Conveyor { conveyor, frame, speed } => Some(BeltLoop {
-                                    conveyor,
-                                    translation: frame.translation,
-                                    rotation: frame.rotation.to_array(),
-                                    speed,
-                                }),
+                                crate::surfaces::Motion::Conveyor { conveyor, frame, speed } => {
+                                    Some(BeltLoop { conveyor, translation: frame.translation, rotation: frame.rotation.to_array(), speed })
+                                }
                                 _ => None,
                             },
                         }

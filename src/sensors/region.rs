@@ -6,6 +6,7 @@
 
 use crate::math::{in_box, DVec3};
 use crate::particles::Particles;
+use serde::{Deserialize, Serialize};
 
 /// A hold-up region and its alarm's settings.
 #[derive(Clone, Debug, PartialEq)]
@@ -42,7 +43,7 @@ pub struct RegionSample {
 }
 
 /// A raised blockage alarm.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Blockage {
     /// The region's name.
     pub region: String,
@@ -67,8 +68,8 @@ impl std::fmt::Display for Blockage {
     }
 }
 
-/// A region's alarm state through a run.
-#[derive(Clone, Debug, Default, PartialEq)]
+/// A region's alarm state through a run (checkpointed with the world).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct RegionWatch {
     /// The outflow has reached half the inflow once.
     started: bool,
@@ -76,8 +77,8 @@ pub struct RegionWatch {
     rising: Option<(f64, f64)>,
     /// The hold-up at the last sample, kg.
     last_mass: f64,
-    /// The alarm has been raised.
-    pub raised: bool,
+    /// The alarm, once raised.
+    pub alarm: Option<Blockage>,
 }
 
 impl HoldUpRegion {
@@ -99,7 +100,7 @@ impl HoldUpRegion {
         let (inflow, outflow) = (s.inflow_rate, s.outflow_rate);
         let rising = s.mass > w.last_mass;
         w.last_mass = s.mass;
-        if self.flows.is_none() || w.raised {
+        if self.flows.is_none() || w.alarm.is_some() {
             return None;
         }
         w.started |= inflow > 0.0 && outflow >= 0.5 * inflow;
@@ -109,8 +110,9 @@ impl HoldUpRegion {
             (true, None) => w.rising = rising.then_some((s.time, s.mass)),
             (true, Some((since, m0))) => {
                 if s.time - since > self.after && s.mass > m0 {
-                    w.raised = true;
-                    return Some(Blockage { region: self.name.clone(), time: s.time, since, mass: (m0, s.mass), rates: (inflow, outflow) });
+                    let b = Blockage { region: self.name.clone(), time: s.time, since, mass: (m0, s.mass), rates: (inflow, outflow) };
+                    w.alarm = Some(b.clone());
+                    return Some(b);
                 }
             }
         }

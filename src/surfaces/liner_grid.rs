@@ -42,7 +42,7 @@ impl BoxGrid {
     }
 
     /// How many triangles the grid has.
-    pub fn len(&self) -> usize {
+    pub fn triangles(&self) -> usize {
         self.face_start(3, 0) as usize
     }
 
@@ -114,7 +114,7 @@ impl CylinderGrid {
     }
 
     /// How many triangles the grid has.
-    pub fn len(&self) -> usize {
+    pub fn triangles(&self) -> usize {
         2 * AROUND * (self.rows + self.caps as usize)
     }
 
@@ -186,8 +186,9 @@ mod tests {
         assert_eq!(g.cells, [10, 16, 1]);
         round_trip(g.mesh(), |p| g.triangle(p));
         let (v, t) = g.mesh();
-        assert_eq!(t.len(), g.len());
-        let area: f64 = t.iter().map(|t| 0.5 * (v[t[1] as usize] - v[t[0] as usize]).cross(v[t[2] as usize] - v[t[0] as usize]).length()).sum();
+        assert_eq!(t.len(), g.triangles());
+        let area: f64 =
+            t.iter().map(|t| 0.5 * (v[t[1] as usize] - v[t[0] as usize]).cross(v[t[2] as usize] - v[t[0] as usize]).length()).sum();
         assert!((area - 2.0 * (1.0 * 1.6 + 1.0 * 0.02 + 1.6 * 0.02)).abs() < 1e-12, "{area}");
     }
 
@@ -195,7 +196,7 @@ mod tests {
     fn a_cylinder_grid_numbers_its_triangles_as_it_draws_them() {
         for caps in [true, false] {
             let g = CylinderGrid::new(0.3, 0.7, caps);
-            assert_eq!(g.mesh().1.len(), g.len());
+            assert_eq!(g.mesh().1.len(), g.triangles());
             round_trip(g.mesh(), |p| g.triangle(p));
         }
     }

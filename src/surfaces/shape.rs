@@ -111,8 +111,8 @@ impl SurfaceShape {
     pub fn liner_len(&self) -> usize {
         match self {
             SurfaceShape::Plane => 0,
-            SurfaceShape::Box { half_extents } => BoxGrid::new(*half_extents).len(),
-            SurfaceShape::Cylinder { radius, height, inside } => CylinderGrid::new(*radius, *height, !*inside).len(),
+            SurfaceShape::Box { half_extents } => BoxGrid::new(*half_extents).triangles(),
+            SurfaceShape::Cylinder { radius, height, inside } => CylinderGrid::new(*radius, *height, !*inside).triangles(),
             SurfaceShape::Mesh(m) => m.as_trimesh().map_or(0, |t| t.num_triangles()),
         }
     }

@@ -1,6 +1,6 @@
 //! Checkpoints: the complete dynamic state of a world — particles, forces, contact
-//! histories, factory and random state, sensor accumulators, surface loads and the
-//! clock — so that a resumed run continues bit for bit. Surface poses follow from the
+//! histories, factory and random state, sensor accumulators and region alarms, surface
+//! loads and wear, and the clock — so that a resumed run continues bit for bit. Surface poses follow from the
 //! clock and are not stored. Encoded with bincode (f64 bit patterns preserved).
 
 use super::flow::Tally;
@@ -10,12 +10,12 @@ use crate::contact::SurfaceHistory;
 use crate::insertion::FactoryState;
 use crate::neighbours::PairEntry;
 use crate::particles::Particles;
-use crate::sensors::SensorState;
+use crate::sensors::{RegionWatch, SensorState};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// The format version written into every checkpoint.
-pub const CHECKPOINT_VERSION: u32 = 6;
+pub const CHECKPOINT_VERSION: u32 = 7;
 
 /// Everything that changes during a run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -55,6 +55,8 @@ pub struct Checkpoint {
     pub initial: Tally,
     /// Flow sensors in scenario order.
     pub sensors: Vec<SensorState>,
+    /// The hold-up regions' alarm states in scenario order.
+    pub region_watches: Vec<RegionWatch>,
 }
 
 impl Checkpoint {
@@ -126,6 +128,7 @@ impl World {
             domain_removed: self.domain_removed,
             initial: self.initial,
             sensors: self.sensors.iter().map(|s| s.state.clone()).collect(),
+            region_watches: self.region_watches.clone(),
         }
     }
 
@@ -187,6 +190,7 @@ impl World {
         for (s, st) in self.sensors.iter_mut().zip(c.sensors) {
             s.state = st;
         }
+        self.region_watches = c.region_watches;
         self.neighbours.invalidate();
         self.surfaces.update(self.time);
         self.forces_ready = true;

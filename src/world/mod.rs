@@ -84,6 +84,8 @@ pub struct World {
     pub initial: Tally,
     /// Mass-flow sensors.
     pub sensors: Vec<FlowSensor>,
+    /// The hold-up regions' alarm states, in the run plan's order (the run sizes it).
+    pub region_watches: Vec<crate::sensors::RegionWatch>,
     /// Messages for the user produced while stepping (crowded inlets); drained by the run loop.
     pub log: Vec<String>,
     /// What the drift found for the flow stages.
@@ -179,6 +181,7 @@ impl World {
             domain_removed: Tally::default(),
             initial: Tally::default(),
             sensors: Vec::new(),
+            region_watches: Vec::new(),
             log: Vec::new(),
             flow: FlowScratch::default(),
             neighbours: VerletList::default(),
