@@ -179,8 +179,9 @@ impl Conveyor {
         s
     }
 
-    /// The belt as a triangle mesh in its own frame (vertices m, triangles): the sections at
-    /// [`Self::stations`] joined, closed round the loop when it has pulleys.
+    /// The belt as a triangle mesh in its own frame (vertices m, triangles): its sections a
+    /// quarter width apart along the strand, an eighth of the transition apart in the
+    /// transitions and 24 round each pulley, joined, closed round the loop with pulleys.
     pub fn mesh(&self) -> (Vec<DVec3>, Vec<[u32; 3]>) {
         let stations = self.stations();
         let mut v = Vec::new();

@@ -95,9 +95,9 @@ impl BoxGrid {
     }
 }
 
-/// A cylinder's grid (axis local z from 0 to `height`): the side in [`AROUND`] segments by
+/// A cylinder's grid (axis local z from 0 to `height`): the side in 48 segments by
 /// rows of about a sixteenth of the largest dimension, then, for a solid one, each end cap
-/// as a fan of [`AROUND`] triangles (bottom, then top).
+/// as a fan of 48 triangles (bottom, then top).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CylinderGrid {
     radius: f64,
