@@ -407,11 +407,57 @@ fn cmd_run(
                 let share = if m.inserted > 0.0 { 100.0 * r.spill.mass / m.inserted } else { 0.0 };
                 say!("spillage: {:.6} kg ({} particles), {share:.3} % of the mass inserted", r.spill.mass, r.spill.count);
             }
+            // What a chute designer reads first (docs/designing-a-chute.md): each flow
+            // sensor's last window, each region's hold-up, each load's vectors and power.
+            for f in &w.sensors {
+                let x = f.sample(w.time);
+                let mut line = format!(
+                    "flow '{}': {:.2} kg/s, mean velocity ({:.3}, {:.3}, {:.3}) m/s, speed {:.3} ± {:.3} m/s (last {} s)",
+                    f.name, x.mass_flow_rate, x.mean_vx, x.mean_vy, x.mean_vz, x.mean_speed, x.speed_spread, x.window
+                );
+                if let Some(b) = &x.belt {
+                    line += &format!(
+                        "; load {:.1} mm off centre, {:.2} kg/m, {:.3} m/s along the belt's {:.3} m/s (slip {:.2} %)",
+                        1e3 * b.centroid_offset,
+                        b.mass_per_metre,
+                        b.along_speed,
+                        b.belt_speed,
+                        100.0 * b.slip
+                    );
+                }
+                say!("{line}");
+            }
+            for r in &built.plan.regions {
+                let x = r.sample(&w.particles, w.time, (0.0, 0.0));
+                say!("region '{}': {:.3} kg held up ({} particles)", r.name, x.mass, x.count);
+            }
+            for l in &s.loads {
+                let name = l.topic.trim_start_matches("/surfaces/").trim_end_matches("/load");
+                let power = if l.mean_power != 0.0 {
+                    format!("; mean power {:.1} W over the last {:.2} s", l.mean_power, l.span)
+                } else {
+                    String::new()
+                };
+                say!(
+                    "load '{name}': force ({:.1}, {:.1}, {:.1}) N, moment ({:.1}, {:.1}, {:.1}) N·m{power}",
+                    l.force.x,
+                    l.force.y,
+                    l.force.z,
+                    l.moment.x,
+                    l.moment.y,
+                    l.moment.z
+                );
+            }
             for b in &s.blockages {
                 say!("warning: {b}");
             }
+            let untouched: Vec<&str> =
+                s.liners.iter().filter(|l| l.peak(|t| t.pressure).is_none_or(|p| p.pressure <= 0.0)).map(|l| l.surface.as_str()).collect();
             for l in &s.liners {
                 let (Some(p), Some(w)) = (l.peak(|t| t.pressure), l.peak(|t| t.wear_rate_mm_per_mt.max(t.wear_depth_mm))) else { continue };
+                if p.pressure <= 0.0 {
+                    continue;
+                }
                 let at = |t: &sypka::analysis::liner::TriangleReport| format!("({:.2}, {:.2}, {:.2}) m", t.x, t.y, t.z);
                 let wear = if w.wear_rate_mm_per_mt > 0.0 {
                     format!(
@@ -426,6 +472,9 @@ fn cmd_run(
                     " (no wear law)".into()
                 };
                 say!("liner '{}': mean pressure up to {:.2} kPa at {}{wear}", l.surface, p.pressure / 1e3, at(p));
+            }
+            if !untouched.is_empty() {
+                say!("liners not touched: {}", untouched.join(", "));
             }
             for (name, steps, backlog) in &s.shortfalls {
                 say!("warning: factory '{name}' could not keep its rate in {steps} steps (largest backlog {backlog:.3} kg)");

@@ -108,7 +108,27 @@ pub struct RunSummary {
     pub blockages: Vec<crate::sensors::Blockage>,
     /// The liner maps at the end.
     pub liners: Vec<crate::analysis::liner::LinerReport>,
+    /// The load sensors' readings at the end, in the plan's order.
+    pub loads: Vec<LoadReading>,
 }
+
+/// A load sensor's reading at the end of a run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LoadReading {
+    /// Its topic (`/surfaces/<name>/load`).
+    pub topic: String,
+    /// Force on the surface, N.
+    pub force: crate::math::DVec3,
+    /// Moment about the sensor's point, N·m.
+    pub moment: crate::math::DVec3,
+    /// The mean power the surface delivered over `span`, W (the work's difference over it).
+    pub mean_power: f64,
+    /// The span the power is averaged over: the last second of samples, or less, s.
+    pub span: f64,
+}
+
+/// The span a [`LoadReading`]'s mean power covers, s.
+const POWER_SPAN: f64 = 1.0;
 
 struct Schedule {
     rate: f64,
@@ -150,7 +170,7 @@ pub fn run(
     let mut n_frames = 0u64;
     let mut last_frame_step: Option<u64> = None;
     let mut particle_steps = 0u64;
-    let mut sampler = Sampler { removal: Removal::of(world) };
+    let mut sampler = Sampler { removal: Removal::of(world), work: Vec::new() };
     let result = (|| -> Result<(), Error> {
         out(rec.setup(&SurfaceGeometry::of(world), &SurfacePose::all(world)))?;
         world.prepare();
@@ -236,6 +256,7 @@ pub fn run(
                 particle_steps_per_second: particle_steps as f64 / wall.max(1e-12),
                 blockages: world.region_watches.iter().filter_map(|w| w.alarm.clone()).collect(),
                 liners,
+                loads: sampler.readings(world, plan),
             })
         }
         Err(Error::Output(e)) => {
@@ -286,13 +307,37 @@ impl Removal {
 /// alarms live in the world, so that checkpoints keep them).
 struct Sampler {
     removal: Removal,
+    /// Per load sensor, its (time s, work J) samples over the last [`POWER_SPAN`].
+    work: Vec<std::collections::VecDeque<(f64, f64)>>,
 }
 
 impl Sampler {
+    /// The load sensors' readings now.
+    fn readings(&self, world: &World, plan: &RunPlan) -> Vec<LoadReading> {
+        plan.loads
+            .iter()
+            .zip(&self.work)
+            .map(|(s, h)| {
+                let l = world.surface_loads.get(s.surface).copied().unwrap_or_default();
+                let ((t0, w0), (t1, w1)) = (h.front().copied().unwrap_or_default(), h.back().copied().unwrap_or_default());
+                let span = t1 - t0;
+                let mean_power = if span > 0.0 { (w1 - w0) / span } else { 0.0 };
+                LoadReading { topic: s.topic.clone(), force: l.force, moment: l.moment_about(s.about), mean_power, span }
+            })
+            .collect()
+    }
+
     /// Writes the sensor, surface-load, region and sink samples of this moment; a blockage
     /// alarm goes to `/events` and to the hooks' log.
     fn write(&mut self, world: &mut World, plan: &RunPlan, rec: &mut dyn Recorder, hooks: &mut dyn RunHooks) -> Result<(), Error> {
         samples(world, plan, rec, &mut self.removal)?;
+        self.work.resize_with(plan.loads.len(), Default::default);
+        for (s, h) in plan.loads.iter().zip(&mut self.work) {
+            h.push_back((world.time, world.surface_loads.get(s.surface).map_or(0.0, |l| l.work)));
+            while h.len() > 2 && h[1].0 <= world.time - POWER_SPAN {
+                h.pop_front();
+            }
+        }
         let mut watches = std::mem::take(&mut world.region_watches);
         watches.resize_with(plan.regions.len(), RegionWatch::default);
         for (region, watch) in plan.regions.iter().zip(&mut watches) {

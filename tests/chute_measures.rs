@@ -479,7 +479,8 @@ fn belt_drive(speed: f64) -> (f64, f64) {
     let scenario = sypka::scenario::parse(&src, path).expect("the scenario parses");
     let mut built = sypka::scenario::build(&scenario, &src, path).expect("the scenario builds");
     let mut rec = MemoryRecorder::default();
-    sypka::simulation::run(&mut built.world, &built.plan, &mut rec, &std::sync::atomic::AtomicUsize::new(0), &mut ()).unwrap();
+    let summary =
+        sypka::simulation::run(&mut built.world, &built.plan, &mut rec, &std::sync::atomic::AtomicUsize::new(0), &mut ()).unwrap();
     let work_at = |t: f64| {
         let s = rec
             .samples
@@ -490,7 +491,11 @@ fn belt_drive(speed: f64) -> (f64, f64) {
         (s.1, s.2["work"].as_f64().unwrap())
     };
     let ((t0, w0), (t1, w1)) = (work_at(2.0), work_at(3.0));
-    (((w1 - w0) / (t1 - t0)), built.world.sensors[0].sample(built.world.time).mass_flow_rate)
+    let p = (w1 - w0) / (t1 - t0);
+    // The run summary's mean power is the same difference, over its last second of samples.
+    let l = &summary.loads[0];
+    assert!(rel(l.mean_power, p) < 1e-9 && (l.span - 1.0).abs() < 0.03, "summary {} W over {} s, samples {p} W", l.mean_power, l.span);
+    (p, built.world.sensors[0].sample(built.world.time).mass_flow_rate)
 }
 
 #[test]
