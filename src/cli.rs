@@ -71,6 +71,22 @@ pub enum Command {
         #[arg(long, value_name = "OUT.mcap")]
         repair: Option<PathBuf>,
     },
+    /// Export a run for other tools: ParaView files (`--vtk DIR`: `particles_<k>.vtp` per
+    /// frame with `particles.pvd`, `surface_<name>.vtp` per liner map) or particle-state
+    /// CSVs (`--csv DIR`: `particles_<k>.csv` per frame, units in the header).
+    Export {
+        /// The MCAP file.
+        file: PathBuf,
+        /// Write VTK XML files (ParaView) into this folder.
+        #[arg(long, value_name = "DIR")]
+        vtk: Option<PathBuf>,
+        /// Write particle-state CSV files into this folder.
+        #[arg(long, value_name = "DIR")]
+        csv: Option<PathBuf>,
+        /// Which frames: all, last, or N (every N-th, and the last).
+        #[arg(long, default_value = "all", value_name = "all|last|N")]
+        frames: sypka::record::export::Frames,
+    },
     /// Time steps on the settled polydisperse bed of the LIGGGHTS throughput anchor; prints JSON.
     Bench {
         /// Particles in the bed.

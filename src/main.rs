@@ -51,6 +51,7 @@ fn main() -> ExitCode {
         }
         Command::Check { scenario, sets, force } => cmd_check(&scenario, &sets, force),
         Command::Inspect { file, csv, repair } => cmd_inspect(&file, csv.as_deref(), repair.as_deref()),
+        Command::Export { file, vtk, csv, frames } => cmd_export(&file, vtk.as_deref(), csv.as_deref(), frames),
         Command::Bench { particles, steps, threads, force } => with_threads(threads, || {
             // The estimate `run` makes (5 M particles reached 4 GB unasked).
             let need = particles as f64 * scenario::BYTES_PER_PARTICLE;
@@ -96,6 +97,32 @@ fn fail(e: &Error) -> i32 {
     e.exit_code()
 }
 
+/// `sypka export`: exit 0 when every file was written, 2 otherwise (nothing asked, or a file
+/// unreadable or unwritable).
+fn cmd_export(
+    file: &std::path::Path,
+    vtk: Option<&std::path::Path>,
+    csv: Option<&std::path::Path>,
+    frames: sypka::record::export::Frames,
+) -> i32 {
+    use sypka::record::export::{export, Format};
+    if vtk.is_none() && csv.is_none() {
+        tell!("error: say what to export: --vtk DIR (ParaView files) and/or --csv DIR (particle-state CSVs)");
+        return 2;
+    }
+    for (dir, format) in [(vtk, Format::Vtk), (csv, Format::Csv)] {
+        let Some(dir) = dir else { continue };
+        match export(file, dir, format, frames) {
+            Ok(files) => say!("wrote {} files into {}", files.len(), dir.display()),
+            Err(e) => {
+                tell!("error: {e}");
+                return 2;
+            }
+        }
+    }
+    0
+}
+
 fn cmd_inspect(file: &std::path::Path, csv: Option<&std::path::Path>, repair: Option<&std::path::Path>) -> i32 {
     use sypka::record::inspect;
     let ins = match repair {
@@ -132,6 +159,12 @@ fn cmd_inspect(file: &std::path::Path, csv: Option<&std::path::Path>, repair: Op
     }
     for (topic, rows) in &ins.series {
         if let Some(v) = rows.last() {
+            // A liner map's triangles are for --csv; the line says how many.
+            let mut v = v.clone();
+            if let Some(t) = v.get_mut("triangles") {
+                let n = t.as_array().map_or(0, |a| a.len());
+                *t = serde_json::Value::String(format!("{n} triangles (inspect --csv writes them)"));
+            }
             say!("last {topic}: {v}");
         }
     }
@@ -183,27 +216,30 @@ fn cmd_check(path: &std::path::Path, sets: &[String], force: bool) -> i32 {
     for w in &built.warnings {
         say!("warning: {w}");
     }
-    if !resources_ok(&built, force, |w| say!("{w}")) {
+    if !ready(&built, force, |w| say!("{w}")) {
         return 2;
     }
     say!("ok");
     0
 }
 
-/// False (the run refused, exit 2) when the memory estimate exceeds what is free, unless
-/// `force`: then `warn` gets the warning line.
-fn resources_ok(built: &scenario::Built, force: bool, warn: impl Fn(&str)) -> bool {
-    match built.check_resources() {
-        Ok(()) => true,
-        Err(e) if force => {
-            warn(&format!("warning: {e}"));
-            true
-        }
-        Err(e) => {
-            tell!("error: {e}");
-            false
-        }
+/// False (the run refused, exit 2) when the run would fail at once — a hazard of the
+/// scenario, or a memory estimate beyond what is free — unless `force`: then `warn` gets
+/// each as a warning line.
+fn ready(built: &scenario::Built, force: bool, warn: impl Fn(&str)) -> bool {
+    let mut problems: Vec<String> = built.hazards.iter().map(|h| h.to_string()).collect();
+    if let Err(e) = built.check_resources() {
+        problems.push(e);
     }
+    if force || problems.is_empty() {
+        problems.iter().for_each(|p| warn(&format!("warning: {p}")));
+        return true;
+    }
+    for p in &problems {
+        tell!("error: {p}");
+    }
+    tell!("the run would fail at once: change what is named above, or pass --force to run it anyway");
+    false
 }
 
 /// Progress bar, warnings and checkpoints of `sypka run`.
@@ -290,7 +326,7 @@ fn cmd_run(
     for w in &built.warnings {
         tell!("warning: {w}");
     }
-    if !resources_ok(&built, force, |w| tell!("{w}")) {
+    if !ready(&built, force, |w| tell!("{w}")) {
         return 2;
     }
     if let Some(ck) = resume {
@@ -340,7 +376,6 @@ fn cmd_run(
         }
     };
     let layout_path = out.with_extension("layout.json");
-    let (center, extent) = sypka::record::scene_bounds(&built.world);
     let w = &built.world;
     let measured = sypka::record::Measured {
         sensors: w.sensors.iter().map(|s| s.name.clone()).collect(),
@@ -348,9 +383,16 @@ fn cmd_run(
         regions: built.plan.regions.iter().map(|r| r.name.clone()).collect(),
         sinks: !w.sinks.is_empty(),
     };
-    if let Err(e) = sypka::files::write_by_rename(&layout_path, sypka::record::layout_json(center, extent, &measured).as_bytes()) {
-        tell!("warning: cannot write the Foxglove layout {}: {e}", layout_path.display());
-    }
+    // Framed on what is there at the start; rewritten at the end framed on where the
+    // particles went.
+    let write_layout = |view: Option<(sypka::math::DVec3, f64)>| {
+        let (center, extent) = view.unwrap_or((sypka::math::DVec3::ZERO, 0.5));
+        let text = sypka::record::layout_json(center, extent, built.plan.duration, &measured);
+        if let Err(e) = sypka::files::write_by_rename(&layout_path, text.as_bytes()) {
+            tell!("warning: cannot write the Foxglove layout {}: {e}", layout_path.display());
+        }
+    };
+    write_layout(sypka::record::scene_bounds(w).view());
     let interrupt = Arc::new(AtomicUsize::new(0));
     // A closed terminal or a dropped SSH session (SIGHUP) and SIGQUIT end the run as SIGTERM
     // does: the file closed, a checkpoint written.
@@ -381,6 +423,7 @@ fn cmd_run(
     }
     match result {
         Ok(s) => {
+            write_layout(s.seen.view().or_else(|| sypka::record::scene_bounds(&built.world).view()));
             let m = s.mass;
             say!(
                 "mass: inserted {:.6} kg ({} particles) = in the domain {:.6} kg ({}) + removed {:.6} kg ({})",

@@ -5,7 +5,7 @@ use crate::analysis::liner::LinerReport;
 use crate::analysis::Stats;
 use crate::error::Error;
 use crate::record::topics::{self, SurfaceLoadMessage};
-use crate::record::{Frame, Recorder, SurfaceGeometry, SurfacePose};
+use crate::record::{Bounds, Frame, Recorder, SurfaceGeometry, SurfacePose};
 use crate::sensors::RegionWatch;
 use crate::world::{MassBalance, World};
 
@@ -110,6 +110,8 @@ pub struct RunSummary {
     pub liners: Vec<crate::analysis::liner::LinerReport>,
     /// The load sensors' readings at the end, in the plan's order.
     pub loads: Vec<LoadReading>,
+    /// The box the particles of every frame lay in (the view a layout frames).
+    pub seen: Bounds,
 }
 
 /// A load sensor's reading at the end of a run.
@@ -168,11 +170,12 @@ pub fn run(
     let mut checkpoints = Schedule { rate: plan.checkpoint_every.map_or(0.0, |e| 1.0 / e), next: 0 };
     let start = std::time::Instant::now();
     let mut n_frames = 0u64;
+    let mut seen = Bounds::default();
     let mut last_frame_step: Option<u64> = None;
     let mut particle_steps = 0u64;
     let mut sampler = Sampler { removal: Removal::of(world), work: Vec::new() };
     let result = (|| -> Result<(), Error> {
-        out(rec.setup(&SurfaceGeometry::of(world), &SurfacePose::all(world)))?;
+        out(rec.setup(world.time, &SurfaceGeometry::of(world), &SurfacePose::all(world)))?;
         world.prepare();
         frames.due(world.time);
         stats.due(world.time);
@@ -181,6 +184,7 @@ pub fn run(
             // A resumed run's first frame was the last frame of the run it continues.
             out(rec.frame(frame(world, plan.contacts)))?;
             n_frames += 1;
+            seen.include_particles(world);
             out(rec.stats(&Stats::of(world)))?;
             sampler.write(world, plan, rec, hooks)?;
         }
@@ -204,6 +208,7 @@ pub fn run(
             if frame_due {
                 out(rec.frame(frame(world, plan.contacts)))?;
                 n_frames += 1;
+                seen.include_particles(world);
                 last_frame_step = Some(world.step);
             }
             if stats_due {
@@ -257,6 +262,7 @@ pub fn run(
                 blockages: world.region_watches.iter().filter_map(|w| w.alarm.clone()).collect(),
                 liners,
                 loads: sampler.readings(world, plan),
+                seen,
             })
         }
         Err(Error::Output(e)) => {

@@ -93,6 +93,11 @@ fn resume_is_bit_identical_and_continues_the_series() {
     // no repeated frame, and every later frame of the full run is there with its stamp.
     let t_ck = 200_000_000u64;
     assert!(sc.first().unwrap().0 > t_ck);
+    // Its time line starts where it resumes: no message (the surfaces drawn at setup
+    // included) is stamped before, which would open it on an empty span from t = 0.
+    let bytes = std::fs::read(&c).unwrap();
+    let earliest = mcap::MessageStream::new(&bytes).unwrap().map(|m| m.unwrap().log_time).min().unwrap();
+    assert!(earliest >= t_ck, "the resumed file's first message is at {earliest} ns, before the resume at {t_ck} ns");
     let later: Vec<u64> = sa.iter().map(|x| x.0).filter(|&t| t > t_ck).collect();
     assert_eq!(later, sc.iter().map(|x| x.0).collect::<Vec<_>>());
 }

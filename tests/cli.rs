@@ -55,7 +55,19 @@ fn run_writes_the_contract_topics() {
     assert!(t["/particles"] >= 200 && t["/particles"] <= 202, "{t:?}");
     assert_eq!(t["/particles"], t["/particles/state"]);
     assert!(t["/stats"] >= 40);
-    assert!(out.with_extension("layout.json").is_file());
+    // The layout plays the 0.2 s run at Studio's slowest 0.01× (duration / 30 s is below
+    // it), legends above the plots, the camera on where the spheres went: dropped at
+    // x = 0 and 0.05 m from z = 0.05 and 0.06 m onto z ≈ 0 (0.01 m for the plate), radius
+    // 5 mm, so the box x −0.005…0.055, z 0…0.065 m: centre (0.025, 0, ≈0.03), half-diagonal
+    // ≈ 0.045 m, seen from 0.045 / sin 18.3° ≈ 0.14 m (the surfaces' box put it at 1.5 m).
+    let layout: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.with_extension("layout.json")).unwrap()).unwrap();
+    assert_eq!(layout["playbackConfig"]["speed"], 0.01);
+    assert_eq!(layout["configById"]["Plot!energy"]["legendDisplay"], "top");
+    let cam = &layout["configById"]["3D!sypka"]["cameraState"];
+    let target: Vec<f64> = cam["targetOffset"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    assert!((target[0] - 0.025).abs() < 2e-3 && target[1].abs() < 2e-3 && (target[2] - 0.03).abs() < 5e-3, "{target:?}");
+    let d = cam["distance"].as_f64().unwrap();
+    assert!((0.12..0.18).contains(&d), "camera distance {d} m");
 }
 
 #[test]
@@ -116,6 +128,27 @@ fn invalid_input_exits_2_before_running() {
     let o = sypka().args(["check", g.to_str().unwrap()]).output().unwrap();
     assert_eq!(o.status.code(), Some(2));
     assert!(!String::from_utf8_lossy(&o.stderr).contains("panicked"));
+}
+
+/// A scenario that would fail at once (a factory region and particles inside a solid
+/// box) is refused by `check` and `run` with exit 2 and the way out; `--force` runs it.
+#[test]
+fn hazards_are_refused_unless_forced() {
+    let f = root("tests/scenarios/bad/factory_in_a_box.ron");
+    let f = f.to_str().unwrap();
+    let o = sypka().args(["check", f]).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("error:") && err.contains("factories[0].region") && err.contains("--force"), "{err}");
+    let out = tmp("hazard.mcap");
+    let _ = std::fs::remove_file(&out);
+    let o = sypka().args(["run", f, "-q", "-o", out.to_str().unwrap()]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(!out.exists(), "a refused run writes nothing");
+    let o = sypka().args(["check", f, "--force"]).output().unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{text}");
+    assert!(text.contains("warning:") && text.contains("particles[0].position") && text.ends_with("ok\n"), "{text}");
 }
 
 #[test]

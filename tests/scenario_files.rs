@@ -1,12 +1,19 @@
-//! Scenario files: every file in `tests/scenarios/good` builds; every file in
-//! `tests/scenarios/bad` is refused with each `// expect: …` text of the file appearing
-//! in the error report (which lists all problems at once).
+//! Scenario files: every file in `tests/scenarios/good` and `scenarios/` builds without a
+//! hazard; every file in `tests/scenarios/bad` is refused (an input error, or a hazard:
+//! what would fail the run at once) with each `// expect: …` text of the file appearing in
+//! the report (which lists all problems at once).
 
 use std::path::Path;
 use sypka::scenario;
 
+/// What `sypka check` refuses without `--force`: input errors, and the hazards of a
+/// scenario that builds (what would fail the run at once).
 fn report(path: &Path) -> Result<(), String> {
-    scenario::load(path).and_then(|(s, src)| scenario::build(&s, &src, path)).map(|_| ()).map_err(|e| e.to_string())
+    let built = scenario::load(path).and_then(|(s, src)| scenario::build(&s, &src, path)).map_err(|e| e.to_string())?;
+    match built.hazards.is_empty() {
+        true => Ok(()),
+        false => Err(built.hazards.iter().map(|h| h.to_string()).collect::<Vec<_>>().join("\n")),
+    }
 }
 
 fn files(dir: &str) -> Vec<std::path::PathBuf> {

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Creates a Python venv with the PyPI MCAP reader packages used by tools/validate_mcap.py.
-#   venv: ${SYPKA_VENV:-$HOME/.cache/sypka-venv}; packages: mcap, mcap-protobuf-support
-# Idempotent: if the venv already imports both packages, nothing is installed.
+# Creates a Python venv with the PyPI packages of the independent checks: the MCAP readers
+# (tools/validate_mcap.py) and VTK's own readers (tools/check_export.py).
+#   venv: ${SYPKA_VENV:-$HOME/.cache/sypka-venv}; packages: mcap, mcap-protobuf-support, vtk
+# Idempotent: if the venv already imports the packages, nothing is installed.
 # The last line of stdout is the venv's python path, e.g.
 #   PY="$(bash tools/setup_python.sh | tail -n 1)"; "$PY" tools/validate_mcap.py out.mcap
 # Needs python3 (3.8+) with the venv module. On Debian that is the python3-venv package; if
@@ -10,8 +11,8 @@ set -euo pipefail
 
 VENV="${SYPKA_VENV:-$HOME/.cache/sypka-venv}"
 PYTHON="${PYTHON:-python3}"
-PACKAGES=(mcap mcap-protobuf-support)
-IMPORT_CHECK='import mcap, mcap.reader, mcap.stream_reader, mcap_protobuf.decoder'
+PACKAGES=(mcap mcap-protobuf-support vtk)
+IMPORT_CHECK='import mcap, mcap.reader, mcap.stream_reader, mcap_protobuf.decoder, vtk'
 
 die() { echo "setup_python.sh: $*" >&2; exit 1; }
 log() { echo "setup_python.sh: $*" >&2; }

@@ -16,7 +16,7 @@ Default (indexed) mode, for a finished file:
   * prints one line per channel: `topic | schema name | message count`;
   * checks each --require-topic exists and has >= 1 message;
   * checks /particles/state (foxglove.PointCloud): float64 fields x y z vx vy vz wx wy wz radius
-    and uint32 field id, inside point_stride, and len(data) == point_stride * count;
+    and uint32 fields id and material, inside point_stride, and len(data) == point_stride * count;
   * checks every json channel's jsonschema is a JSON object with "properties" (Foxglove Studio
     rejects the channel otherwise), and that /stats declares the keys below;
   * checks /stats (json): keys time, kinetic_energy, rotational_energy, particles, contacts,
@@ -54,7 +54,7 @@ NUMERIC_TYPES = {  # value: (name, struct code, size)
     FLOAT32: ("FLOAT32", "f", 4), FLOAT64: ("FLOAT64", "d", 8),
 }
 POINTCLOUD_FIELDS = OrderedDict(
-    [(n, FLOAT64) for n in ("x", "y", "z", "vx", "vy", "vz", "wx", "wy", "wz", "radius")] + [("id", UINT32)]
+    [(n, FLOAT64) for n in ("x", "y", "z", "vx", "vy", "vz", "wx", "wy", "wz", "radius")] + [("id", UINT32), ("material", UINT32)]
 )
 
 MAX_FAILS_PER_CHECK = 5  # detailed FAIL lines per check before only counting

@@ -19,6 +19,12 @@ pub struct TriangleReport {
     pub y: f64,
     /// Its centroid, z, m.
     pub z: f64,
+    /// Its corners, m.
+    pub a: [f64; 3],
+    /// Its corners, m.
+    pub b: [f64; 3],
+    /// Its corners, m.
+    pub c: [f64; 3],
     /// Its area, m².
     pub area: f64,
     /// Time-averaged normal pressure Σ P Δt / (A t), Pa.
@@ -72,6 +78,9 @@ impl LinerReport {
                     x: centroid.x,
                     y: centroid.y,
                     z: centroid.z,
+                    a: a.to_array(),
+                    b: b.to_array(),
+                    c: c.to_array(),
                     area,
                     pressure: if t > 0.0 { per_area(w.normal_impulse) / t } else { 0.0 },
                     impact_energy_density: per_area(w.impact_energy),

@@ -222,11 +222,44 @@ fn read_chunk(
         .collect()
 }
 
+/// The unit of a JSON series field by its name, for CSV headers (`mass_flow_rate [kg/s]`);
+/// `None` for counts, flags and names.
+pub fn unit(field: &str) -> Option<&'static str> {
+    let f = field;
+    Some(match f {
+        "time" | "since" | "window" => "s",
+        "x" | "y" | "z" | "a" | "b" | "c" | "centroid_offset" => "m",
+        "area" => "m2",
+        "pressure" => "Pa",
+        "power" => "W",
+        "work" | "impact_energy" | "shear_work" => "J",
+        "impact_energy_density" | "shear_work_density" => "J/m2",
+        "wear_depth_mm" => "mm",
+        "wear_rate_mm_per_mt" => "mm/Mt",
+        "mass_per_metre" => "kg/m",
+        "mass" => "kg",
+        "slip" | "max_overlap_ratio" | "cross_belt" => "-",
+        _ if f.starts_with("force_") || f.ends_with("_force") => "N",
+        _ if f.starts_with("moment_") => "N m",
+        _ if f.starts_with("mean_v") || f.ends_with("_speed") || f == "speed_spread" => "m/s",
+        _ if f.ends_with("_energy") => "J",
+        _ if f.ends_with("_mass") => "kg",
+        _ if f.ends_with("_rate") => "kg/s",
+        _ => return None,
+    })
+}
+
+/// A column's header: the field and its unit.
+fn header(field: &str) -> String {
+    unit(field).map_or_else(|| field.to_string(), |u| format!("{field} [{u}]"))
+}
+
 /// A JSON value as a CSV field: strings unquoted, a value holding a comma or a quote (a
-/// list) in double quotes.
+/// list) in double quotes, a negative zero as 0.
 fn csv_field(v: &serde_json::Value) -> String {
     let s = match v {
         serde_json::Value::String(s) => s.clone(),
+        serde_json::Value::Number(n) if n.as_f64() == Some(0.0) => "0".into(),
         v => v.to_string(),
     };
     if s.contains(',') || s.contains('"') {
@@ -238,7 +271,7 @@ fn csv_field(v: &serde_json::Value) -> String {
 
 /// A CSV of `rows` (JSON objects) in the columns `cols`, with a header line.
 fn csv_table(cols: &[&String], rows: &[serde_json::Value]) -> String {
-    let mut s = cols.iter().map(|k| k.as_str()).collect::<Vec<_>>().join(",");
+    let mut s = cols.iter().map(|k| header(k)).collect::<Vec<_>>().join(",");
     s.push('\n');
     for r in rows {
         let line: Vec<String> = cols.iter().map(|k| r.get(k.as_str()).map_or(String::new(), csv_field)).collect();

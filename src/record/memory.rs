@@ -19,7 +19,7 @@ pub struct MemoryRecorder {
 }
 
 impl Recorder for MemoryRecorder {
-    fn setup(&mut self, surfaces: &[SurfaceGeometry], _poses: &[SurfacePose]) -> Result<(), RecordError> {
+    fn setup(&mut self, _time: f64, surfaces: &[SurfaceGeometry], _poses: &[SurfacePose]) -> Result<(), RecordError> {
         self.surfaces = surfaces.to_vec();
         Ok(())
     }

@@ -3,17 +3,20 @@
 //! `memory` keeps everything for tests.
 
 mod colors;
+pub mod export;
 mod frame;
 pub mod inspect;
 mod layout;
 mod live;
 mod mcap;
 mod memory;
+pub mod particle_frame;
 mod recorder;
+pub mod vtk;
 
 pub use colors::{category, id_color, ramp, ColorBy};
 pub use frame::{BeltLoop, Frame, Style, SurfaceGeometry, SurfacePose};
-pub use layout::{layout_json, scene_bounds, Measured};
+pub use layout::{layout_json, scene_bounds, Bounds, Measured};
 pub use mcap::{topics, wear_values, McapRecorder};
 pub use memory::MemoryRecorder;
 pub use recorder::{RecordError, Recorder};

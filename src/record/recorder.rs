@@ -15,9 +15,10 @@ impl std::fmt::Display for RecordError {
 
 /// Receives a run's output. Every method has a no-op default; `()` records nothing.
 pub trait Recorder {
-    /// Called once before the first frame with the working surfaces as drawn now and their
-    /// poses (the reference for later pose updates).
-    fn setup(&mut self, _surfaces: &[SurfaceGeometry], _poses: &[SurfacePose]) -> Result<(), RecordError> {
+    /// Called once before the first frame, at simulated time `time` (s: 0, or the time a
+    /// resumed run starts from), with the working surfaces as drawn now and their poses
+    /// (the reference for later pose updates).
+    fn setup(&mut self, _time: f64, _surfaces: &[SurfaceGeometry], _poses: &[SurfacePose]) -> Result<(), RecordError> {
         Ok(())
     }
     /// A particle frame.

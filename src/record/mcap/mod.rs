@@ -35,6 +35,8 @@ use writer::{Command, Out};
 
 /// The surfaces at setup: as drawn now, and their poses (the reference for later pose updates).
 struct Setup {
+    /// Simulated time, s: a resumed run's timeline starts where it resumes.
+    time: f64,
     surfaces: Vec<SurfaceGeometry>,
     poses: Vec<SurfacePose>,
 }
@@ -109,8 +111,8 @@ impl McapRecorder {
 }
 
 impl Recorder for McapRecorder {
-    fn setup(&mut self, surfaces: &[SurfaceGeometry], poses: &[SurfacePose]) -> Result<(), RecordError> {
-        self.send(Command::Write(Msg::Geometry(Setup { surfaces: surfaces.to_vec(), poses: poses.to_vec() })))
+    fn setup(&mut self, time: f64, surfaces: &[SurfaceGeometry], poses: &[SurfacePose]) -> Result<(), RecordError> {
+        self.send(Command::Write(Msg::Geometry(Setup { time, surfaces: surfaces.to_vec(), poses: poses.to_vec() })))
     }
     fn frame(&mut self, frame: Frame) -> Result<(), RecordError> {
         self.send(Command::Write(Msg::Frame(frame)))
@@ -196,9 +198,9 @@ impl writer::Content for Drawing {
     fn write(&mut self, o: &mut Out, m: Msg) -> Result<(), String> {
         let Drawing { ch, style, drawer, json_channels, buf } = self;
         match m {
-            Msg::Geometry(Setup { surfaces, poses }) => {
+            Msg::Geometry(Setup { time, surfaces, poses }) => {
                 let d = Drawer::new(surfaces, poses, style.clone());
-                put(o, buf, ch.geometry, 0, &d.geometry())?;
+                put(o, buf, ch.geometry, nanos(time), &d.geometry(time))?;
                 *drawer = Some(d);
             }
             Msg::Frame(f) => {

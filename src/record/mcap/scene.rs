@@ -29,7 +29,8 @@ pub(super) struct Drawer {
 
 /// What the wear map of one mesh needs that does not change: triangle areas (m²), the
 /// drawn points (each triangle 1 mm off both faces of the two-sided liner, so that it shows
-/// over /geometry; 6 points per triangle) and the label's place (the vertex centroid, m).
+/// over /geometry; 6 points per triangle) and the label's place (m: 5 cm above the
+/// highest vertex, over the vertex centroid, so that it does not hide the flow).
 #[derive(Default)]
 struct WearMesh {
     area: Vec<f64>,
@@ -52,7 +53,9 @@ impl WearMesh {
                 }
             }
         }
-        m.centre = vertices.iter().fold(DVec3::ZERO, |a, v| a + *v) / vertices.len().max(1) as f64;
+        let centroid = vertices.iter().fold(DVec3::ZERO, |a, v| a + *v) / vertices.len().max(1) as f64;
+        let top = vertices.iter().map(|v| v.z).fold(f64::NEG_INFINITY, f64::max);
+        m.centre = DVec3::new(centroid.x, centroid.y, top + 0.05);
         m
     }
 }
@@ -195,7 +198,7 @@ impl Drawer {
                 e.triangles.push(TriangleListPrimitive {
                     pose: Some(pose(dt, dq)),
                     points: vertices.iter().map(|v| Point3 { x: v.x, y: v.y, z: v.z }).collect(),
-                    color: if belt.is_some() { color(0.18, 0.18, 0.2, 0.9) } else { color(0.35, 0.45, 0.6, 1.0) },
+                    color: if belt.is_some() { color(0.18, 0.18, 0.2, 0.9) } else { color(0.35, 0.45, 0.6, 0.45) },
                     colors: vec![],
                     indices: triangles.iter().flatten().copied().collect(),
                 });
@@ -205,10 +208,10 @@ impl Drawer {
         out
     }
 
-    /// Every surface at its reference pose, at t = 0.
-    pub(super) fn geometry(&self) -> SceneUpdate {
+    /// Every surface at its reference pose (as set up), stamped `time` (s).
+    pub(super) fn geometry(&self, time: f64) -> SceneUpdate {
         let ident = (DVec3::ZERO, DQuat::IDENTITY);
-        SceneUpdate { deletions: vec![], entities: (0..self.surfaces.len()).flat_map(|k| self.surface_entities(k, 0.0, ident)).collect() }
+        SceneUpdate { deletions: vec![], entities: (0..self.surfaces.len()).flat_map(|k| self.surface_entities(k, time, ident)).collect() }
     }
 
     /// The moving and time-windowed surfaces at this frame (`None`: nothing moves).
@@ -353,7 +356,7 @@ impl Drawer {
             for (t, v) in value.iter().enumerate().filter(|(_, v)| **v > 0.0) {
                 let c = ramp((v / vmax).sqrt());
                 points.extend_from_slice(&mesh.points[6 * t..6 * t + 6]);
-                colors.extend(std::iter::repeat_n(Color { r: c[0], g: c[1], b: c[2], a: 1.0 }, 6));
+                colors.extend(std::iter::repeat_n(Color { r: c[0], g: c[1], b: c[2], a: 0.8 }, 6));
             }
             e.triangles.push(TriangleListPrimitive {
                 pose: Some(pose(DVec3::ZERO, DQuat::IDENTITY)),

@@ -187,9 +187,12 @@ pub const LINER_SCHEMA: &str = r#"{"type":"object","title":"sypka.Liner","proper
 "time":{"type":"number","description":"simulated time, s"},
 "surface":{"type":"string"},
 "throughput_mass":{"type":"number","description":"the throughput the wear rate is taken per, kg"},
-"triangles":{"type":"array","description":"one entry per mesh triangle","items":{"type":"object","properties":{
-"triangle":{"type":"integer","description":"index in the mesh"},
+"triangles":{"type":"array","description":"one entry per liner triangle (a mesh's, or a box's or cylinder's grid)","items":{"type":"object","properties":{
+"triangle":{"type":"integer","description":"index in the mesh or grid"},
 "x":{"type":"number","description":"centroid x, m"},"y":{"type":"number","description":"centroid y, m"},"z":{"type":"number","description":"centroid z, m"},
+"a":{"type":"array","items":{"type":"number"},"description":"corner (x, y, z), m"},
+"b":{"type":"array","items":{"type":"number"},"description":"corner (x, y, z), m"},
+"c":{"type":"array","items":{"type":"number"},"description":"corner (x, y, z), m"},
 "area":{"type":"number","description":"m2"},
 "pressure":{"type":"number","description":"time-averaged normal pressure, Pa"},
 "impact_energy_density":{"type":"number","description":"impact energy per area since t = 0, J/m2"},

@@ -63,7 +63,43 @@ pub fn parse(src: &str, file: &Path) -> Result<Scenario, Error> {
             let path = e.path().to_string();
             let path = if path == "." || path == "?" { String::new() } else { path };
             let s = de.span_error(e.into_inner());
-            Err(err(Some(s.span.start.line), Some(s.span.start.col), path, s.code.to_string()))
+            let mut message = s.code.to_string();
+            if let Some(form) = forms(&path) {
+                // RON reads a bare number where an enum goes as an identifier ("try the raw
+                // identifier r#55.56"): say what the field takes instead.
+                if message.contains("raw identifier") {
+                    message = "a bare value stands where the field takes a form".into();
+                }
+                message = format!("{message}; write {form}");
+            }
+            Err(err(Some(s.span.start.line), Some(s.span.start.col), path, message))
         }
     }
+}
+
+/// The forms an enum field of the scenario takes, by its path, for error messages.
+fn forms(path: &str) -> Option<&'static str> {
+    let field = path.rsplit('.').next()?;
+    let under = |section: &str| path.starts_with(section);
+    Some(match field {
+        "time_step" => "Auto(fraction: 0.2) (a share of the Rayleigh step) or Fixed(seconds)",
+        "rate" => "Mass(kg_per_s) or Count(per_s), e.g. rate: Mass(55.56)",
+        "basis" => "Number or Mass (what the radius fractions count)",
+        "radius" if under("factories") => {
+            "Mono(m), Uniform(min: m, max: m), Normal(mean: m, std: m, min: m, max: m) or Table([(m, fraction), …])"
+        }
+        "region" if under("factories") => {
+            "Box(center: (x, y, z), half_extents: (x, y, z)) or Disk(center: (x, y, z), normal: (x, y, z), radius: m)"
+        }
+        "shape" if under("surfaces") => {
+            "Plane(point:, normal:), Box(center:, half_extents:), Cylinder(base:, axis:, radius:, height:, inside:), Conveyor(width:, length:, trough_angle:, rolls:, pulley_radius:) or Mesh(file:, scale:)"
+        }
+        "shape" if under("sensors") => {
+            "Plane(point:, normal:), Rectangle(center:, normal:, axis:, half_extents: (a, b)), Disk(center:, normal:, radius:), Belt(surface:, at:, bins:), Region(min:, max:) or Load(surface:, about:)"
+        }
+        "motion" => "Belt(velocity: (x, y, z)), Rotating(axis_point:, axis:, angular_velocity: rad_per_s) or Translating(velocity: (x, y, z))",
+        "kind" if under("sinks") => "Product or Spill",
+        "color_by" => "Speed, Material, Size or Id",
+        _ => return None,
+    })
 }

@@ -5,6 +5,7 @@
 //! (`problems.rs`), so that the problems come out in one list, ordered by line.
 
 mod factories;
+mod hazards;
 mod load;
 mod materials;
 mod names;
@@ -43,6 +44,8 @@ pub struct Built {
     pub report: TimeStepReport,
     /// Warnings to print before running.
     pub warnings: Vec<String>,
+    /// What would fail the run at once (`hazards.rs`): refused unless `--force`.
+    pub hazards: Vec<crate::error::InputError>,
     /// Estimated peak particle count (placed + what the factories insert over the run).
     pub peak_particles: f64,
     /// Estimated peak memory, bytes.
@@ -112,7 +115,11 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
             sensors: sensing.sensors,
         },
     );
+    let mut hz = Problems { file, src, list: Vec::new() };
+    hazards::hazards(&mut hz, s, &world);
+    hz.list.sort_by_key(|e| e.line.unwrap_or(usize::MAX));
     Ok(Built {
+        hazards: hz.list,
         name: s.name.clone(),
         world,
         plan: crate::simulation::RunPlan {

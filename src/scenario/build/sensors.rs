@@ -72,6 +72,18 @@ pub(super) fn sensing(pr: &mut Problems, s: &Scenario, surfaces: &[Surface]) -> 
                 pr.positive(path("shape.half_extents.0"), half_extents.0);
                 pr.positive(path("shape.half_extents.1"), half_extents.1);
                 let n = vec3(*normal).normalize_or(DVec3::Z);
+                let a = vec3(*axis).normalize_or_zero();
+                // The rectangle's long side is the axis's part across the normal: none when
+                // they are parallel (within 0.1°).
+                if a != DVec3::ZERO && a.cross(n).length() < 1.75e-3 {
+                    pr.add(
+                        path("shape.axis"),
+                        format!(
+                            "({}, {}, {}) is parallel to the normal: the axis gives the direction of the rectangle's first side, across the normal; give one at right angles to it",
+                            axis.0, axis.1, axis.2
+                        ),
+                    );
+                }
                 let u = crate::math::tangential(vec3(*axis), n).normalize_or(n.any_orthonormal_vector());
                 Some(SensorShape::Rectangle { center: vec3(*center), normal: n, u, half_extents: *half_extents })
             }
