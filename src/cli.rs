@@ -32,7 +32,8 @@ pub enum Command {
         /// Worker threads (default: all cores; results are identical for any count).
         #[arg(long)]
         threads: Option<usize>,
-        /// Run even when the estimated memory exceeds what is available.
+        /// Run even what would fail at once (particles or a factory region overlapping a
+        /// surface) or needs more memory than is available.
         #[arg(long)]
         force: bool,
         /// Stream the run live to Foxglove on a WebSocket server (HOST:PORT, default
@@ -51,9 +52,34 @@ pub enum Command {
         /// Override a scenario field (as for `run`).
         #[arg(long = "set", value_name = "PATH=VALUE")]
         sets: Vec<String>,
-        /// Do not refuse a scenario whose estimated memory exceeds what is available.
+        /// Do not refuse what would fail at once (particles or a factory region overlapping
+        /// a surface) or needs more memory than is available.
         #[arg(long)]
         force: bool,
+    },
+    /// Run a parameter sweep: the cartesian product of the `--vary` lists, one MCAP per
+    /// variant in the output folder, and a table (`sweep.csv`, `sweep.md`, printed) of each
+    /// sensor's mean per variant. Run it again after an interrupt: finished variants are
+    /// kept.
+    Sweep {
+        /// The scenario file (RON).
+        scenario: PathBuf,
+        /// A field and its values: PATH=v1,v2,… in RON (`factories[0].rate=Mass(60.0),Mass(120.0)`;
+        /// commas inside brackets stay in a value); repeatable.
+        #[arg(long, value_name = "PATH=V1,V2,...", required = true)]
+        vary: Vec<sypka::sweep::Vary>,
+        /// Override a field in every variant (as for `run`).
+        #[arg(long = "set", value_name = "PATH=VALUE")]
+        sets: Vec<String>,
+        /// Variants run at once (each on cores / N threads).
+        #[arg(short, long, default_value_t = 1)]
+        jobs: usize,
+        /// The span the means are taken over, s: FROM..TO (default: the last half of each run).
+        #[arg(long, value_name = "FROM..TO", default_value = "..")]
+        window: sypka::sweep::Window,
+        /// The output folder (default `<scenario name>_sweep`).
+        #[arg(short, long, value_name = "DIR")]
+        output: Option<PathBuf>,
     },
     /// Verify a run's MCAP (every chunk's CRC and decompression, the summary's counts) and
     /// print what it holds: topics, frames, time span, final stats, sensor totals. Exit 0

@@ -68,4 +68,5 @@ pub mod scenario;
 pub mod sensors;
 pub mod simulation;
 pub mod surfaces;
+pub mod sweep;
 pub mod world;

@@ -51,6 +51,7 @@ fn main() -> ExitCode {
         }
         Command::Check { scenario, sets, force } => cmd_check(&scenario, &sets, force),
         Command::Inspect { file, csv, repair } => cmd_inspect(&file, csv.as_deref(), repair.as_deref()),
+        Command::Sweep { scenario, vary, sets, jobs, window, output } => cmd_sweep(&scenario, vary, sets, jobs, window, output),
         Command::Export { file, vtk, csv, frames } => cmd_export(&file, vtk.as_deref(), csv.as_deref(), frames),
         Command::Bench { particles, steps, threads, force } => with_threads(threads, || {
             // The estimate `run` makes (5 M particles reached 4 GB unasked).
@@ -95,6 +96,68 @@ fn with_threads(n: usize, f: impl FnOnce() -> i32 + Send) -> i32 {
 fn fail(e: &Error) -> i32 {
     tell!("{e}");
     e.exit_code()
+}
+
+/// `sypka sweep`: exit 0 when every variant ran, 1 when one failed (the table holds the
+/// others), 2 on bad input, 130 / 143 when interrupted (run it again to go on).
+fn cmd_sweep(
+    scenario_path: &std::path::Path,
+    vary: Vec<sypka::sweep::Vary>,
+    sets: Vec<String>,
+    jobs: usize,
+    window: sypka::sweep::Window,
+    output: Option<std::path::PathBuf>,
+) -> i32 {
+    // Every variant must build: checked here, before any run starts.
+    for v in sypka::sweep::variants(&vary) {
+        let all: Vec<String> = sets.iter().cloned().chain(v.sets.iter().map(|(p, x)| format!("{p}={x}"))).collect();
+        if let Err(e) = scenario::load_with(scenario_path, &all).and_then(|(s, src)| scenario::build(&s, &src, scenario_path)) {
+            tell!("variant {} ({}):", v.index, all.join(" "));
+            return fail(&e);
+        }
+    }
+    let name = scenario_path.file_stem().map_or("run".into(), |s| s.to_string_lossy().to_string());
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let jobs = jobs.max(1);
+    let sweep = sypka::sweep::Sweep {
+        scenario: scenario_path.to_path_buf(),
+        vary,
+        sets,
+        jobs,
+        threads: (cores / jobs).max(1),
+        window,
+        out: output.unwrap_or_else(|| std::path::PathBuf::from(format!("{name}_sweep"))),
+    };
+    let exe = match std::env::current_exe() {
+        Ok(e) => e,
+        Err(e) => {
+            tell!("error: cannot find the sypka binary to run the variants: {e}");
+            return 2;
+        }
+    };
+    // Ctrl-C reaches the variants too (one process group): they close their files. Any
+    // signal stops new variants from starting.
+    let interrupt = Arc::new(AtomicUsize::new(0));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM, signal_hook::consts::SIGHUP] {
+        let _ = signal_hook::flag::register_usize(sig, Arc::clone(&interrupt), sig as usize);
+    }
+    match sypka::sweep::run_sweep(&exe, &sweep, &interrupt, |l| tell!("sweep: {l}")) {
+        Ok(table) => {
+            say!("{}", table.markdown());
+            say!("wrote {} and sweep.md", sweep.out.join("sweep.csv").display());
+            for (k, why) in &table.failed {
+                tell!("error: variant {k} failed ({why})");
+            }
+            i32::from(!table.failed.is_empty())
+        }
+        Err(e) => {
+            tell!("error: {e}");
+            match interrupt.load(std::sync::atomic::Ordering::Relaxed) {
+                0 => 2,
+                sig => 128 + sig as i32,
+            }
+        }
+    }
 }
 
 /// `sypka export`: exit 0 when every file was written, 2 otherwise (nothing asked, or a file
