@@ -113,6 +113,18 @@ pub enum Command {
         #[arg(long, default_value = "all", value_name = "all|last|N")]
         frames: sypka::record::export::Frames,
     },
+    /// Write a run's report: one self-contained HTML page (the scenario, the mass balance,
+    /// every sensor and load over time with its mean, liner maps, snapshots of the flow).
+    Report {
+        /// The MCAP file.
+        file: PathBuf,
+        /// The page (default: the MCAP's name with `.html`).
+        #[arg(short, long, value_name = "OUT.html")]
+        output: Option<PathBuf>,
+        /// The span the means are taken over, s: FROM..TO (default: the last half of the run).
+        #[arg(long, value_name = "FROM..TO", default_value = "..")]
+        window: sypka::sweep::Window,
+    },
     /// Time steps on the settled polydisperse bed of the LIGGGHTS throughput anchor; prints JSON.
     Bench {
         /// Particles in the bed.

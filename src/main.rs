@@ -52,6 +52,7 @@ fn main() -> ExitCode {
         Command::Check { scenario, sets, force } => cmd_check(&scenario, &sets, force),
         Command::Inspect { file, csv, repair } => cmd_inspect(&file, csv.as_deref(), repair.as_deref()),
         Command::Sweep { scenario, vary, sets, jobs, window, output } => cmd_sweep(&scenario, vary, sets, jobs, window, output),
+        Command::Report { file, output, window } => cmd_report(&file, output, window),
         Command::Export { file, vtk, csv, frames } => cmd_export(&file, vtk.as_deref(), csv.as_deref(), frames),
         Command::Bench { particles, steps, threads, force } => with_threads(threads, || {
             // The estimate `run` makes (5 M particles reached 4 GB unasked).
@@ -160,6 +161,28 @@ fn cmd_sweep(
     }
 }
 
+/// `sypka report`: exit 0 when the page was written, 2 otherwise.
+fn cmd_report(file: &std::path::Path, output: Option<std::path::PathBuf>, window: sypka::sweep::Window) -> i32 {
+    let out = output.unwrap_or_else(|| file.with_extension("html"));
+    if sypka::files::same_file(&out, file) || out == file {
+        tell!("error: the report {} would overwrite the run; choose another name with -o", out.display());
+        return 2;
+    }
+    let page = match sypka::record::report::report(file, window.from, window.to) {
+        Ok(p) => p,
+        Err(e) => {
+            tell!("error: {e}");
+            return 2;
+        }
+    };
+    if let Err(e) = sypka::files::write_by_rename(&out, page.as_bytes()) {
+        tell!("error: cannot write {}: {e}", out.display());
+        return 2;
+    }
+    say!("wrote {} ({:.1} MB)", out.display(), page.len() as f64 / 1e6);
+    0
+}
+
 /// `sypka export`: exit 0 when every file was written, 2 otherwise (nothing asked, or a file
 /// unreadable or unwritable).
 fn cmd_export(
@@ -224,6 +247,11 @@ fn cmd_inspect(file: &std::path::Path, csv: Option<&std::path::Path>, repair: Op
         if let Some(v) = rows.last() {
             // A liner map's triangles are for --csv; the line says how many.
             let mut v = v.clone();
+            // The scenario is for `sypka report`; the line names it.
+            if topic == sypka::record::topics::SCENARIO {
+                say!("scenario: {} ({} steps of {} s)", v["file"].as_str().unwrap_or("?"), v["steps"], v["time_step"]);
+                continue;
+            }
             if let Some(t) = v.get_mut("triangles") {
                 let n = t.as_array().map_or(0, |a| a.len());
                 *t = serde_json::Value::String(format!("{n} triangles (inspect --csv writes them)"));
@@ -382,7 +410,11 @@ fn cmd_run(
     force: bool,
     live: Option<&str>,
 ) -> i32 {
-    let mut built = match scenario::load_with(path, sets).and_then(|(s, src)| scenario::build(&s, &src, path)) {
+    let (spec, src) = match scenario::load_with(path, sets) {
+        Ok(x) => x,
+        Err(e) => return fail(&e),
+    };
+    let mut built = match scenario::build(&spec, &src, path) {
         Ok(b) => b,
         Err(e) => return fail(&e),
     };
@@ -438,6 +470,25 @@ fn cmd_run(
             return 2;
         }
     };
+    // The scenario as run, for `sypka report` and anyone reading the file later.
+    let r = &built.report;
+    let contacts: Vec<serde_json::Value> = r
+        .contacts
+        .iter()
+        .map(|c| serde_json::json!({ "materials": [c.materials.0, c.materials.1], "contact_time": c.contact_time, "steps_per_contact": c.steps_per_contact }))
+        .collect();
+    let info = serde_json::json!({
+        "file": path.display().to_string(), "scenario": spec, "sets": sets, "time_step": r.dt,
+        "rayleigh_step": r.rayleigh, "steps": r.steps, "contacts": contacts
+    });
+    let schema = sypka::record::topics::SCENARIO_JSON;
+    let info = serde_json::to_vec(&info).expect("the scenario serialises");
+    if let Err(e) =
+        sypka::record::Recorder::sample(&mut rec, sypka::record::topics::SCENARIO, schema.name, schema.schema, built.world.time, info)
+    {
+        tell!("error: {e}");
+        return 3;
+    }
     let layout_path = out.with_extension("layout.json");
     let w = &built.world;
     let measured = sypka::record::Measured {

@@ -384,6 +384,7 @@ fn write_liners(world: &World, plan: &RunPlan, rec: &mut dyn Recorder) -> Result
 
 /// Writes the sensor, surface-load and sink samples of this moment.
 fn samples(world: &World, plan: &RunPlan, rec: &mut dyn Recorder, last: &mut Removal) -> Result<(), Error> {
+    put(rec, topics::MASS, topics::MASS_JSON, world.time, &topics::MassMessage::new(world.time, &world.mass_balance()))?;
     for s in &world.sensors {
         put(rec, &topics::sensor_topic(&s.name), topics::FLOW_JSON, world.time, &s.sample(world.time))?;
     }

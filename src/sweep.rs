@@ -6,6 +6,7 @@
 //! interrupt, or with another window) reruns only the variants without one.
 
 use crate::record::inspect::{inspect, unit};
+use crate::record::report::window_mean;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -133,18 +134,17 @@ pub fn means(mcap: &Path, window: Window) -> Result<Vec<Mean>, String> {
     let time = |r: &serde_json::Value| r.get("time").and_then(|t| t.as_f64());
     let mut out = Vec::new();
     for (topic, rows) in &ins.series {
-        let inside: Vec<&serde_json::Value> = rows.iter().filter(|r| time(r).is_some_and(|t| t >= from - 1e-9 && t <= to + 1e-9)).collect();
         let column = |f: &str| format!("{topic}.{f}{}", unit(f).map_or(String::new(), |u| format!(" [{u}]")));
         for field in tabulated(topic) {
-            let v: Vec<f64> = inside.iter().filter_map(|r| r.get(*field).and_then(|x| x.as_f64())).collect();
-            if !v.is_empty() || rows.iter().any(|r| r.get(*field).is_some()) {
-                let value = if v.is_empty() { f64::NAN } else { v.iter().sum::<f64>() / v.len() as f64 };
+            if rows.iter().any(|r| r.get(*field).is_some()) {
+                let value = window_mean(rows, field, from, to).map_or(f64::NAN, |m| m.0);
                 out.push(Mean { column: column(field), value });
             }
         }
         if topic == crate::record::topics::SINKS {
-            let last = inside.last().and_then(|r| r.get("spill_mass")).and_then(|x| x.as_f64()).unwrap_or(f64::NAN);
-            out.push(Mean { column: column("spill_mass"), value: last });
+            let last =
+                rows.iter().rfind(|r| time(r).is_some_and(|t| t <= to + 1e-9)).and_then(|r| r.get("spill_mass")).and_then(|x| x.as_f64());
+            out.push(Mean { column: column("spill_mass"), value: last.unwrap_or(f64::NAN) });
         }
     }
     Ok(out)

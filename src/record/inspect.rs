@@ -237,7 +237,7 @@ pub fn unit(field: &str) -> Option<&'static str> {
         "wear_depth_mm" => "mm",
         "wear_rate_mm_per_mt" => "mm/Mt",
         "mass_per_metre" => "kg/m",
-        "mass" => "kg",
+        "mass" | "inserted" | "present" | "removed" => "kg",
         "slip" | "max_overlap_ratio" | "cross_belt" => "-",
         _ if f.starts_with("force_") || f.ends_with("_force") => "N",
         _ if f.starts_with("moment_") => "N m",

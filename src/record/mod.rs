@@ -12,6 +12,8 @@ mod mcap;
 mod memory;
 pub mod particle_frame;
 mod recorder;
+pub mod report;
+mod svg;
 pub mod vtk;
 
 pub use colors::{category, id_color, ramp, ColorBy};

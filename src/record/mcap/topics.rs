@@ -32,6 +32,13 @@ pub const SINKS: &str = "/sinks";
 /// Alarms raised during the run: a region blocking (JSON, [`EVENT_JSON`]).
 pub const EVENTS: &str = "/events";
 
+/// The mass balance: what came in, is in the world, was removed (JSON, [`MASS_JSON`]).
+pub const MASS: &str = "/mass";
+
+/// The run's scenario as parsed (`--set`s applied) and its derived time-step numbers, once
+/// at its start (JSON, [`SCENARIO_JSON`]).
+pub const SCENARIO: &str = "/scenario";
+
 /// The topic of the hold-up region `name` (JSON, [`REGION_JSON`]).
 ///
 /// # Example
@@ -223,8 +230,66 @@ pub struct EventMessage {
 
 /// The schema of [`SINKS`].
 pub const SINKS_JSON: JsonSchema = JsonSchema { name: "sypka.Sinks", schema: SINKS_SCHEMA };
+/// The schema of [`MASS`].
+pub const MASS_JSON: JsonSchema = JsonSchema {
+    name: "sypka.MassBalance",
+    schema: r#"{"type":"object","title":"sypka.MassBalance","properties":{
+"time":{"type":"number","description":"simulated time, s"},
+"inserted":{"type":"number","description":"placed at t = 0 plus inserted by factories, kg"},
+"inserted_count":{"type":"integer"},
+"present":{"type":"number","description":"in the world now, kg"},
+"present_count":{"type":"integer"},
+"removed":{"type":"number","description":"removed by sinks and the domain bounds, kg"},
+"removed_count":{"type":"integer"}}}"#,
+};
+/// The schema of [`SCENARIO`].
+pub const SCENARIO_JSON: JsonSchema = JsonSchema {
+    name: "sypka.Scenario",
+    schema: r#"{"type":"object","title":"sypka.Scenario","properties":{
+"file":{"type":"string","description":"the scenario file"},
+"scenario":{"type":"object","description":"the scenario as parsed, --set values applied"},
+"sets":{"type":"array","items":{"type":"string"},"description":"the --set values"},
+"time_step":{"type":"number","description":"the chosen step, s"},
+"rayleigh_step":{"type":"number","description":"the Rayleigh step of the smallest radius, s"},
+"steps":{"type":"integer"},
+"contacts":{"type":"array","description":"per material pair: materials, Hertz contact time (s) and steps per contact","items":{"type":"object"}}}}"#,
+};
 /// The schema of every [`sink_topic`].
 pub const SINK_JSON: JsonSchema = JsonSchema { name: "sypka.Sink", schema: SINK_SCHEMA };
+
+/// One [`MASS`] message (fields in alphabetical order).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct MassMessage {
+    /// Placed at t = 0 plus inserted by factories, kg.
+    pub inserted: f64,
+    /// Particles placed or inserted.
+    pub inserted_count: u64,
+    /// In the world now, kg.
+    pub present: f64,
+    /// Particles in the world.
+    pub present_count: u64,
+    /// Removed by sinks and the domain bounds, kg.
+    pub removed: f64,
+    /// Particles removed.
+    pub removed_count: u64,
+    /// Simulated time, s.
+    pub time: f64,
+}
+
+impl MassMessage {
+    /// The balance `m` at `time` (s).
+    pub fn new(time: f64, m: &crate::world::MassBalance) -> Self {
+        MassMessage {
+            inserted: m.inserted,
+            inserted_count: m.inserted_count,
+            present: m.present,
+            present_count: m.present_count,
+            removed: m.removed,
+            removed_count: m.removed_count,
+            time,
+        }
+    }
+}
 
 /// One [`SINKS`] message: the removals by kind (fields in alphabetical order, as every
 /// JSON message's).
