@@ -137,6 +137,21 @@ class Checker:
             self.fail(f"{where} has no \"properties\" object; Foxglove Studio rejects such a channel "
                       f"(\"Cannot convert undefined or null to object\")")
             return
+        # Nested objects too, in properties and array items (a /scenario schema whose
+        # "scenario" was {"type": "object"} alone made Studio drop the whole file's playback).
+        def bare_objects(node, path):
+            if not isinstance(node, dict):
+                return []
+            found = []
+            if node.get("type") == "object" and not isinstance(node.get("properties"), dict):
+                found.append(path or "(top)")
+            for k, sub in (node.get("properties") or {}).items():
+                found += bare_objects(sub, f"{path}.{k}")
+            if "items" in node:
+                found += bare_objects(node["items"], f"{path}[]")
+            return found
+        for path in bare_objects(js, ""):
+            self.fail(f"{where}: the object at {path} has no \"properties\"; Foxglove Studio rejects the channel")
         if channel.topic == STATS_TOPIC:
             undeclared = [k for k in STATS_KEYS if k not in props]
             if undeclared:

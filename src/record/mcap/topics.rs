@@ -247,12 +247,14 @@ pub const SCENARIO_JSON: JsonSchema = JsonSchema {
     name: "sypka.Scenario",
     schema: r#"{"type":"object","title":"sypka.Scenario","properties":{
 "file":{"type":"string","description":"the scenario file"},
-"scenario":{"type":"object","description":"the scenario as parsed, --set values applied"},
+"scenario":{"type":"object","description":"the scenario as parsed, --set values applied","properties":{"name":{"type":"string"},"duration":{"type":"number","description":"s"}}},
 "sets":{"type":"array","items":{"type":"string"},"description":"the --set values"},
 "time_step":{"type":"number","description":"the chosen step, s"},
 "rayleigh_step":{"type":"number","description":"the Rayleigh step of the smallest radius, s"},
 "steps":{"type":"integer"},
-"contacts":{"type":"array","description":"per material pair: materials, Hertz contact time (s) and steps per contact","items":{"type":"object"}}}}"#,
+"contacts":{"type":"array","description":"per material pair","items":{"type":"object","properties":{
+"materials":{"type":"array","items":{"type":"string"}},"contact_time":{"type":"number","description":"Hertz contact time, s"},
+"steps_per_contact":{"type":"number"}}}}}}"#,
 };
 /// The schema of every [`sink_topic`].
 pub const SINK_JSON: JsonSchema = JsonSchema { name: "sypka.Sink", schema: SINK_SCHEMA };
