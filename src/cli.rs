@@ -76,10 +76,13 @@ pub enum Command {
         jobs: usize,
         /// The span the means are taken over, s: FROM..TO (default: the last half of each run).
         #[arg(long, value_name = "FROM..TO", default_value = "..")]
-        window: sypka::sweep::Window,
+        window: sypka::record::report::Window,
         /// The output folder (default `<scenario name>_sweep`).
         #[arg(short, long, value_name = "DIR")]
         output: Option<PathBuf>,
+        /// Run variants that would fail at once or need more memory than is available.
+        #[arg(long)]
+        force: bool,
     },
     /// Verify a run's MCAP (every chunk's CRC and decompression, the summary's counts) and
     /// print what it holds: topics, frames, time span, final stats, sensor totals. Exit 0
@@ -123,7 +126,7 @@ pub enum Command {
         output: Option<PathBuf>,
         /// The span the means are taken over, s: FROM..TO (default: the last half of the run).
         #[arg(long, value_name = "FROM..TO", default_value = "..")]
-        window: sypka::sweep::Window,
+        window: sypka::record::report::Window,
     },
     /// Time steps on the settled polydisperse bed of the LIGGGHTS throughput anchor; prints JSON.
     Bench {

@@ -51,7 +51,9 @@ fn main() -> ExitCode {
         }
         Command::Check { scenario, sets, force } => cmd_check(&scenario, &sets, force),
         Command::Inspect { file, csv, repair } => cmd_inspect(&file, csv.as_deref(), repair.as_deref()),
-        Command::Sweep { scenario, vary, sets, jobs, window, output } => cmd_sweep(&scenario, vary, sets, jobs, window, output),
+        Command::Sweep { scenario, vary, sets, jobs, window, output, force } => {
+            cmd_sweep(&scenario, vary, sets, jobs, window, output, force)
+        }
         Command::Report { file, output, window } => cmd_report(&file, output, window),
         Command::Export { file, vtk, csv, frames } => cmd_export(&file, vtk.as_deref(), csv.as_deref(), frames),
         Command::Bench { particles, steps, threads, force } => with_threads(threads, || {
@@ -100,21 +102,30 @@ fn fail(e: &Error) -> i32 {
 }
 
 /// `sypka sweep`: exit 0 when every variant ran, 1 when one failed (the table holds the
-/// others), 2 on bad input, 130 / 143 when interrupted (run it again to go on).
+/// others), 2 on bad input, 128 + the signal when interrupted (130 for Ctrl-C; run it again
+/// to go on).
 fn cmd_sweep(
     scenario_path: &std::path::Path,
     vary: Vec<sypka::sweep::Vary>,
     sets: Vec<String>,
     jobs: usize,
-    window: sypka::sweep::Window,
+    window: sypka::record::report::Window,
     output: Option<std::path::PathBuf>,
+    force: bool,
 ) -> i32 {
-    // Every variant must build: checked here, before any run starts.
+    // Every variant must build and be ready to run: checked here, before any run starts.
     for v in sypka::sweep::variants(&vary) {
         let all: Vec<String> = sets.iter().cloned().chain(v.sets.iter().map(|(p, x)| format!("{p}={x}"))).collect();
-        if let Err(e) = scenario::load_with(scenario_path, &all).and_then(|(s, src)| scenario::build(&s, &src, scenario_path)) {
-            tell!("variant {} ({}):", v.index, all.join(" "));
-            return fail(&e);
+        match scenario::load_with(scenario_path, &all).and_then(|(s, src)| scenario::build(&s, &src, scenario_path)) {
+            Err(e) => {
+                tell!("variant {} ({}):", v.index, all.join(" "));
+                return fail(&e);
+            }
+            Ok(built) if !ready(&built, force, |w| tell!("{w}")) => {
+                tell!("(variant {}: {})", v.index, all.join(" "));
+                return 2;
+            }
+            Ok(_) => {}
         }
     }
     let name = scenario_path.file_stem().map_or("run".into(), |s| s.to_string_lossy().to_string());
@@ -128,6 +139,7 @@ fn cmd_sweep(
         threads: (cores / jobs).max(1),
         window,
         out: output.unwrap_or_else(|| std::path::PathBuf::from(format!("{name}_sweep"))),
+        force,
     };
     let exe = match std::env::current_exe() {
         Ok(e) => e,
@@ -162,13 +174,13 @@ fn cmd_sweep(
 }
 
 /// `sypka report`: exit 0 when the page was written, 2 otherwise.
-fn cmd_report(file: &std::path::Path, output: Option<std::path::PathBuf>, window: sypka::sweep::Window) -> i32 {
+fn cmd_report(file: &std::path::Path, output: Option<std::path::PathBuf>, window: sypka::record::report::Window) -> i32 {
     let out = output.unwrap_or_else(|| file.with_extension("html"));
     if sypka::files::same_file(&out, file) || out == file {
         tell!("error: the report {} would overwrite the run; choose another name with -o", out.display());
         return 2;
     }
-    let page = match sypka::record::report::report(file, window.from, window.to) {
+    let page = match sypka::record::report::report(file, window) {
         Ok(p) => p,
         Err(e) => {
             tell!("error: {e}");

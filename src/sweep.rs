@@ -2,11 +2,12 @@
 //! the `--vary` lists, each variant run as its own `sypka run … --set PATH=v` child process
 //! (`-j` at once), one MCAP each in the output folder, and a table of each sensor's mean
 //! per variant over a window (`sweep.csv`, `sweep.md`). A variant whose run finished has a
-//! `variant_<k>.done` beside its MCAP naming its settings: a sweep run again (after an
-//! interrupt, or with another window) reruns only the variants without one.
+//! `variant_<k>.done` beside its MCAP naming its scenario, the scenario's source and its
+//! `--set`s: a sweep run again (after an interrupt, or with another window) reruns only the
+//! variants without a matching one.
 
 use crate::record::inspect::{inspect, unit};
-use crate::record::report::window_mean;
+use crate::record::report::{window_mean, Window};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -78,30 +79,6 @@ pub fn variants(vary: &[Vary]) -> Vec<Variant> {
     out.into_iter().enumerate().map(|(index, sets)| Variant { index, sets }).collect()
 }
 
-/// The span the means are taken over, s: `FROM..TO` (either may be left out); `None`
-/// parts default to the last half of each run.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Window {
-    /// From, s.
-    pub from: Option<f64>,
-    /// To, s.
-    pub to: Option<f64>,
-}
-
-impl std::str::FromStr for Window {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        let bad = || format!("--window takes FROM..TO in seconds (2.0..4.0, 2.0.., ..4.0), not '{s}'");
-        let (a, b) = s.split_once("..").ok_or_else(bad)?;
-        let num = |x: &str| if x.trim().is_empty() { Ok(None) } else { x.trim().parse::<f64>().map(Some).map_err(|_| bad()) };
-        let w = Window { from: num(a)?, to: num(b)? };
-        match (w.from, w.to) {
-            (Some(f), Some(t)) if t <= f => Err(format!("--window {s}: TO must exceed FROM")),
-            _ => Ok(w),
-        }
-    }
-}
-
 /// The fields a sweep tabulates per topic kind: flow sensors' rate and speed (and a belt
 /// profile's centring and slip), regions' hold-up, loads' force and power.
 fn tabulated(topic: &str) -> &'static [&'static str] {
@@ -130,7 +107,7 @@ pub struct Mean {
 pub fn means(mcap: &Path, window: Window) -> Result<Vec<Mean>, String> {
     let ins = inspect(mcap, |_| {})?;
     let end = ins.span.1;
-    let (from, to) = (window.from.unwrap_or(0.5 * end), window.to.unwrap_or(end));
+    let (from, to) = window.span(ins.span.0, end)?;
     let time = |r: &serde_json::Value| r.get("time").and_then(|t| t.as_f64());
     let mut out = Vec::new();
     for (topic, rows) in &ins.series {
@@ -167,6 +144,8 @@ pub struct Sweep {
     pub window: Window,
     /// The output folder.
     pub out: PathBuf,
+    /// Run variants that would fail at once (`sypka run --force`).
+    pub force: bool,
 }
 
 /// A sweep's results: each variant with its means, and the variants that failed (with
@@ -235,71 +214,110 @@ impl Table {
     }
 }
 
-/// The marker of a finished variant: its settings, one per line.
-fn done_marker(v: &Variant) -> String {
-    v.set_args().join("\n") + "\n"
+/// FNV-1a (64 bit) of `bytes`: the scenario's source in a finished variant's marker.
+fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ u64::from(*b)).wrapping_mul(0x0100_0000_01b3))
+}
+
+/// Sends signal `sig` to a running variant so that it closes its files and stops (through
+/// the `kill` utility: the crate's only `unsafe` code is its threading); where `kill`
+/// cannot be run, the variant is killed outright (it is rerun next time).
+fn stop(child: &mut Child, sig: usize) {
+    let sent = Command::new("kill").arg(format!("-{sig}")).arg(child.id().to_string()).status().is_ok_and(|s| s.success());
+    if !sent {
+        let _ = child.kill();
+    }
 }
 
 /// Runs the variants of `s` that have not finished (as `exe run …` children, `s.jobs` at
-/// once, each one's output in `variant_<k>.log`), then tabulates every finished one.
-/// `interrupt` holds a signal's number once one asked the sweep to stop: no variant is
-/// started after it, the running ones are let finish their own interrupt (their files
-/// closed), and the error says how to go on. `log` gets a line per variant started or done.
+/// once, each one's output in `variant_<k>.log`), then tabulates every finished one. A
+/// variant has finished when its MCAP is there and its `variant_<k>.done` names the same
+/// scenario file, source and `--set`s. `interrupt` holds a signal's number once one asked
+/// the sweep to stop: no variant is started after it, the running ones get the signal
+/// (they close their files), and the error says how to go on. On any other error the
+/// running ones are stopped too. `log` gets a line per variant started or done.
 pub fn run_sweep(exe: &Path, s: &Sweep, interrupt: &AtomicUsize, mut log: impl FnMut(&str)) -> Result<Table, String> {
     std::fs::create_dir_all(&s.out).map_err(|e| format!("cannot create {}: {e}", s.out.display()))?;
+    let source = std::fs::read(&s.scenario).map_err(|e| format!("cannot read {}: {e}", s.scenario.display()))?;
     let all = variants(&s.vary);
     let file = |v: &Variant, ext: &str| s.out.join(format!("variant_{:02}.{ext}", v.index));
-    let finished = |v: &Variant| std::fs::read_to_string(file(v, "done")).is_ok_and(|m| m == done_marker(v));
+    let args = |v: &Variant| -> Vec<String> { s.sets.iter().cloned().chain(v.set_args()).collect() };
+    let marker = |v: &Variant| format!("scenario {}\nsource fnv1a {:016x}\n{}\n", s.scenario.display(), fnv1a(&source), args(v).join("\n"));
+    let finished = |v: &Variant| file(v, "mcap").is_file() && std::fs::read_to_string(file(v, "done")).is_ok_and(|m| m == marker(v));
     let mut pending: Vec<&Variant> = all.iter().filter(|v| !finished(v)).collect();
     pending.reverse();
     log(&format!("{} variants, {} to run, {} at once, {} threads each", all.len(), pending.len(), s.jobs, s.threads));
     let mut running: Vec<(&Variant, Child)> = Vec::new();
     let mut failed = Vec::new();
-    loop {
-        while running.len() < s.jobs && interrupt.load(Ordering::Relaxed) == 0 {
-            let Some(v) = pending.pop() else { break };
-            let _ = std::fs::remove_file(file(v, "done"));
-            let logfile = std::fs::File::create(file(v, "log")).map_err(|e| format!("cannot write {}: {e}", file(v, "log").display()))?;
-            let mut cmd = Command::new(exe);
-            cmd.arg("run").arg(&s.scenario).arg("-q").arg("-o").arg(file(v, "mcap")).arg("--threads").arg(s.threads.to_string());
-            for set in s.sets.iter().cloned().chain(v.set_args()) {
-                cmd.arg("--set").arg(set);
+    let mut signalled = false;
+    let result = (|| -> Result<(), String> {
+        loop {
+            while running.len() < s.jobs && interrupt.load(Ordering::Relaxed) == 0 {
+                let Some(v) = pending.pop() else { break };
+                let _ = std::fs::remove_file(file(v, "done"));
+                // A fresh log: never written through whatever was at its name.
+                let _ = std::fs::remove_file(file(v, "log"));
+                let logfile = std::fs::OpenOptions::new()
+                    .write(true)
+                    .create_new(true)
+                    .open(file(v, "log"))
+                    .map_err(|e| format!("cannot write {}: {e}", file(v, "log").display()))?;
+                let mut cmd = Command::new(exe);
+                cmd.arg("run").arg(&s.scenario).arg("-q").arg("-o").arg(file(v, "mcap")).arg("--threads").arg(s.threads.to_string());
+                if s.force {
+                    cmd.arg("--force");
+                }
+                for set in args(v) {
+                    cmd.arg("--set").arg(set);
+                }
+                let child = cmd
+                    .stdin(Stdio::null())
+                    .stdout(logfile.try_clone().map_err(|e| e.to_string())?)
+                    .stderr(logfile)
+                    .spawn()
+                    .map_err(|e| format!("cannot start {}: {e}", exe.display()))?;
+                log(&format!("variant {} started: {}", v.index, v.set_args().join(" ")));
+                running.push((v, child));
             }
-            let child = cmd
-                .stdin(Stdio::null())
-                .stdout(logfile.try_clone().map_err(|e| e.to_string())?)
-                .stderr(logfile)
-                .spawn()
-                .map_err(|e| format!("cannot start {}: {e}", exe.display()))?;
-            log(&format!("variant {} started: {}", v.index, v.set_args().join(" ")));
-            running.push((v, child));
-        }
-        if running.is_empty() {
-            break;
-        }
-        std::thread::sleep(std::time::Duration::from_millis(50));
-        let mut k = 0;
-        while k < running.len() {
-            match running[k].1.try_wait().map_err(|e| e.to_string())? {
-                None => k += 1,
-                Some(status) => {
-                    let (v, _) = running.swap_remove(k);
-                    if status.success() {
-                        crate::files::write_by_rename(&file(v, "done"), done_marker(v).as_bytes())
-                            .map_err(|e| format!("cannot write {}: {e}", file(v, "done").display()))?;
-                        log(&format!("variant {} done", v.index));
-                    } else if interrupt.load(Ordering::Relaxed) == 0 {
-                        let why = format!(
-                            "exit {}; see {}",
-                            status.code().map_or("by a signal".into(), |c| c.to_string()),
-                            file(v, "log").display()
-                        );
-                        log(&format!("variant {} failed: {why}", v.index));
-                        failed.push((v.index, why));
+            if running.is_empty() {
+                return Ok(());
+            }
+            let sig = interrupt.load(Ordering::Relaxed);
+            if sig != 0 && !signalled {
+                signalled = true;
+                running.iter_mut().for_each(|(_, c)| stop(c, sig));
+            }
+            std::thread::sleep(std::time::Duration::from_millis(50));
+            let mut k = 0;
+            while k < running.len() {
+                match running[k].1.try_wait().map_err(|e| e.to_string())? {
+                    None => k += 1,
+                    Some(status) => {
+                        let (v, _) = running.swap_remove(k);
+                        if status.success() {
+                            crate::files::write_by_rename(&file(v, "done"), marker(v).as_bytes())
+                                .map_err(|e| format!("cannot write {}: {e}", file(v, "done").display()))?;
+                            log(&format!("variant {} done", v.index));
+                        } else if interrupt.load(Ordering::Relaxed) == 0 {
+                            let why = format!(
+                                "exit {}; see {}",
+                                status.code().map_or("by a signal".into(), |c| c.to_string()),
+                                file(v, "log").display()
+                            );
+                            log(&format!("variant {} failed: {why}", v.index));
+                            failed.push((v.index, why));
+                        }
                     }
                 }
             }
         }
+    })();
+    if let Err(e) = result {
+        for (_, c) in &mut running {
+            stop(c, 15);
+            let _ = c.wait();
+        }
+        return Err(e);
     }
     let sig = interrupt.load(Ordering::Relaxed);
     if sig != 0 {

@@ -6,8 +6,8 @@
 //! - The page of `tests/scenarios/good/drop_through_sensor.ron` (1 kg/s poured through a
 //!   flow sensor) refers to nothing outside itself, has the mass balance and the sensor's
 //!   section, and its mean flow over the last half of the run equals the mean of
-//!   `inspect --csv`'s rows over that span (to the last bit: the same f64 values), and the
-//!   factory's 1 kg/s within 2 %.
+//!   `inspect --csv`'s rows over that span (within 1e-12 relative: the same f64 values,
+//!   summed in the same order), and the factory's 1 kg/s within 2 %.
 //! - The rebound run's page draws the plate's liner map (the second sphere lands on it).
 
 use std::path::{Path, PathBuf};

@@ -7,7 +7,9 @@
 //!   rate (within 2 %: whole particles cross a 0.1 s window, 60 to 1,500 of them) and the
 //!   mean speed √(1 + 2 g · 0.3) = 2.624 m/s (within 1 %: the centres start within ±27 mm
 //!   of z = 0.5 m), whatever the radius.
-//! - Run again, it runs nothing and gives the same table; another `--window` recomputes it.
+//! - Run again, it runs nothing and gives the same table; with another `--set` it runs every
+//!   variant again; another `--window` recomputes the table. A scenario that would fail at
+//!   once is refused before any variant runs.
 //! - Interrupted (SIGINT to the sweep), it starts no further variant and exits 130; run
 //!   again, it runs exactly the variants without their `.done` marker.
 
@@ -66,12 +68,27 @@ fn a_sweep_tabulates_each_variant_and_reruns_nothing_finished() {
     assert_eq!(code, Some(0), "{stderr}");
     assert!(stderr.contains("6 variants, 0 to run"), "{stderr}");
     assert_eq!(std::fs::read_to_string(out.join("sweep.csv")).unwrap(), before);
+    // Another --set for all: every variant runs again (its marker names the settings).
+    let (code, _, stderr) = sweep(&out, &["--set", "duration=0.5"]);
+    assert_eq!(code, Some(0), "{stderr}");
+    assert!(stderr.contains("6 variants, 6 to run"), "{stderr}");
     // Another window: the means of its span (nothing crosses before the first particle,
     // from z ≥ 0.47 m at 1 m/s down, reaches the sensor: 0.27 = t + g t²/2 at t = 0.15 s).
     let (code, _, stderr) = sweep(&out, &["--window", "0.0..0.1"]);
     assert_eq!(code, Some(0), "{stderr}");
     let (_, rows) = table(&out);
     assert!(rows.iter().all(|r| r[flow].parse::<f64>().unwrap() == 0.0), "{rows:?}");
+}
+
+#[test]
+fn a_sweep_of_a_hazard_runs_nothing() {
+    let out = tmp("sweep_hazard");
+    let bad = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/scenarios/bad/factory_in_a_box.ron");
+    let o = sypka().arg("sweep").arg(bad).args(["--vary", "duration=0.01,0.02", "-o", out.to_str().unwrap()]).output().unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("factories[0].region") && stderr.contains("--force"), "{stderr}");
+    assert!(!out.join("variant_00.mcap").exists());
 }
 
 #[test]

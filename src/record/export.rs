@@ -85,10 +85,17 @@ impl std::str::FromStr for Frames {
 /// under a temporary name and renamed.
 pub fn export(mcap: &Path, dir: &Path, format: Format, frames: Frames) -> Result<Vec<PathBuf>, String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-    let mut states: Vec<(f64, Vec<u8>)> = Vec::new();
-    let ins = super::inspect::inspect(mcap, |m| {
+    // Two passes: the frames counted, then only the chosen ones kept.
+    let ins = super::inspect::inspect(mcap, |_| {})?;
+    let total = ins.topics.get(super::topics::PARTICLE_STATE).map_or(0, |t| t.1 as usize);
+    let mut states: Vec<(usize, f64, Vec<u8>)> = Vec::new();
+    let mut k = 0;
+    super::inspect::inspect(mcap, |m| {
         if m.channel.topic == super::topics::PARTICLE_STATE {
-            states.push((m.log_time as f64 * 1e-9, m.data.to_vec()));
+            if frames.keep(k, total) {
+                states.push((k, m.log_time as f64 * 1e-9, m.data.to_vec()));
+            }
+            k += 1;
         }
     })?;
     let mut written = Vec::new();
@@ -102,8 +109,7 @@ pub fn export(mcap: &Path, dir: &Path, format: Format, frames: Frames) -> Result
         Ok::<(), String>(())
     };
     let mut datasets = Vec::new();
-    let total = states.len();
-    for (k, (t, data)) in states.iter().enumerate().filter(|(k, _)| frames.keep(*k, total)) {
+    for (k, t, data) in &states {
         let f = ParticleFrame::decode(*t, data)?;
         match format {
             Format::Vtk => {
@@ -121,7 +127,9 @@ pub fn export(mcap: &Path, dir: &Path, format: Format, frames: Frames) -> Result
         for (topic, rows) in &ins.series {
             let Some(name) = topic.strip_prefix("/surfaces/").and_then(|t| t.strip_suffix("/liner")) else { continue };
             if let Some(text) = rows.last().and_then(vtk::liner_vtp) {
-                write(format!("surface_{name}.vtp"), text)?;
+                // A surface's name as a file name: letters, digits, '-' and '_' only.
+                let safe: String = name.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '_' }).collect();
+                write(format!("surface_{safe}.vtp"), text)?;
             }
         }
     }

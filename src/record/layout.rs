@@ -73,8 +73,8 @@ pub struct Measured {
 /// wear map, a plot of the energies, and one of contacts — or, when the run has flow
 /// sensors (`/sensors/<name>`), of their mass-flow rates, with a plot of their mean speeds
 /// against the belts' speeds and one of the hold-up regions' masses and the spillage, where
-/// the run has them. It plays at duration / 30 s (any run in about half a minute; within
-/// Studio's 0.01–5×), legends above the plots.
+/// the run has them. It plays at a speed of duration / 30 s (so that a run plays in about
+/// half a minute, within Studio's 0.01–5×), legends above the plots.
 ///
 /// # Example
 /// ```
@@ -82,7 +82,8 @@ pub struct Measured {
 /// let m = Measured { sensors: vec!["exit".into()], ..Measured::default() };
 /// let l = layout_json(sypka::math::DVec3::ZERO, 0.1, 4.0, &m);
 /// assert!(l.contains("\"/particles\"") && l.contains("/sensors/exit.mass_flow_rate") && l.contains("/sensors/exit.mean_speed"));
-/// assert!(l.contains("\"speed\": 0.13"));
+/// let v: serde_json::Value = serde_json::from_str(&l).unwrap();
+/// assert_eq!(v["playbackConfig"]["speed"], 0.133);
 /// ```
 pub fn layout_json(center: DVec3, extent: f64, duration: f64, measured: &Measured) -> String {
     let sensors = &measured.sensors;

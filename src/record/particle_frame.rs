@@ -26,6 +26,10 @@ impl ParticleFrame {
         let n = pc.data.len() / stride;
         let mut f = ParticleFrame { time, ..Default::default() };
         for field in &pc.fields {
+            let size = if field.r#type == NumericType::Float64 as i32 { 8 } else { 4 };
+            if field.offset as usize + size > stride {
+                return Err(format!("field '{}' at offset {} overruns the point stride {stride}", field.name, field.offset));
+            }
             let at = |k: usize, size: usize| {
                 let o = k * stride + field.offset as usize;
                 pc.data.get(o..o + size).ok_or_else(|| format!("field '{}' overruns the point stride {stride}", field.name))

@@ -16,6 +16,43 @@ use serde_json::Value;
 use std::fmt::Write as _;
 use std::path::Path;
 
+/// The span the means are taken over, s: `FROM..TO` (either may be left out); `None`
+/// parts default to the last half of each run ([`Window::span`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Window {
+    /// From, s.
+    pub from: Option<f64>,
+    /// To, s.
+    pub to: Option<f64>,
+}
+
+impl Window {
+    /// The span (s) over a run from `t0` to `t1`: the parts left out default to the last
+    /// half (of `t0`–TO when only TO is given); refused when it is empty.
+    pub fn span(&self, t0: f64, t1: f64) -> Result<(f64, f64), String> {
+        let to = self.to.unwrap_or(t1);
+        let from = self.from.unwrap_or(t0 + 0.5 * (to - t0));
+        if from >= to && t1 > t0 {
+            return Err(format!("the window {from}..{to} s is empty on a run from {t0} to {t1} s: give --window FROM..TO with FROM < TO"));
+        }
+        Ok((from, to))
+    }
+}
+
+impl std::str::FromStr for Window {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let bad = || format!("--window takes FROM..TO in seconds (2.0..4.0, 2.0.., ..4.0), not '{s}'");
+        let (a, b) = s.split_once("..").ok_or_else(bad)?;
+        let num = |x: &str| if x.trim().is_empty() { Ok(None) } else { x.trim().parse::<f64>().map(Some).map_err(|_| bad()) };
+        let w = Window { from: num(a)?, to: num(b)? };
+        match (w.from, w.to) {
+            (Some(f), Some(t)) if t <= f => Err(format!("--window {s}: TO must exceed FROM")),
+            _ => Ok(w),
+        }
+    }
+}
+
 /// The mean, the standard deviation and the count of `field` over the rows whose `time`
 /// lies in `from`–`to` (s, ends included); `None` when no row there has the field.
 pub fn window_mean(rows: &[Value], field: &str, from: f64, to: f64) -> Option<(f64, f64, usize)> {
@@ -340,12 +377,11 @@ th{background:#eef2f6}.empty{color:#888}.maps{display:flex;flex-wrap:wrap;gap:16
 figcaption{font-size:12px;color:#444}.tick{font-size:11px;fill:#555}.legend{font-size:12px;fill:#222}\
 section{margin-bottom:18px}nav a{margin-right:12px}";
 
-/// The HTML report of the run at `mcap`, means over `from`–`to` (s; by default the last
-/// half of the run).
-pub fn report(mcap: &Path, from: Option<f64>, to: Option<f64>) -> Result<String, String> {
+/// The HTML report of the run at `mcap`, means over `window` ([`Window::span`]).
+pub fn report(mcap: &Path, window: Window) -> Result<String, String> {
     let ins = inspect(mcap, |_| {})?;
     let (t0, t1) = ins.span;
-    let window = (from.unwrap_or(t0 + 0.5 * (t1 - t0)), to.unwrap_or(t1));
+    let window = window.span(t0, t1)?;
     // The particle frames nearest a third, two thirds and all of the way through.
     let targets = [t0 + (t1 - t0) / 3.0, t0 + 2.0 * (t1 - t0) / 3.0, t1];
     let mut nearest: [Option<(f64, f64, Vec<u8>)>; 3] = [None, None, None];
@@ -359,7 +395,9 @@ pub fn report(mcap: &Path, from: Option<f64>, to: Option<f64>) -> Result<String,
             }
         }
     })?;
-    let frames: Vec<ParticleFrame> = nearest.iter().flatten().map(|(_, t, d)| ParticleFrame::decode(*t, d)).collect::<Result<_, _>>()?;
+    let mut chosen: Vec<&(f64, f64, Vec<u8>)> = nearest.iter().flatten().collect();
+    chosen.dedup_by(|a, b| a.1 == b.1);
+    let frames: Vec<ParticleFrame> = chosen.iter().map(|(_, t, d)| ParticleFrame::decode(*t, d)).collect::<Result<_, _>>()?;
     let info = ins.series.get(topics::SCENARIO).and_then(|r| r.first());
     let title = info.and_then(|i| i["scenario"]["name"].as_str()).unwrap_or("run");
     let liners: Vec<(&str, &Value)> =

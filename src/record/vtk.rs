@@ -101,7 +101,7 @@ const LINER_FIELDS: [(&str, &str); 6] = [
 /// A liner map (a `/surfaces/<name>/liner` message) as polydata of its triangles, the liner
 /// fields as cell data named with their units; `None` when it has no triangle corners.
 pub fn liner_vtp(liner: &serde_json::Value) -> Option<String> {
-    let tris = liner.get("triangles")?.as_array()?;
+    let tris = liner.get("triangles")?.as_array().filter(|t| !t.is_empty())?;
     let mut points = Vec::with_capacity(3 * tris.len());
     for t in tris {
         for c in ["a", "b", "c"] {

@@ -84,7 +84,11 @@ fn overlaps(surfaces: &SurfaceSet, c: DVec3, r: f64, scratch: &mut MeshScratch) 
 /// `Region::sample` does), on a grid of at most [`MAX_PROBES`] points no coarser than the
 /// smallest radius `r_min` where that allows.
 fn probes(region: &Region, r: f64, r_min: f64) -> Vec<DVec3> {
-    let steps = |length: f64, per: f64| ((length / r_min.max(1e-9)).ceil() as usize).clamp(1, per as usize) + 1;
+    // Odd counts, so that the centre is probed (a small disk's only place).
+    let steps = |length: f64, per: f64| {
+        let n = ((length / r_min.max(1e-9)).ceil() as usize).clamp(1, per as usize - 1) + 1;
+        n + (1 - n % 2)
+    };
     let at = |k: usize, n: usize| if n > 1 { 2.0 * k as f64 / (n - 1) as f64 - 1.0 } else { 0.0 };
     match *region {
         Region::Box { center, half_extents } => {
