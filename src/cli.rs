@@ -101,7 +101,7 @@ pub enum Command {
         repair: Option<PathBuf>,
     },
     /// Export a run for other tools: ParaView files (`--vtk DIR`: `particles_<k>.vtp` per
-    /// frame with `particles.pvd`, `surface_<name>.vtp` per liner map) or particle-state
+    /// frame and `surface_<name>.vtp` per liner map, all in `run.pvd`) or particle-state
     /// CSVs (`--csv DIR`: `particles_<k>.csv` per frame, units in the header).
     Export {
         /// The MCAP file.

@@ -75,10 +75,11 @@ fn exported_frames_hold_the_free_fall_and_agree_with_each_other() {
     let (code, text) = export(&[run.to_str().unwrap(), "--vtk", vtk.to_str().unwrap(), "--csv", csv.to_str().unwrap(), "--frames", "10"]);
     assert_eq!(code, Some(0), "{text}");
 
-    let pvd = std::fs::read_to_string(vtk.join("particles.pvd")).unwrap();
+    let pvd = std::fs::read_to_string(vtk.join("run.pvd")).unwrap();
+    assert!(pvd.contains(r#"part="1" file="surface_plate.vtp""#), "the plate's map in the collection");
     let sets: Vec<(f64, String)> = pvd
         .lines()
-        .filter(|l| l.contains("<DataSet"))
+        .filter(|l| l.contains("<DataSet") && l.contains(r#"part="0""#))
         .map(|l| (attr(l, "timestep"), l.split("file=\"").nth(1).unwrap().split('"').next().unwrap().to_string()))
         .collect();
     assert!(sets.len() >= 12, "every 10th of 120 frames and the last: {}", sets.len());

@@ -6,7 +6,8 @@ Usage:
 
 Reads the run with the PyPI MCAP readers (mcap, mcap-protobuf-support) and the export with
 VTK's own XML readers (PyPI vtk: the library ParaView is built on), and checks that
-  * VTK_DIR/particles.pvd lists one .vtp per exported frame at that frame's time;
+  * VTK_DIR/run.pvd lists, at each exported frame's time, its particles .vtp (part 0) and
+    every surface_<name>.vtp (parts 1…), and nothing else;
   * each particles .vtp has the frame's particles: positions, velocity and angular_velocity
     vectors, radius, id and material equal to /particles/state's (bit for bit: float64 both);
   * each surface_<name>.vtp has the last /surfaces/<name>/liner map's triangles (corners)
@@ -77,10 +78,16 @@ def same(name, got, want):
 
 def main(mcap_path, vtk_dir, csv_dir):
     frames, liners = frames_and_liners(mcap_path)
-    pvd = ET.parse(os.path.join(vtk_dir, "particles.pvd")).getroot()
-    datasets = pvd.findall("./Collection/DataSet")
+    pvd = ET.parse(os.path.join(vtk_dir, "run.pvd")).getroot()
+    every = pvd.findall("./Collection/DataSet")
+    datasets = [d for d in every if d.get("part") == "0"]
     if not datasets:
-        fail("particles.pvd lists no dataset")
+        fail("run.pvd lists no particle dataset")
+    surface_files = sorted(f for f in os.listdir(vtk_dir) if f.startswith("surface_") and f.endswith(".vtp"))
+    for ds in datasets:
+        at = sorted(d.get("file") for d in every if d.get("timestep") == ds.get("timestep") and d.get("part") != "0")
+        if at != surface_files:
+            fail(f"run.pvd at {ds.get('timestep')} s lists surfaces {at}, the folder holds {surface_files}")
     checked_points = 0
     for ds in datasets:
         name = ds.get("file")

@@ -1,6 +1,6 @@
 //! Exports of a run for other tools (`sypka export RUN.mcap`): the particles of every frame
 //! (or of the chosen ones) decoded from `/particles/state`, as VTK files for ParaView
-//! (`vtk.rs`: `particles_<k>.vtp` listed with their times in `particles.pvd`, and each
+//! (`vtk.rs`: `particles_<k>.vtp` listed with their times in `run.pvd`, and each
 //! surface's liner map at the end as `surface_<name>.vtp`) or as CSV files
 //! (`particles_<k>.csv`, units in the header).
 
@@ -121,16 +121,25 @@ pub fn export(mcap: &Path, dir: &Path, format: Format, frames: Frames) -> Result
         }
     }
     if format == Format::Vtk {
-        if !datasets.is_empty() {
-            write("particles.pvd".into(), vtk::pvd(&datasets))?;
-        }
+        let mut surfaces = Vec::new();
         for (topic, rows) in &ins.series {
             let Some(name) = topic.strip_prefix("/surfaces/").and_then(|t| t.strip_suffix("/liner")) else { continue };
             if let Some(text) = rows.last().and_then(vtk::liner_vtp) {
                 // A surface's name as a file name: letters, digits, '-' and '_' only.
                 let safe: String = name.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '_' }).collect();
-                write(format!("surface_{safe}.vtp"), text)?;
+                let file = format!("surface_{safe}.vtp");
+                write(file.clone(), text)?;
+                surfaces.push(file);
             }
+        }
+        // One collection for the whole run: at each frame's time the particles (part 0) and
+        // every liner map (parts 1…, the same file at every time).
+        let parts: Vec<(f64, usize, String)> = datasets
+            .iter()
+            .flat_map(|(t, p)| std::iter::once((*t, 0, p.clone())).chain(surfaces.iter().enumerate().map(|(k, s)| (*t, k + 1, s.clone()))))
+            .collect();
+        if !parts.is_empty() {
+            write("run.pvd".into(), vtk::pvd(&parts))?;
         }
     }
     Ok(written)

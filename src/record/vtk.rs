@@ -116,12 +116,13 @@ pub fn liner_vtp(liner: &serde_json::Value) -> Option<String> {
     Some(poly_data(&points, Cells::Triangles, &[], &cell_data))
 }
 
-/// A ParaView collection of `(time s, file)` datasets.
-pub fn pvd(datasets: &[(f64, String)]) -> String {
+/// A ParaView collection of `(time s, part, file)` datasets: the parts of one time form one
+/// multiblock dataset.
+pub fn pvd(datasets: &[(f64, usize, String)]) -> String {
     let mut s =
         String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"1.0\" byte_order=\"LittleEndian\">\n<Collection>\n");
-    for (t, file) in datasets {
-        let _ = writeln!(s, r#"<DataSet timestep="{t:e}" group="" part="0" file="{file}"/>"#);
+    for (t, part, file) in datasets {
+        let _ = writeln!(s, r#"<DataSet timestep="{t:e}" group="" part="{part}" file="{file}"/>"#);
     }
     s.push_str("</Collection>\n</VTKFile>\n");
     s
