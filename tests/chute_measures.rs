@@ -475,23 +475,8 @@ fn belt_drive(speed: f64) -> (f64, f64) {
     expected_speed: 3.0,
 )"#
     );
-    let path = std::path::Path::new("drive.ron");
-    let scenario = sypka::scenario::parse(&src, path).expect("the scenario parses");
-    let mut built = sypka::scenario::build(&scenario, &src, path).expect("the scenario builds");
-    let mut rec = MemoryRecorder::default();
-    let summary =
-        sypka::simulation::run(&mut built.world, &built.plan, &mut rec, &std::sync::atomic::AtomicUsize::new(0), &mut ()).unwrap();
-    let work_at = |t: f64| {
-        let s = rec
-            .samples
-            .iter()
-            .filter(|s| s.0 == topics::surface_load_topic("belt"))
-            .min_by(|a, b| (a.1 - t).abs().total_cmp(&(b.1 - t).abs()))
-            .unwrap();
-        (s.1, s.2["work"].as_f64().unwrap())
-    };
-    let ((t0, w0), (t1, w1)) = (work_at(2.0), work_at(3.0));
-    let p = (w1 - w0) / (t1 - t0);
+    let (built, rec, summary) = run_in_memory(&src, "drive.ron");
+    let p = belt_power(&rec, 2.0, 3.0);
     // The run summary's mean power is the same difference, over its last second of samples.
     let l = &summary.loads[0];
     assert!(rel(l.mean_power, p) < 1e-9 && (l.span - 1.0).abs() < 0.03, "summary {} W over {} s, samples {p} W", l.mean_power, l.span);
@@ -550,24 +535,10 @@ fn inclined_drive() -> (f64, f64, f64) {
         tz = ez + 0.12,
         sx = ex + 0.4,
     );
-    let path = std::path::Path::new("lift.ron");
-    let scenario = sypka::scenario::parse(&src, path).expect("the scenario parses");
-    let mut built = sypka::scenario::build(&scenario, &src, path).expect("the scenario builds");
-    let mut rec = MemoryRecorder::default();
-    sypka::simulation::run(&mut built.world, &built.plan, &mut rec, &std::sync::atomic::AtomicUsize::new(0), &mut ()).unwrap();
-    let work_at = |t: f64| {
-        let s = rec
-            .samples
-            .iter()
-            .filter(|s| s.0 == topics::surface_load_topic("belt"))
-            .min_by(|a, b| (a.1 - t).abs().total_cmp(&(b.1 - t).abs()))
-            .unwrap();
-        (s.1, s.2["work"].as_f64().unwrap())
-    };
-    let ((t0, w0), (t1, w1)) = (work_at(2.2), work_at(3.2));
+    let (built, rec, _) = run_in_memory(&src, "lift.ron");
     let t = built.world.time;
     let (fed, thrown) = (built.world.sensors[0].sample(t), built.world.sensors[1].sample(t));
-    ((w1 - w0) / (t1 - t0), fed.mass_flow_rate, thrown.mean_vx)
+    (belt_power(&rec, 2.2, 3.2), fed.mass_flow_rate, thrown.mean_vx)
 }
 
 #[test]
@@ -581,4 +552,31 @@ fn an_inclined_belt_needs_the_lift_and_its_pulley_throws_at_belt_speed() {
     );
     assert!(rel(p, lift) < 0.03, "{p} W against {lift} W");
     assert!(rel(vx, v * 10f64.to_radians().cos()) < 0.02, "{vx} m/s");
+}
+
+/// Builds the scenario `src` (named `name` in messages) and runs it, recorded in memory.
+fn run_in_memory(src: &str, name: &str) -> (sypka::scenario::Built, MemoryRecorder, sypka::simulation::RunSummary) {
+    let path = std::path::Path::new(name);
+    let scenario = sypka::scenario::parse(src, path).expect("the scenario parses");
+    let mut built = sypka::scenario::build(&scenario, src, path).expect("the scenario builds");
+    let mut rec = MemoryRecorder::default();
+    let summary =
+        sypka::simulation::run(&mut built.world, &built.plan, &mut rec, &std::sync::atomic::AtomicUsize::new(0), &mut ()).unwrap();
+    (built, rec, summary)
+}
+
+/// The mean power the surface `belt` delivered between the load samples nearest `from`
+/// and `to` (s): their work's difference over their times', W.
+fn belt_power(rec: &MemoryRecorder, from: f64, to: f64) -> f64 {
+    let work_at = |t: f64| {
+        let s = rec
+            .samples
+            .iter()
+            .filter(|s| s.0 == topics::surface_load_topic("belt"))
+            .min_by(|a, b| (a.1 - t).abs().total_cmp(&(b.1 - t).abs()))
+            .unwrap();
+        (s.1, s.2["work"].as_f64().unwrap())
+    };
+    let ((t0, w0), (t1, w1)) = (work_at(from), work_at(to));
+    (w1 - w0) / (t1 - t0)
 }
