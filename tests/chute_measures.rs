@@ -371,17 +371,7 @@ fn a_liner_map_carries_the_weight_on_its_triangles() {
     };
     let mut w = world(vec![ore(), rigid()], 0.3, 0.5, ContactLaw::default(), 2e-5, DVec3::new(0.0, 0.0, -g));
     w.surfaces.add("plate", 1, sypka::surfaces::mesh_shape(vs, ts).unwrap(), Pose::IDENTITY);
-    let mut weight = 0.0;
-    for k in 0..9 {
-        let r = 0.02;
-        let d0 = resting_overlap(&w, r, 2700.0, g);
-        let x = DVec3::new(0.1 + 0.2 * (k % 3) as f64 - 0.3, 0.1 + 0.2 * (k / 3) as f64 - 0.3, r - d0);
-        let i = w.add_particle(0, r, x, DVec3::ZERO, DVec3::ZERO);
-        weight += w.particles.mass[i] * g;
-    }
-    for _ in 0..50_000 {
-        w.step().unwrap();
-    }
+    let weight = nine_at_rest(&mut w, (0.1, 0.1), g);
     let law = Some((1e-5, 2e9));
     let liner = sypka::analysis::liner::LinerReport::of(&w, 0, law, 2.0e6).expect("a mesh");
     assert_eq!(liner.triangles.len(), 72);
@@ -400,23 +390,31 @@ fn a_liner_map_carries_the_weight_on_its_triangles() {
     }
 }
 
-/// Nine spheres (r 20 mm) at rest for 1 s on the top, at z = 0, of a box or a solid
-/// cylinder standing on its axis: the surface's liner report and their weight.
-fn bed_on_grid(shape: SurfaceShape, pose: Pose) -> (sypka::analysis::liner::LinerReport, f64) {
-    let g = 9.81;
-    let mut w = world(vec![ore(), rigid()], 0.3, 0.5, ContactLaw::default(), 2e-5, DVec3::new(0.0, 0.0, -g));
-    w.surfaces.add("plate", 1, shape, pose);
+/// Places nine ore spheres (r 20 mm) on a 3 × 3 grid of 0.2 m pitch from (x0 − 0.3,
+/// y0 − 0.3) at their resting overlap on z = 0, lets them settle for 1 s (50,000 steps of
+/// 20 µs) and returns their weight, N.
+fn nine_at_rest(w: &mut sypka::world::World, (x0, y0): (f64, f64), g: f64) -> f64 {
     let mut weight = 0.0;
     for k in 0..9 {
         let r = 0.02;
-        let d0 = resting_overlap(&w, r, 2700.0, g);
-        let x = DVec3::new(0.13 + 0.2 * (k % 3) as f64 - 0.3, 0.07 + 0.2 * (k / 3) as f64 - 0.3, r - d0);
+        let d0 = resting_overlap(w, r, 2700.0, g);
+        let x = DVec3::new(x0 + 0.2 * (k % 3) as f64 - 0.3, y0 + 0.2 * (k / 3) as f64 - 0.3, r - d0);
         let i = w.add_particle(0, r, x, DVec3::ZERO, DVec3::ZERO);
         weight += w.particles.mass[i] * g;
     }
     for _ in 0..50_000 {
         w.step().unwrap();
     }
+    weight
+}
+
+/// Nine spheres (r 20 mm) at rest for 1 s on the top, at z = 0, of a box or a solid
+/// cylinder standing on its axis: the surface's liner report and their weight.
+fn bed_on_grid(shape: SurfaceShape, pose: Pose) -> (sypka::analysis::liner::LinerReport, f64) {
+    let g = 9.81;
+    let mut w = world(vec![ore(), rigid()], 0.3, 0.5, ContactLaw::default(), 2e-5, DVec3::new(0.0, 0.0, -g));
+    w.surfaces.add("plate", 1, shape, pose);
+    let weight = nine_at_rest(&mut w, (0.13, 0.07), g);
     (sypka::analysis::liner::LinerReport::of(&w, 0, None, 0.0).expect("a liner grid"), weight)
 }
 
