@@ -51,6 +51,7 @@
 
 pub mod analysis;
 pub mod bench;
+pub mod clump;
 pub mod contact;
 pub mod error;
 pub mod files;
