@@ -257,13 +257,13 @@ fn cmd_inspect(file: &std::path::Path, csv: Option<&std::path::Path>, repair: Op
     }
     for (topic, rows) in &ins.series {
         if let Some(v) = rows.last() {
-            // A liner map's triangles are for --csv; the line says how many.
-            let mut v = v.clone();
             // The scenario is for `sypka report`; the line names it.
             if topic == sypka::record::topics::SCENARIO {
                 say!("scenario: {} ({} steps of {} s)", v["file"].as_str().unwrap_or("?"), v["steps"], v["time_step"]);
                 continue;
             }
+            // A liner map's triangles are for --csv; the line says how many.
+            let mut v = v.clone();
             if let Some(t) = v.get_mut("triangles") {
                 let n = t.as_array().map_or(0, |a| a.len());
                 *t = serde_json::Value::String(format!("{n} triangles (inspect --csv writes them)"));

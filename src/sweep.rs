@@ -6,7 +6,7 @@
 //! `--set`s: a sweep run again (after an interrupt, or with another window) reruns only the
 //! variants without a matching one.
 
-use crate::record::inspect::{inspect, unit};
+use crate::record::inspect::{csv_quote, inspect, with_unit};
 use crate::record::report::{window_mean, Window};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -111,7 +111,7 @@ pub fn means(mcap: &Path, window: Window) -> Result<Vec<Mean>, String> {
     let time = |r: &serde_json::Value| r.get("time").and_then(|t| t.as_f64());
     let mut out = Vec::new();
     for (topic, rows) in &ins.series {
-        let column = |f: &str| format!("{topic}.{f}{}", unit(f).map_or(String::new(), |u| format!(" [{u}]")));
+        let column = |f: &str| format!("{topic}.{}", with_unit(f));
         for field in tabulated(topic) {
             if rows.iter().any(|r| r.get(*field).is_some()) {
                 let value = window_mean(rows, field, from, to).map_or(f64::NAN, |m| m.0);
@@ -182,15 +182,14 @@ impl Table {
 
     /// The table as CSV, one row per variant (values holding commas quoted).
     pub fn csv(&self) -> String {
-        let q = |s: &str| if s.contains(',') || s.contains('"') { format!("\"{}\"", s.replace('"', "\"\"")) } else { s.to_string() };
         let cols = self.columns();
         let header: Vec<String> =
             ["variant".to_string()].into_iter().chain(self.varied.iter().cloned()).chain(cols.iter().cloned()).collect();
-        let mut s = header.iter().map(|h| q(h)).collect::<Vec<_>>().join(",") + "\n";
+        let mut s = header.iter().map(|h| csv_quote(h)).collect::<Vec<_>>().join(",") + "\n";
         for (v, m) in &self.rows {
             let row: Vec<String> = [v.index.to_string()]
                 .into_iter()
-                .chain(v.sets.iter().map(|x| q(&x.1)))
+                .chain(v.sets.iter().map(|x| csv_quote(&x.1)))
                 .chain(cols.iter().map(|c| Self::cell(m, c, None)))
                 .collect();
             s += &(row.join(",") + "\n");

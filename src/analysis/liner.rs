@@ -6,10 +6,10 @@
 
 use crate::math::DVec3;
 use crate::world::World;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// One triangle's numbers (units in the field names' docs).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct TriangleReport {
     /// The triangle's index in the mesh.
     pub triangle: u32,
@@ -40,8 +40,9 @@ pub struct TriangleReport {
     pub wear_rate_mm_per_mt: f64,
 }
 
-/// A mesh surface's liner map at time `time`.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+/// A mesh surface's liner map at time `time` (the `/surfaces/<name>/liner` message, and
+/// read back from it by `record::inspect::Inspection::liners`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct LinerReport {
     /// The surface's name.
     pub surface: String,
@@ -51,6 +52,13 @@ pub struct LinerReport {
     pub throughput_mass: f64,
     /// Every triangle.
     pub triangles: Vec<TriangleReport>,
+}
+
+impl TriangleReport {
+    /// Its corners, m.
+    pub fn corners(&self) -> [DVec3; 3] {
+        [DVec3::from_array(self.a), DVec3::from_array(self.b), DVec3::from_array(self.c)]
+    }
 }
 
 impl LinerReport {

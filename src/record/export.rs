@@ -4,25 +4,15 @@
 //! surface's liner map at the end as `surface_<name>.vtp`) or as CSV files
 //! (`particles_<k>.csv`, units in the header).
 
+use super::inspect::with_unit;
 use super::particle_frame::ParticleFrame;
 use super::vtk;
 use std::path::{Path, PathBuf};
 
-/// The unit of a `/particles/state` field, for CSV headers.
-fn particle_unit(name: &str) -> &'static str {
-    match name {
-        "x" | "y" | "z" | "radius" => " [m]",
-        "vx" | "vy" | "vz" => " [m/s]",
-        "wx" | "wy" | "wz" => " [rad/s]",
-        _ => "",
-    }
-}
-
 /// The particles of `f` as CSV: one row per particle, every field, units in the header.
 pub fn particles_csv(f: &ParticleFrame) -> String {
     let mut s = String::new();
-    let names: Vec<String> =
-        f.floats.iter().map(|(n, _)| format!("{n}{}", particle_unit(n))).chain(f.ints.iter().map(|(n, _)| n.clone())).collect();
+    let names: Vec<String> = f.floats.iter().map(|(n, _)| n).chain(f.ints.iter().map(|(n, _)| n)).map(|n| with_unit(n)).collect();
     s.push_str(&names.join(","));
     s.push('\n');
     for k in 0..f.len() {
@@ -122,11 +112,11 @@ pub fn export(mcap: &Path, dir: &Path, format: Format, frames: Frames) -> Result
     }
     if format == Format::Vtk {
         let mut surfaces = Vec::new();
-        for (topic, rows) in &ins.series {
-            let Some(name) = topic.strip_prefix("/surfaces/").and_then(|t| t.strip_suffix("/liner")) else { continue };
-            if let Some(text) = rows.last().and_then(vtk::liner_vtp) {
+        for liner in ins.liners() {
+            if let Some(text) = vtk::liner_vtp(&liner) {
                 // A surface's name as a file name: letters, digits, '-' and '_' only.
-                let safe: String = name.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '_' }).collect();
+                let safe: String =
+                    liner.surface.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '_' }).collect();
                 let file = format!("surface_{safe}.vtp");
                 write(file.clone(), text)?;
                 surfaces.push(file);

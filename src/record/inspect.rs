@@ -26,6 +26,18 @@ pub struct Inspection {
     pub chunks: (u64, u64),
 }
 
+impl Inspection {
+    /// The last liner map of each `/surfaces/<name>/liner` topic, read back (a message
+    /// that does not parse as one is left out).
+    pub fn liners(&self) -> Vec<crate::analysis::liner::LinerReport> {
+        self.series
+            .iter()
+            .filter(|(t, _)| t.starts_with("/surfaces/") && t.ends_with("/liner"))
+            .filter_map(|(_, rows)| serde_json::from_value(rows.last()?.clone()).ok())
+            .collect()
+    }
+}
+
 /// One problem in a file: the byte `offset` of the record where it was found, and `what`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Damage {
@@ -222,13 +234,15 @@ fn read_chunk(
         .collect()
 }
 
-/// The unit of a JSON series field by its name, for CSV headers (`mass_flow_rate [kg/s]`);
-/// `None` for counts, flags and names.
+/// The unit of a field by its name — of a JSON series or of `/particles/state` — for CSV
+/// headers (`mass_flow_rate [kg/s]`); `None` for counts, flags and names.
 pub fn unit(field: &str) -> Option<&'static str> {
     let f = field;
     Some(match f {
         "time" | "since" | "window" => "s",
-        "x" | "y" | "z" | "a" | "b" | "c" | "centroid_offset" => "m",
+        "x" | "y" | "z" | "a" | "b" | "c" | "centroid_offset" | "radius" => "m",
+        "vx" | "vy" | "vz" => "m/s",
+        "wx" | "wy" | "wz" => "rad/s",
         "area" => "m2",
         "pressure" => "Pa",
         "power" => "W",
@@ -249,8 +263,8 @@ pub fn unit(field: &str) -> Option<&'static str> {
     })
 }
 
-/// A column's header: the field and its unit.
-fn header(field: &str) -> String {
+/// A column's header: the field and its unit (`mass_flow_rate [kg/s]`).
+pub fn with_unit(field: &str) -> String {
     unit(field).map_or_else(|| field.to_string(), |u| format!("{field} [{u}]"))
 }
 
@@ -262,16 +276,21 @@ fn csv_field(v: &serde_json::Value) -> String {
         serde_json::Value::Number(n) if n.as_f64() == Some(0.0) => "0".into(),
         v => v.to_string(),
     };
+    csv_quote(&s)
+}
+
+/// `s` as one CSV field: in double quotes (its own doubled) when it holds a comma or a quote.
+pub fn csv_quote(s: &str) -> String {
     if s.contains(',') || s.contains('"') {
         format!("\"{}\"", s.replace('"', "\"\""))
     } else {
-        s
+        s.to_string()
     }
 }
 
 /// A CSV of `rows` (JSON objects) in the columns `cols`, with a header line.
 fn csv_table(cols: &[&String], rows: &[serde_json::Value]) -> String {
-    let mut s = cols.iter().map(|k| header(k)).collect::<Vec<_>>().join(",");
+    let mut s = cols.iter().map(|k| with_unit(k)).collect::<Vec<_>>().join(",");
     s.push('\n');
     for r in rows {
         let line: Vec<String> = cols.iter().map(|k| r.get(k.as_str()).map_or(String::new(), csv_field)).collect();

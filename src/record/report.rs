@@ -7,10 +7,11 @@
 //! the flow.
 
 use super::colors::ramp;
-use super::inspect::{inspect, unit};
+use super::inspect::{inspect, unit, with_unit};
 use super::particle_frame::ParticleFrame;
 use super::svg::{escape, hex, ortho, ramp_legend, time_plot, Curve, Item, View};
 use super::topics;
+use crate::analysis::liner::{LinerReport, TriangleReport};
 use crate::math::DVec3;
 use serde_json::Value;
 use std::fmt::Write as _;
@@ -103,11 +104,6 @@ fn sig(x: f64) -> String {
     }
 }
 
-/// A field's name with its unit.
-fn named(field: &str) -> String {
-    unit(field).map_or_else(|| field.to_string(), |u| format!("{field} [{u}]"))
-}
-
 /// One topic's section: its plots and its table of means over the window.
 fn topic_section(topic: &str, rows: &[Value], window: (f64, f64)) -> String {
     let mut s = format!("<section id=\"{0}\"><h3>{0}</h3>", escape(topic));
@@ -116,7 +112,7 @@ fn topic_section(topic: &str, rows: &[Value], window: (f64, f64)) -> String {
         let curves: Vec<Curve> = group
             .iter()
             .filter(|f| rows.iter().any(|r| r.get(**f).and_then(Value::as_f64).is_some()))
-            .map(|f| Curve { label: named(f), points: rows.iter().filter_map(|r| Some((time(r)?, r.get(*f)?.as_f64()?))).collect() })
+            .map(|f| Curve { label: with_unit(f), points: rows.iter().filter_map(|r| Some((time(r)?, r.get(*f)?.as_f64()?))).collect() })
             .collect();
         if !curves.is_empty() {
             let u = group.iter().find_map(|f| unit(f)).unwrap_or("");
@@ -137,7 +133,7 @@ fn topic_section(topic: &str, rows: &[Value], window: (f64, f64)) -> String {
         let _ = write!(
             s,
             "<tr><td>{}</td><td class=\"mean\" data-topic=\"{}\" data-field=\"{}\" data-mean=\"{mean:e}\">{}</td><td>{}</td><td>{n}</td><td>{last}</td></tr>",
-            escape(&named(f)),
+            escape(&with_unit(f)),
             escape(topic),
             escape(f),
             sig(mean),
@@ -285,67 +281,50 @@ fn shade(v: f64, max: f64) -> String {
     }
 }
 
-/// A liner triangle's corners.
-fn corners(t: &Value) -> Option<[DVec3; 3]> {
-    let p = |k: &str| {
-        let a = t.get(k)?.as_array()?;
-        Some(DVec3::new(a.first()?.as_f64()?, a.get(1)?.as_f64()?, a.get(2)?.as_f64()?))
-    };
-    Some([p("a")?, p("b")?, p("c")?])
-}
-
 /// A liner's maps: pressure and wear rate (or shear work), seen along the normal at the hot
-/// spot.
-fn liner_section(name: &str, liner: &Value) -> Option<String> {
-    let tris: Vec<(&Value, [DVec3; 3])> = liner.get("triangles")?.as_array()?.iter().filter_map(|t| Some((t, corners(t)?))).collect();
-    let f = |t: &Value, k: &str| t.get(k).and_then(Value::as_f64).unwrap_or(0.0);
-    let (hot, hot_c) = tris.iter().max_by(|a, b| f(a.0, "pressure").total_cmp(&f(b.0, "pressure")))?;
-    if f(hot, "pressure") <= 0.0 {
-        return None;
-    }
+/// spot; `None` when it took no load.
+fn liner_section(liner: &LinerReport) -> Option<String> {
+    let tris = &liner.triangles;
+    let hot = liner.peak(|t| t.pressure).filter(|t| t.pressure > 0.0)?;
     // Seen from the side the hot spot bulges to from the liner's centre (the carrying side
     // of a belt loop, not its return strand).
-    let centre = tris.iter().map(|(_, c)| c[0] + c[1] + c[2]).sum::<DVec3>() / (3 * tris.len()) as f64;
+    let centre = tris.iter().map(|t| t.corners().iter().sum::<DVec3>()).sum::<DVec3>() / (3 * tris.len()) as f64;
+    let hot_c = hot.corners();
     let mut normal = (hot_c[1] - hot_c[0]).cross(hot_c[2] - hot_c[0]);
     if (hot_c[0] - centre).dot(normal) < 0.0 {
         normal = -normal;
     }
     let view = View::along(-normal);
-    let worn = tris.iter().any(|t| f(t.0, "wear_rate_mm_per_mt") > 0.0);
-    let maps: [(&str, &str, f64); 2] = if worn {
-        [("pressure", "kPa", 1e-3), ("wear_rate_mm_per_mt", "mm/Mt", 1.0)]
+    type Field = fn(&TriangleReport) -> f64;
+    let pressure: (&str, Field, &str, f64) = ("pressure", |t| t.pressure, "kPa", 1e-3);
+    let maps = if tris.iter().any(|t| t.wear_rate_mm_per_mt > 0.0) {
+        [pressure, ("wear_rate_mm_per_mt", |t| t.wear_rate_mm_per_mt, "mm/Mt", 1.0)]
     } else {
-        [("pressure", "kPa", 1e-3), ("shear_work_density", "J/m²", 1.0)]
+        [pressure, ("shear_work_density", |t| t.shear_work_density, "J/m²", 1.0)]
     };
-    let mut s = format!("<section id=\"liner-{0}\"><h3>{0}</h3><div class=\"maps\">", escape(name));
-    for (field, u, scale) in maps {
-        let max = tris.iter().map(|t| f(t.0, field)).fold(0.0, f64::max);
-        let items: Vec<Item> = tris.iter().map(|(t, c)| Item::Triangle(*c, shade(f(t, field), max), 1.0)).collect();
-        let (peak, _) = tris.iter().max_by(|a, b| f(a.0, field).total_cmp(&f(b.0, field)))?;
+    let mut s = format!("<section id=\"liner-{0}\"><h3>{0}</h3><div class=\"maps\">", escape(&liner.surface));
+    for (name, field, u, scale) in maps {
+        let peak = liner.peak(field)?;
+        let max = field(peak).max(0.0);
+        let items: Vec<Item> = tris.iter().map(|t| Item::Triangle(t.corners(), shade(field(t), max), 1.0)).collect();
         s += &format!(
-            "<figure>{}{}<figcaption>{field}: up to {} {u} at ({:.2}, {:.2}, {:.2}) m</figcaption></figure>",
+            "<figure>{}{}<figcaption>{name}: up to {} {u} at ({:.2}, {:.2}, {:.2}) m</figcaption></figure>",
             ortho(&items, view, 420.0),
             ramp_legend(max * scale, u),
             sig(max * scale),
-            f(peak, "x"),
-            f(peak, "y"),
-            f(peak, "z")
+            peak.x,
+            peak.y,
+            peak.z
         );
     }
     Some(s + "</div></section>")
 }
 
 /// Three snapshots of the flow (particles coloured by speed over the liners, greyed).
-fn snapshots(frames: &[ParticleFrame], liners: &[&Value]) -> String {
+fn snapshots(frames: &[ParticleFrame], liners: &[LinerReport]) -> String {
     let view = View::along(DVec3::new(1.0, 1.2, -1.0));
-    let mut background: Vec<Item> = Vec::new();
-    for l in liners {
-        for t in l.get("triangles").and_then(Value::as_array).into_iter().flatten() {
-            if let Some(c) = corners(t) {
-                background.push(Item::Triangle(c, "#9aa4ae".into(), 0.35));
-            }
-        }
-    }
+    let background: Vec<Item> =
+        liners.iter().flat_map(|l| &l.triangles).map(|t| Item::Triangle(t.corners(), "#9aa4ae".into(), 0.35)).collect();
     let speed = |f: &ParticleFrame, k: usize| {
         let g = |n: &str| f.float(n).map_or(0.0, |v| v[k]);
         (g("vx").powi(2) + g("vy").powi(2) + g("vz").powi(2)).sqrt()
@@ -400,8 +379,7 @@ pub fn report(mcap: &Path, window: Window) -> Result<String, String> {
     let frames: Vec<ParticleFrame> = chosen.iter().map(|(_, t, d)| ParticleFrame::decode(*t, d)).collect::<Result<_, _>>()?;
     let info = ins.series.get(topics::SCENARIO).and_then(|r| r.first());
     let title = info.and_then(|i| i["scenario"]["name"].as_str()).unwrap_or("run");
-    let liners: Vec<(&str, &Value)> =
-        ins.series.iter().filter_map(|(t, rows)| Some((t.strip_prefix("/surfaces/")?.strip_suffix("/liner")?, rows.last()?))).collect();
+    let liners = ins.liners();
     let measured: Vec<(&String, &Vec<Value>)> =
         ins.series.iter().filter(|(t, _)| !t.ends_with("/liner") && ![topics::SCENARIO, topics::EVENTS].contains(&t.as_str())).collect();
 
@@ -434,16 +412,16 @@ pub fn report(mcap: &Path, window: Window) -> Result<String, String> {
     }
     h += "<h2 id=\"liners\">Liners</h2><p>Time-averaged normal pressure and wear rate (per million tonnes of the throughput sensor's flow) on each liner triangle, seen along the normal at the pressure's hot spot; grey: never touched.</p>";
     let mut untouched = Vec::new();
-    for (name, l) in &liners {
-        match liner_section(name, l) {
+    for l in &liners {
+        match liner_section(l) {
             Some(s) => h += &s,
-            None => untouched.push(*name),
+            None => untouched.push(l.surface.as_str()),
         }
     }
     if !untouched.is_empty() {
         h += &format!("<p>Not touched: {}.</p>", escape(&untouched.join(", ")));
     }
-    h += &format!("<h2 id=\"flow\">Flow</h2>{}", snapshots(&frames, &liners.iter().map(|l| l.1).collect::<Vec<_>>()));
+    h += &format!("<h2 id=\"flow\">Flow</h2>{}", snapshots(&frames, &liners));
     h += "</body></html>\n";
     Ok(h)
 }

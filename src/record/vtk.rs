@@ -5,6 +5,7 @@
 //! "binary" behind UInt64 byte counts (VTK User's Guide, "VTK XML File Formats").
 
 use super::particle_frame::ParticleFrame;
+use crate::analysis::liner::{LinerReport, TriangleReport};
 use base64::Engine as _;
 use std::fmt::Write as _;
 
@@ -88,31 +89,28 @@ pub fn particles_vtp(f: &ParticleFrame) -> String {
     poly_data(&points, Cells::Verts, &point_data, &[])
 }
 
-/// Units of the liner fields, for the cell-data names.
-const LINER_FIELDS: [(&str, &str); 6] = [
-    ("area", "area_m2"),
-    ("pressure", "pressure_Pa"),
-    ("impact_energy_density", "impact_energy_density_J_per_m2"),
-    ("shear_work_density", "shear_work_density_J_per_m2"),
-    ("wear_depth_mm", "wear_depth_mm"),
-    ("wear_rate_mm_per_mt", "wear_rate_mm_per_Mt"),
+/// A cell-data array of a liner map: its name (with its unit) and its value per triangle.
+type LinerField = (&'static str, fn(&TriangleReport) -> f64);
+
+/// The liner fields as cell data, named with their units.
+const LINER_FIELDS: [LinerField; 6] = [
+    ("area_m2", |t| t.area),
+    ("pressure_Pa", |t| t.pressure),
+    ("impact_energy_density_J_per_m2", |t| t.impact_energy_density),
+    ("shear_work_density_J_per_m2", |t| t.shear_work_density),
+    ("wear_depth_mm", |t| t.wear_depth_mm),
+    ("wear_rate_mm_per_Mt", |t| t.wear_rate_mm_per_mt),
 ];
 
-/// A liner map (a `/surfaces/<name>/liner` message) as polydata of its triangles, the liner
-/// fields as cell data named with their units; `None` when it has no triangle corners.
-pub fn liner_vtp(liner: &serde_json::Value) -> Option<String> {
-    let tris = liner.get("triangles")?.as_array().filter(|t| !t.is_empty())?;
-    let mut points = Vec::with_capacity(3 * tris.len());
-    for t in tris {
-        for c in ["a", "b", "c"] {
-            let p = t.get(c)?.as_array()?;
-            points.push([p.first()?.as_f64()?, p.get(1)?.as_f64()?, p.get(2)?.as_f64()?]);
-        }
+/// A liner map as polydata of its triangles, the liner fields as cell data named with
+/// their units; `None` when it has no triangle.
+pub fn liner_vtp(liner: &LinerReport) -> Option<String> {
+    if liner.triangles.is_empty() {
+        return None;
     }
-    let cell_data: Vec<(&str, usize, Vec<f64>)> = LINER_FIELDS
-        .iter()
-        .map(|(key, name)| (*name, 1, tris.iter().map(|t| t.get(key).and_then(|v| v.as_f64()).unwrap_or(0.0)).collect()))
-        .collect();
+    let points: Vec<[f64; 3]> = liner.triangles.iter().flat_map(|t| [t.a, t.b, t.c]).collect();
+    let cell_data: Vec<(&str, usize, Vec<f64>)> =
+        LINER_FIELDS.iter().map(|(name, value)| (*name, 1, liner.triangles.iter().map(value).collect())).collect();
     Some(poly_data(&points, Cells::Triangles, &[], &cell_data))
 }
 
