@@ -180,7 +180,7 @@ pub fn settled_bed(n: usize, log: &mut dyn FnMut(&str)) -> World {
             log(&format!(
                 "  step {}: KE {:.3e} J, {} contacts, {:.0} s",
                 k + 1,
-                w.particles.kinetic_energy(),
+                w.kinetic_energy(),
                 w.contact_count(),
                 t0.elapsed().as_secs_f64()
             ));

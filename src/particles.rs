@@ -31,6 +31,8 @@ macro_rules! each_array {
         { let $v = $($b)* $p.force; $e; }
         { let $v = $($b)* $p.torque; $e; }
         { let $v = $($b)* $p.contact_load; $e; }
+        { let $v = $($b)* $p.clump; $e; }
+        { let $v = $($b)* $p.member; $e; }
     }};
 }
 
@@ -91,6 +93,11 @@ pub struct Particles {
     /// 1/max(1, L_i, L_j) of its approach rate in a step, which keeps the dampers of a
     /// particle with many contacts passive together (`docs/physics.md` §2).
     pub contact_load: Vec<f64>,
+    /// The clump (rigid multi-sphere body, index into the world's [`crate::clump::Clumps`])
+    /// the sphere is a member of; [`crate::clump::FREE`] for a sphere on its own.
+    pub clump: Vec<u32>,
+    /// Which member of its clump's template the sphere is (0 for a free sphere).
+    pub member: Vec<u16>,
     /// The id the next particle gets (ids are never reused).
     pub next_id: u32,
 }
@@ -122,7 +129,14 @@ impl Particles {
         self.force.push(DVec3::ZERO);
         self.torque.push(DVec3::ZERO);
         self.contact_load.push(0.0);
+        self.clump.push(crate::clump::FREE);
+        self.member.push(0);
         self.len() - 1
+    }
+
+    /// True when some sphere is a clump's member.
+    pub fn has_clumps(&self) -> bool {
+        self.clump.iter().any(|&c| c != crate::clump::FREE)
     }
 
     /// Keeps the particles for which `keep[i]` is true, in their order.
@@ -149,13 +163,19 @@ impl Particles {
         self.mass.iter().sum()
     }
 
-    /// Translational kinetic energy Σ ½ m v², J.
+    /// Translational kinetic energy Σ ½ m v² of the free spheres, J (a clump's is its
+    /// own: [`crate::clump::Clumps::kinetic_energy`]).
     pub fn kinetic_energy(&self) -> f64 {
-        self.mass.iter().zip(&self.velocity).map(|(m, v)| 0.5 * m * v.length_squared()).sum()
+        self.free().map(|i| 0.5 * self.mass[i] * self.velocity[i].length_squared()).sum()
     }
 
-    /// Rotational kinetic energy Σ ½ I ω², J.
+    /// Rotational kinetic energy Σ ½ I ω² of the free spheres, J.
     pub fn rotational_energy(&self) -> f64 {
-        self.inertia.iter().zip(&self.angular_velocity).map(|(i, w)| 0.5 * i * w.length_squared()).sum()
+        self.free().map(|i| 0.5 * self.inertia[i] * self.angular_velocity[i].length_squared()).sum()
+    }
+
+    /// The indices of the spheres that are no clump's members.
+    pub fn free(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..self.len()).filter(|&i| self.clump[i] == crate::clump::FREE)
     }
 }

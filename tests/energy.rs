@@ -104,28 +104,6 @@ fn shaken_box(law: ContactLaw, n: usize, r: f64, fraction: f64) -> World {
     w
 }
 
-/// Steps `w` for `steps` steps and returns (the largest rise of the total energy above its
-/// running minimum over the largest kinetic + rotational energy since that minimum, the
-/// total energy at the start and at the end, J).
-fn energy_rises(w: &mut World, steps: usize) -> (f64, f64, f64) {
-    w.prepare();
-    let start = w.energy().total();
-    let (mut lo, mut moving, mut worst, mut last) = (start, 0.0f64, 0.0f64, start);
-    for _ in 0..steps {
-        w.step().expect("stable");
-        let e = w.energy();
-        last = e.total();
-        if last < lo {
-            (lo, moving) = (last, 0.0);
-        }
-        moving = moving.max(e.kinetic + e.rotational);
-        if last > lo {
-            worst = worst.max((last - lo) / moving);
-        }
-    }
-    (worst, start, last)
-}
-
 /// A closed box of e = 1, μ = 0.5 spheres, shaken and left alone, never gains energy over
 /// 10⁵ steps: kinetic + rotational + gravity + Hertz + tangential and twisting springs
 /// (`World::energy`) never rises above its running minimum by more than velocity Verlet's

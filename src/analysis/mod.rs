@@ -29,8 +29,8 @@ impl Stats {
     pub fn of(world: &World) -> Self {
         Stats {
             time: world.time,
-            kinetic_energy: world.particles.kinetic_energy(),
-            rotational_energy: world.particles.rotational_energy(),
+            kinetic_energy: world.kinetic_energy(),
+            rotational_energy: world.rotational_energy(),
             particles: world.particles.len(),
             contacts: world.contact_count(),
             max_overlap_ratio: world.stats.max_overlap_ratio,

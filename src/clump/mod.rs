@@ -1,10 +1,13 @@
-//! Rigid multi-sphere particles (clumps) for angular ore. Landed so far: templates and the
-//! mass properties of their union (`template.rs`) and the rigid-body rotation step
-//! (`rotation.rs`); their store, contacts, factories and scenario section come next
+//! Rigid multi-sphere particles (clumps) for angular ore: templates and the mass
+//! properties of their union (`template.rs`), the rigid-body rotation step
+//! (`rotation.rs`) and the table of the bodies in a world (`bodies.rs`); the world's clump
+//! stage (`world/clump_stage.rs`) sums their members' forces and moves them
 //! (docs/clumps.md).
 
+mod bodies;
 mod rotation;
 mod template;
 
+pub use bodies::{Clumps, InverseInertia, Placement, FREE};
 pub use rotation::Rotation;
 pub use template::{Member, Template};

@@ -14,7 +14,7 @@ use crate::math::{DQuat, DVec3};
 
 /// Orientation and body-frame angular momentum of a rigid body with principal moments
 /// `inertia` (kg·m², body axes).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Rotation {
     /// Body → world, unit.
     pub q: DQuat,
@@ -38,15 +38,27 @@ impl Rotation {
         0.5 * (self.l * self.l / inertia).element_sum()
     }
 
-    /// Advances by `h` (s) under the world-frame torque `torque` (N·m, held over the step).
+    /// Advances by `h` (s) under the world-frame torque `torque` (N·m, held over the step):
+    /// a half kick, the free rotor's drift, a half kick.
     pub fn step(&mut self, inertia: DVec3, torque: DVec3, h: f64) {
-        let kick = |r: &mut Rotation| r.l += r.q.inverse() * torque * (0.5 * h);
-        kick(self);
+        self.kick(torque, 0.5 * h);
+        self.drift(inertia, h);
+        self.kick(torque, 0.5 * h);
+    }
+
+    /// The kick L += qᵀ T h of the world-frame torque `torque` (N·m) over `h` (s).
+    #[inline]
+    pub fn kick(&mut self, torque: DVec3, h: f64) {
+        self.l += self.q.inverse() * torque * h;
+    }
+
+    /// The free rotor's flow over `h` (s): the splitting of the module doc.
+    #[inline]
+    pub fn drift(&mut self, inertia: DVec3, h: f64) {
         for (axis, fraction) in [(0, 0.5), (1, 0.5), (2, 1.0), (1, 0.5), (0, 0.5)] {
             self.turn(axis, inertia, fraction * h);
         }
         self.q = self.q.normalize();
-        kick(self);
     }
 
     /// The exact flow of the energy term of principal axis `axis` for `h`: the body turns by

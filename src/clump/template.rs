@@ -96,8 +96,8 @@ pub struct Template {
     pub volume: f64,
     /// Principal moments of inertia per unit density, m⁵ (ascending).
     pub inertia: DVec3,
-    /// Where the given frame's origin lies in the principal frame, and the rotation from the
-    /// given frame to the principal one: p_principal = rotation · (p − centre).
+    /// The centre of mass in the given frame (m), and the rotation from the given frame to
+    /// the principal one: p_principal = rotation · (p − centre).
     pub centre: DVec3,
     /// See `centre`.
     pub rotation: crate::math::DQuat,
@@ -106,6 +106,16 @@ pub struct Template {
 }
 
 impl Template {
+    /// The smallest member's radius, m.
+    pub fn smallest_radius(&self) -> f64 {
+        self.members.iter().map(|m| m.radius).fold(f64::INFINITY, f64::min)
+    }
+
+    /// The largest member's radius, m.
+    pub fn largest_radius(&self) -> f64 {
+        self.members.iter().map(|m| m.radius).fold(0.0, f64::max)
+    }
+
     /// The template of `members` (centres m, radii m, in any frame); `None` without a
     /// member, or with a radius that is not positive and finite.
     pub fn new(members: &[Member]) -> Option<Self> {

@@ -50,7 +50,7 @@ impl PairHistories {
         }
         let (old_start, old_partner) = (std::mem::take(&mut list.start), std::mem::take(&mut list.partner));
         let old_state = std::mem::take(&mut self.state);
-        list.build(&p.position, &p.radius, &p.velocity, dt);
+        list.build(&p.position, &p.radius, &p.velocity, clumps(p), dt);
         let mut state = vec![ContactHistory::default(); list.len()];
         let old_rows = old_start.len().saturating_sub(1);
         for i in 0..old_rows.min(p.len()) {
@@ -75,7 +75,7 @@ impl PairHistories {
     /// keep theirs in place) and returns true; else leaves the list to be rebuilt and
     /// returns false.
     pub fn extend(&mut self, list: &mut VerletList, first: usize, p: &Particles, dt: f64) -> bool {
-        if !list.append(first, &p.position, &p.radius, &p.velocity, dt) {
+        if !list.append(first, &p.position, &p.radius, &p.velocity, clumps(p), dt) {
             list.invalidate();
             return false;
         }
@@ -137,5 +137,14 @@ impl PairHistories {
             .filter(|(_, h)| h.is_active())
             .map(|((i, j), h)| PairEntry { i: id[i], j: id[j], history: *h })
             .collect()
+    }
+}
+
+/// The particles' clump column when some are clump members (else empty: no filter).
+fn clumps(p: &Particles) -> &[u32] {
+    if p.has_clumps() {
+        &p.clump
+    } else {
+        &[]
     }
 }

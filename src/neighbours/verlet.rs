@@ -148,7 +148,9 @@ impl VerletList {
     /// bed at rest keeps the base skin everywhere; in a fast flow the particles faster than
     /// 1/g of the fastest get skins in proportion to their speed, so that they all last
     /// about as long as the fastest one does (g times longer than with the base skin).
-    pub fn build(&mut self, pos: &[DVec3], radius: &[f64], velocity: &[DVec3], dt: f64) {
+    /// Members of one clump (`clump`, [`crate::particles::Particles::clump`]; empty when
+    /// there are none) are not listed against each other.
+    pub fn build(&mut self, pos: &[DVec3], radius: &[f64], velocity: &[DVec3], clump: &[u32], dt: f64) {
         let (skin, n) = (self.skin, pos.len());
         let fastest = velocity.iter().fold(0.0, |m: f64, v| m.max(v.length()));
         self.lasts = (0.5 * SKIN_GROWTH * skin / (fastest * dt)).min(SKIN_STEPS);
@@ -171,6 +173,7 @@ impl VerletList {
                     let first = partners.len();
                     partners.extend_from_slice(grid.partners_below(i, (pos[i], grown[i]), &mut scratch));
                     partners[first..].sort_unstable();
+                    apart_from_own_clump(&mut partners, first, i, clump);
                     counts.push((partners.len() - first) as u32);
                 }
                 (counts, partners)
@@ -207,7 +210,7 @@ impl VerletList {
     /// when more than a quarter of the build's particles (and 256) have been appended since
     /// it: then it must be rebuilt. (Without appends, a factory's inlet caused most of a
     /// chute's rebuilds.)
-    pub fn append(&mut self, first: usize, pos: &[DVec3], radius: &[f64], velocity: &[DVec3], dt: f64) -> bool {
+    pub fn append(&mut self, first: usize, pos: &[DVec3], radius: &[f64], velocity: &[DVec3], clump: &[u32], dt: f64) -> bool {
         let n = pos.len();
         // Past a quarter of the build appended, the search among those appended (quadratic)
         // would cost more than a rebuild.
@@ -229,6 +232,7 @@ impl VerletList {
                 }
             }
             self.partner[row..].sort_unstable();
+            apart_from_own_clump(&mut self.partner, row, k, clump);
             self.start.push(self.partner.len() as u32);
         }
         self.rounding = self.rounding.max(self.rounding_of(&pos[first..]));
@@ -303,6 +307,21 @@ impl VerletList {
     }
 }
 
+/// Drops from `partners[from..]` (row i's) the members of i's own clump, keeping the order.
+fn apart_from_own_clump(partners: &mut Vec<u32>, from: usize, i: usize, clump: &[u32]) {
+    let Some(&own) = clump.get(i) else { return };
+    if own != crate::clump::FREE {
+        let mut kept = from;
+        for k in from..partners.len() {
+            if clump[partners[k] as usize] != own {
+                partners[kept] = partners[k];
+                kept += 1;
+            }
+        }
+        partners.truncate(kept);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -324,7 +343,7 @@ mod tests {
             |k: usize| -> Vec<DVec3> { base.iter().enumerate().map(|(i, v)| *v * (0.5 + 0.5 * ((i + k / 7) % 3) as f64)).collect() };
         let mut list = VerletList { skin, ..Default::default() };
         let r = vec![0.004; n];
-        list.build(&x, &r, &velocity(0), dt);
+        list.build(&x, &r, &velocity(0), &[], dt);
         let (mut reference, mut builds, mut skipped) = (x.clone(), 0, 0);
         for k in 0..2000 {
             let v = velocity(k);
@@ -337,7 +356,7 @@ mod tests {
             let stale = list.stale(&x, &[(0, n)]);
             assert!(stale || !moved, "a particle moved past half its skin and the list was kept");
             if stale {
-                list.build(&x, &r, &v, dt);
+                list.build(&x, &r, &v, &[], dt);
                 reference.clone_from(&x);
                 builds += 1;
             }
@@ -376,7 +395,7 @@ mod tests {
         }
         let fastest = v.iter().map(|v| v.length()).fold(0.0, f64::max);
         let mut list = VerletList { skin, ..Default::default() };
-        list.build(&x, &r, &v, dt);
+        list.build(&x, &r, &v, &[], dt);
         let h = list.half_skins();
         assert!(h.iter().all(|&h| h >= 0.5 * skin && h <= 0.5 * SKIN_GROWTH * skin));
         assert_eq!(
@@ -397,11 +416,11 @@ mod tests {
                     r.push(ri);
                     v.push(vi);
                 }
-                appended += list.append(first, &x, &r, &v, dt) as usize;
+                appended += list.append(first, &x, &r, &v, &[], dt) as usize;
             }
             let n = x.len();
             if list.stale(&x, &[(0, n)]) {
-                list.build(&x, &r, &v, dt);
+                list.build(&x, &r, &v, &[], dt);
                 builds += 1;
             }
             let listed: std::collections::HashSet<(usize, usize)> = list.iter().collect();

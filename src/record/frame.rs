@@ -21,6 +21,13 @@ pub struct Frame {
     pub id: Vec<u32>,
     /// Material indices.
     pub material: Vec<u16>,
+    /// Orientation of the body each sphere belongs to (w, x, y, z; identity for a free
+    /// sphere; a member's: its clump's template frame → world, as the scenario gives it).
+    pub orientation: Vec<[f64; 4]>,
+    /// The body's shape: 0 a free sphere, k the k-th template (1-based).
+    pub shape: Vec<u32>,
+    /// The body's id: a free sphere's own, a member's clump's.
+    pub body: Vec<u32>,
     /// Poses of the surfaces that move or appear and disappear.
     pub surfaces: Vec<SurfacePose>,
     /// Per mesh surface: its index and per-triangle (shear work, impact energy), J.
@@ -64,6 +71,18 @@ impl Frame {
             radius: p.radius.clone(),
             id: p.id.clone(),
             material: p.material.clone(),
+            orientation: p.clump.iter().map(|&c| body_orientation(world, c)).collect(),
+            shape: p
+                .clump
+                .iter()
+                .map(|&c| if c == crate::clump::FREE { 0 } else { u32::from(world.clumps.template[c as usize]) + 1 })
+                .collect(),
+            body: p
+                .clump
+                .iter()
+                .zip(&p.id)
+                .map(|(&c, &id)| if c == crate::clump::FREE { id } else { world.clumps.id[c as usize] })
+                .collect(),
             surfaces,
             wear,
             contacts: Vec::new(),
@@ -265,4 +284,15 @@ fn world_extent(world: &World) -> f64 {
         }
     }
     1.5 * e
+}
+
+/// The orientation (w, x, y, z) of clump `c`'s body, identity for [`crate::clump::FREE`].
+fn body_orientation(world: &World, c: u32) -> [f64; 4] {
+    if c == crate::clump::FREE {
+        return [1.0, 0.0, 0.0, 0.0];
+    }
+    // The template's own frame, as the scenario gave the orientation.
+    let c = c as usize;
+    let q = world.clumps.rotation[c].q * world.templates[world.clumps.template[c] as usize].rotation;
+    [q.w, q.x, q.y, q.z]
 }

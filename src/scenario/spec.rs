@@ -31,6 +31,10 @@ pub struct Scenario {
     /// Working surfaces.
     #[serde(default)]
     pub surfaces: Vec<SurfaceSpec>,
+    /// Clump templates by name: rigid unions of overlapping spheres that particles and
+    /// factories may take as their `shape`.
+    #[serde(default)]
+    pub templates: BTreeMap<String, TemplateSpec>,
     /// Particles placed one by one.
     #[serde(default)]
     pub particles: Vec<ParticleSpec>,
@@ -57,6 +61,9 @@ pub struct Scenario {
     pub max_overlap_ratio: f64,
 }
 
+fn identity() -> (f64, f64, f64, f64) {
+    (1.0, 0.0, 0.0, 0.0)
+}
 fn default_gravity() -> Triple {
     (0.0, 0.0, -9.81)
 }
@@ -548,14 +555,30 @@ pub struct PoseSpec {
     pub rotation: Triple,
 }
 
-/// One particle.
+/// A clump template: its member spheres, in the template's own frame (the engine moves
+/// them into the principal frame of their union).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TemplateSpec {
+    /// ((x, y, z) centre m, radius m) of each member sphere.
+    pub spheres: Vec<(Triple, f64)>,
+}
+
+/// One particle: a sphere, or a clump when it names a `shape`.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ParticleSpec {
     /// Material name.
     pub material: String,
-    /// m.
+    /// m: a sphere's radius; a clump's bounding radius (its template scaled to it).
     pub radius: f64,
+    /// A template of `templates`: the particle is that clump (default: a sphere).
+    #[serde(default)]
+    pub shape: Option<String>,
+    /// The clump's orientation, a unit quaternion (w, x, y, z) turning the template's
+    /// principal frame into the world's (default identity; normalised).
+    #[serde(default = "identity")]
+    pub orientation: (f64, f64, f64, f64),
     /// Centre, m.
     pub position: Triple,
     /// m/s.

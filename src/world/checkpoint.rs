@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// The format version written into every checkpoint.
-pub const CHECKPOINT_VERSION: u32 = 7;
+pub const CHECKPOINT_VERSION: u32 = 8;
 
 /// Everything that changes during a run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -34,8 +34,10 @@ pub struct Checkpoint {
     pub step: u64,
     /// Time step, s.
     pub dt: f64,
-    /// Particles.
+    /// Particles (spheres, clump members among them).
     pub particles: Particles,
+    /// The clumps (rigid bodies of member spheres).
+    pub clumps: crate::clump::Clumps,
     /// The lasting particle–particle contacts, by particle id (`i` the particle whose row
     /// holds the entry), the history seen from i.
     pub pair_contacts: Vec<PairEntry>,
@@ -104,6 +106,36 @@ impl Checkpoint {
     }
 }
 
+impl World {
+    /// Refuses clumps that the particles' member rows or this world's templates do not
+    /// match: a template index beyond the templates, a member row naming a missing clump or
+    /// member, or a clump member missing or found twice.
+    fn check_clumps(&self, p: &Particles, c: &crate::clump::Clumps) -> Result<(), String> {
+        let bad = |what: &str| Err(format!("the checkpoint's clumps are inconsistent: {what}"));
+        if !c.lengths_agree() {
+            return bad("columns of different lengths");
+        }
+        if c.template.iter().any(|&t| t as usize >= self.templates.len()) {
+            return bad("a clump's shape is not among the scenario's templates");
+        }
+        let members = |t: u16| self.templates[t as usize].members.len();
+        let mut seen: Vec<Vec<bool>> = c.template.iter().map(|&t| vec![false; members(t)]).collect();
+        for (&k, &m) in p.clump.iter().zip(&p.member) {
+            if k == crate::clump::FREE {
+                continue;
+            }
+            match seen.get_mut(k as usize).and_then(|s| s.get_mut(m as usize)) {
+                Some(s) if !*s => *s = true,
+                _ => return bad("a member sphere names a missing clump or member, or one twice"),
+            }
+        }
+        if seen.iter().flatten().any(|s| !s) {
+            return bad("a clump's member sphere is missing");
+        }
+        Ok(())
+    }
+}
+
 /// The first bytes of every checkpoint file.
 pub const MAGIC: &[u8; 8] = b"SYPKACK\0";
 
@@ -119,6 +151,7 @@ impl World {
             step: self.step,
             dt: self.dt,
             particles: self.particles.clone(),
+            clumps: self.clumps.clone(),
             pair_contacts: self.pair_history.entries_by_id(&self.neighbours, &self.particles.id),
             surface_history: self.surface_stage.history.to_lists(),
             surface_loads: self.surface_loads.clone(),
@@ -171,7 +204,9 @@ impl World {
         if q.material.iter().any(|&m| m as usize >= self.materials.len()) {
             return Err("the checkpoint names materials the scenario does not have".into());
         }
+        self.check_clumps(&c.particles, &c.clumps)?;
         self.particles = c.particles;
+        self.clumps = c.clumps;
         self.time = c.time;
         self.step = c.step;
         self.pair_history.set_entries(&mut self.neighbours, n, pair_entries);

@@ -35,16 +35,28 @@ impl Energy {
 }
 
 impl World {
+    /// Translational kinetic energy of the free spheres and the clumps, J.
+    pub fn kinetic_energy(&self) -> f64 {
+        self.particles.kinetic_energy() + self.clumps.kinetic_energy()
+    }
+
+    /// Rotational kinetic energy of the free spheres and the clumps, J.
+    pub fn rotational_energy(&self) -> f64 {
+        self.particles.rotational_energy() + self.clumps.rotational_energy()
+    }
+
     /// The energy the world holds now (after [`World::step`] or [`World::sync`]: the
     /// velocities at the positions' time). The normal part from the contacts' geometry now,
     /// the springs from the histories of the last evaluation (made at these positions).
     pub fn energy(&self) -> Energy {
         assert!(!self.kick_pending, "the energy of a world whose final half kick is pending (sync first)");
         let p = &self.particles;
+        let c = &self.clumps;
         let mut e = Energy {
-            kinetic: p.kinetic_energy(),
-            rotational: p.rotational_energy(),
-            gravity: p.mass.iter().zip(&p.position).map(|(m, x)| -m * self.gravity.dot(*x)).sum(),
+            kinetic: self.kinetic_energy(),
+            rotational: self.rotational_energy(),
+            gravity: p.free().map(|i| -p.mass[i] * self.gravity.dot(p.position[i])).sum::<f64>()
+                + c.mass.iter().zip(&c.position).map(|(m, x)| -m * self.gravity.dot(*x)).sum::<f64>(),
             ..Energy::default()
         };
         for ((i, j), h) in self.neighbours.iter().zip(&self.pair_history.state) {

@@ -107,14 +107,20 @@ impl World {
         if self.flow.leaving.is_empty() {
             return;
         }
-        let p = &self.particles;
-        let mut keep = vec![true; p.len()];
+        let mut keep = vec![true; self.particles.len()];
+        for &(i, _) in &self.flow.leaving {
+            keep[i as usize] = false;
+        }
+        // A clump goes whole, counted once (as a particle of its mass) by its first member found.
+        let counted = self.remove_whole_clumps(&mut keep);
         for &(i, s) in &self.flow.leaving {
-            let (i, s) = (i as usize, s as usize);
-            keep[i] = false;
-            match self.sinks.get_mut(s) {
-                Some(s) => (s.removed, s.removed_mass) = (s.removed + 1, s.removed_mass + p.mass[i]),
-                None => self.domain_removed.add(p.mass[i]),
+            let m = counted[i as usize];
+            if m == 0.0 {
+                continue;
+            }
+            match self.sinks.get_mut(s as usize) {
+                Some(s) => (s.removed, s.removed_mass) = (s.removed + 1, s.removed_mass + m),
+                None => self.domain_removed.add(m),
             }
         }
         self.flow.leaving.clear();

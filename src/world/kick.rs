@@ -1,6 +1,7 @@
 //! The half kicks and the drift, fused into one pass over each thread range's particles,
 //! which also writes the ghost copies and finds the flow sensors' crossings and the
-//! particles leaving.
+//! particles leaving. Clump members take the places their clump's rigid motion gives them
+//! (`clump_stage.rs`).
 
 use super::flow::leaving;
 use super::World;
@@ -32,6 +33,9 @@ impl World {
     /// final one checks within the same step.
     pub(super) fn kick<const FINAL: bool, const FIRST: bool>(&mut self, h: f64) -> Kicked {
         let (lim2, dt) = (self.speed_limit * self.speed_limit, self.dt);
+        // The clumps move as rigid bodies; their members' rows take where they go.
+        let clumped = !self.clumps.is_empty();
+        let clump_fastest = if clumped { self.move_clumps::<FINAL, FIRST>(h) } else { 0.0 };
         // The contact pass's ranges, so that each thread keeps its particles in cache.
         let ranges = self.ranges.current(self.particles.len());
         // The flow sensors compare each range's positions before and after its drift,
@@ -49,8 +53,9 @@ impl World {
         } else {
             ranges.iter().map(|_| None).collect()
         };
+        let placed = &self.clump_placed;
         let p = &mut self.particles;
-        let (m, inertia, f, t) = (&p.mass, &p.inertia, &p.force, &p.torque);
+        let (m, inertia, f, t, clump) = (&p.mass, &p.inertia, &p.force, &p.torque, &p.clump);
         let (x, v, w) =
             (split_mut(&mut p.position, &ranges), split_mut(&mut p.velocity, &ranges), split_mut(&mut p.angular_velocity, &ranges));
         // The ghost copies, written by their owner range when the set fits the coming pass.
@@ -67,8 +72,11 @@ impl World {
                 x0.copy_from_slice(x);
             }
             let n = x.len();
-            let (m, inertia, f, t) = (&m[o..o + n], &inertia[o..o + n], &f[o..o + n], &t[o..o + n]);
+            let (m, inertia, f, t, clump) = (&m[o..o + n], &inertia[o..o + n], &f[o..o + n], &t[o..o + n], &clump[o..o + n]);
             for k in 0..n {
+                if clumped && clump[k] != crate::clump::FREE {
+                    continue;
+                }
                 // Values kept in registers: reading back what was just stored would
                 // straddle two stores and stall the store forwarding.
                 let (dv, dw) = (f[k] * (h / m[k]), t[k] * (h / inertia[k]));
@@ -92,6 +100,21 @@ impl World {
                 }
                 (v[k], w[k]) = (vk, wk);
             }
+            if clumped {
+                let (lo, hi) = (placed.partition_point(|q| (q.row as usize) < o), placed.partition_point(|q| (q.row as usize) < o + n));
+                for q in &placed[lo..hi] {
+                    let k = q.row as usize - o;
+                    (x[k], v[k], w[k]) = (q.x, q.v, q.w);
+                    if FINAL {
+                        if !(q.x + q.v + q.w).element_sum().is_finite() {
+                            bad = bad.min(o + k);
+                        }
+                        if q.v.length_squared() > lim2 {
+                            fast = fast.min(o + k);
+                        }
+                    }
+                }
+            }
             if let Some(run) = ghost {
                 write_ghosts(run, o, Moving { x, v, w });
             }
@@ -113,6 +136,6 @@ impl World {
             self.flow.leaving.extend(left);
         }
         let (bad, fast, fastest) = all;
-        Kicked { bad, fast, fastest: fastest.sqrt() }
+        Kicked { bad, fast, fastest: fastest.sqrt().max(clump_fastest) }
     }
 }

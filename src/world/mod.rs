@@ -2,6 +2,7 @@
 //! step (`step.rs`, [`World::step`]) and the stages the step runs, one file each.
 
 mod checkpoint;
+mod clump_stage;
 mod contact_pass;
 mod energy;
 mod flow;
@@ -53,6 +54,12 @@ pub struct World {
     /// some, invalidates [`World::neighbours`]; their velocities lag half a kick after
     /// [`World::advance`] until [`World::sync`].
     pub particles: Particles,
+    /// The clump templates (rigid multi-sphere shapes) particles may take.
+    pub templates: Vec<crate::clump::Template>,
+    /// The clumps: rigid bodies whose member spheres are rows of [`World::particles`].
+    pub clumps: crate::clump::Clumps,
+    /// Where the kick pass puts the clumps' members, by row ([`World::kick`]).
+    clump_placed: Vec<clump_stage::Placed>,
     /// The working surfaces.
     pub surfaces: SurfaceSet,
     /// Overlap over the smaller radius above which the run stops, −.
@@ -167,6 +174,9 @@ impl World {
             materials,
             pairs,
             particles: Particles::default(),
+            templates: Vec::new(),
+            clumps: crate::clump::Clumps::default(),
+            clump_placed: Vec::new(),
             surfaces: SurfaceSet::default(),
             max_overlap_ratio: 0.25,
             rayleigh_step: f64::INFINITY,

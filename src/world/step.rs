@@ -10,6 +10,7 @@
 //! | insertion | [`World::insert_particles`] | factories place what their rate asks for, appended to the Verlet list |
 //! | order | [`World::sort_particles`] | every `sort_interval` steps a re-sort by recursive bisection |
 //! | forces | [`World::contacts`] | the Verlet list refreshed; the pair stage (gravity is the first term of each particle's sum) and the surface stage on the thread ranges |
+//! | clumps | [`World::sum_clump_forces`] | each clump's force and moment about its centre from its members' (the kick passes move clumps rigidly: `clump_stage.rs`) |
 //! | final kick | [`World::kick`] | v += F/m Δt/2, ω += T/I Δt/2, deferred in a run into the next step's first pass ([`World::advance`]) |
 //! | guards | [`World::guards`] | a non-finite state, a runaway speed or an overlap beyond the limit stops the run |
 
@@ -83,6 +84,7 @@ impl World {
         }
         self.stats = ContactStats::default();
         self.contacts();
+        self.sum_clump_forces();
     }
 }
 #[cfg(test)]

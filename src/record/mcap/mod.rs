@@ -53,7 +53,7 @@ struct JsonSample {
 /// What the recorder sends the writer thread.
 enum Msg {
     Geometry(Setup),
-    Frame(Frame),
+    Frame(Box<Frame>),
     Stats(Stats),
     Json(JsonSample),
 }
@@ -115,7 +115,7 @@ impl Recorder for McapRecorder {
         self.send(Command::Write(Msg::Geometry(Setup { time, surfaces: surfaces.to_vec(), poses: poses.to_vec() })))
     }
     fn frame(&mut self, frame: Frame) -> Result<(), RecordError> {
-        self.send(Command::Write(Msg::Frame(frame)))
+        self.send(Command::Write(Msg::Frame(Box::new(frame))))
     }
     fn stats(&mut self, stats: &Stats) -> Result<(), RecordError> {
         self.send(Command::Write(Msg::Stats(*stats)))

@@ -22,19 +22,33 @@ const MAX_PROBES: usize = 20_000;
 pub(super) fn hazards(pr: &mut Problems, s: &Scenario, world: &World) {
     let surfaces = &world.surfaces;
     let mut scratch = MeshScratch::default();
+    // The placed particles' spheres are the world's first rows, in the scenario's order
+    // (a clump's members one after another).
+    let (placed, mut row) = (&world.particles, 0);
     for (k, p) in s.particles.iter().enumerate() {
-        let c = DVec3::new(p.position.0, p.position.1, p.position.2);
-        for (name, depth) in overlaps(surfaces, c, p.radius, &mut scratch) {
-            pr.add(
-                format!("particles[{k}].position"),
-                format!(
-                    "the particle (radius {} m) overlaps surface '{name}' by {:.3} mm{}: move it clear of the surface",
-                    p.radius,
-                    1e3 * depth,
-                    if depth > p.radius { ", its centre inside" } else { "" }
-                ),
-            );
+        let spheres = match &p.shape {
+            Some(_) => world.templates[world.clumps.template[placed.clump[row] as usize] as usize].members.len(),
+            None => 1,
+        };
+        for i in row..row + spheres {
+            let (c, r) = (placed.position[i], placed.radius[i]);
+            for (name, depth) in overlaps(surfaces, c, r, &mut scratch) {
+                let what = if p.shape.is_some() {
+                    format!("a sphere of the clump (radius {r:.4} m)")
+                } else {
+                    format!("the particle (radius {r} m)")
+                };
+                pr.add(
+                    format!("particles[{k}].position"),
+                    format!(
+                        "{what} overlaps surface '{name}' by {:.3} mm{}: move it clear of the surface",
+                        1e3 * depth,
+                        if depth > r { ", its centre inside" } else { "" }
+                    ),
+                );
+            }
         }
+        row += spheres;
     }
     for (k, f) in world.factories.iter().enumerate() {
         let r = f.radius.max();

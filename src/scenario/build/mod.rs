@@ -17,6 +17,7 @@ mod sensors;
 mod settings;
 mod style;
 mod surfaces;
+mod templates;
 mod time_step;
 mod world;
 
@@ -76,7 +77,8 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
     let materials = materials::materials(&mut pr, s);
     names::unique(&mut pr, s);
     particles::overlapping_particles(&mut pr, &s.particles, s.max_overlap_ratio);
-    let mut occurrence = particles::placed(&mut pr, s, &materials);
+    let templates = templates::templates(&mut pr, s);
+    let mut occurrence = particles::placed(&mut pr, s, &materials, &templates);
     let factories = factories::factories(&mut pr, s, &materials, &mut occurrence);
     let interactions = materials::interactions(&mut pr, s, &materials);
     let largest = factories::largest_radius(&s.particles, &factories.list);
@@ -113,6 +115,7 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
             sinks: sensing.sinks,
             domain: sensing.domain,
             sensors: sensing.sensors,
+            templates,
         },
     );
     let mut hz = Problems { file, src, list: Vec::new() };

@@ -3,14 +3,17 @@
 
 use super::materials::Materials;
 use super::problems::Problems;
+use super::templates::Templates;
 use crate::math::vec3;
 use crate::scenario::spec::{ParticleSpec, Scenario};
 
-/// Refuses placed particles that overlap beyond `limit` × the smaller radius (coincident
+/// Refuses placed spheres that overlap beyond `limit` × the smaller radius (coincident
 /// ones included, which passed through each other with overlap reported 0), naming both.
+/// (Clumps are left to the run's overlap guard: their bounding spheres may overlap.)
 pub(super) fn overlapping_particles(pr: &mut Problems, particles: &[ParticleSpec], limit: f64) {
-    let mut order: Vec<usize> =
-        (0..particles.len()).filter(|&k| vec3(particles[k].position).is_finite() && particles[k].radius > 0.0).collect();
+    let mut order: Vec<usize> = (0..particles.len())
+        .filter(|&k| vec3(particles[k].position).is_finite() && particles[k].radius > 0.0 && particles[k].shape.is_none())
+        .collect();
     order.sort_by(|&a, &b| particles[a].position.0.total_cmp(&particles[b].position.0));
     let r_max = order.iter().map(|&k| particles[k].radius).fold(0.0, f64::max);
     let mut found = 0;
@@ -47,7 +50,7 @@ pub(super) struct Occurrence {
 }
 
 /// Checks the placed particles of `s` and counts them by material.
-pub(super) fn placed(pr: &mut Problems, s: &Scenario, materials: &Materials) -> Occurrence {
+pub(super) fn placed(pr: &mut Problems, s: &Scenario, materials: &Materials, templates: &Templates) -> Occurrence {
     let mut count = vec![0usize; materials.list.len()];
     let mut smallest: Vec<Option<f64>> = vec![None; materials.list.len()];
     for (k, p) in s.particles.iter().enumerate() {
@@ -56,13 +59,27 @@ pub(super) fn placed(pr: &mut Problems, s: &Scenario, materials: &Materials) -> 
         pr.finite(path("position"), p.position);
         pr.finite(path("velocity"), p.velocity);
         pr.finite(path("angular_velocity"), p.angular_velocity);
+        let (w, x, y, z) = p.orientation;
+        let norm = (w * w + x * x + y * y + z * z).sqrt();
+        if !(norm.is_finite() && norm > 1e-12) {
+            pr.add(path("orientation"), "not a rotation: give a unit quaternion (w, x, y, z), e.g. (1, 0, 0, 0)");
+        } else if p.shape.is_none() && p.orientation != (1.0, 0.0, 0.0, 0.0) {
+            pr.add(path("orientation"), "a sphere has no orientation: name a `shape` or leave `orientation` out");
+        }
         if let Some(m) = materials.lookup(pr, path("material"), &p.material) {
             count[m] += 1;
             if materials.list[m].rigid {
                 pr.add(path("material"), format!("particles cannot be of the rigid material '{}'", p.material));
             }
-            if p.radius.is_finite() && p.radius > 0.0 {
-                smallest[m] = Some(smallest[m].map_or(p.radius, |r: f64| r.min(p.radius)));
+            let shape = p.shape.as_ref().map(|t| templates.lookup(pr, path("shape"), t));
+            // A clump's smallest sphere: its template's scaled to the bounding radius.
+            let least = match shape {
+                None => Some(p.radius),
+                Some(Some(t)) => Some(templates.list[t].smallest_radius() * p.radius / templates.list[t].bounding_radius),
+                Some(None) => None,
+            };
+            if let Some(r) = least.filter(|r| r.is_finite() && *r > 0.0) {
+                smallest[m] = Some(smallest[m].map_or(r, |s: f64| s.min(r)));
             }
         }
     }

@@ -32,11 +32,13 @@ pub(super) struct Parts<'a> {
     pub(super) domain: Option<(DVec3, DVec3)>,
     /// The flow sensors.
     pub(super) sensors: Vec<FlowSensor>,
+    /// The clump templates.
+    pub(super) templates: super::templates::Templates<'a>,
 }
 
 /// The world of `s` at t = 0: `parts`, and the placed particles of `s`.
 pub(super) fn world(s: &Scenario, parts: Parts) -> World {
-    let Parts { materials, pairs, dt, rayleigh_step, speed, surfaces, factories, sinks, domain, sensors } = parts;
+    let Parts { materials, pairs, dt, rayleigh_step, speed, surfaces, factories, sinks, domain, sensors, templates } = parts;
     let Materials { list: materials, index } = materials;
     let g = vec3(s.gravity);
     let mut world = World::new(materials, pairs, dt, g);
@@ -52,9 +54,24 @@ pub(super) fn world(s: &Scenario, parts: Parts) -> World {
     world.sinks = sinks;
     world.domain = domain;
     world.sensors = sensors;
+    world.templates = templates.list;
     for p in &s.particles {
         let m = index[p.material.as_str()];
-        world.add_particle(m as u16, p.radius, vec3(p.position), vec3(p.velocity), vec3(p.angular_velocity));
+        match p.shape.as_ref().map(|t| templates.index[t.as_str()]) {
+            None => _ = world.add_particle(m as u16, p.radius, vec3(p.position), vec3(p.velocity), vec3(p.angular_velocity)),
+            Some(t) => {
+                let (w, x, y, z) = p.orientation;
+                let placement = crate::clump::Placement {
+                    template: t as u16,
+                    scale: p.radius / world.templates[t].bounding_radius,
+                    position: vec3(p.position),
+                    orientation: crate::math::DQuat::from_xyzw(x, y, z, w).normalize(),
+                    velocity: vec3(p.velocity),
+                    angular_velocity: vec3(p.angular_velocity),
+                };
+                world.add_clump(m as u16, placement);
+            }
+        }
     }
     world
 }

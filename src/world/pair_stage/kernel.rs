@@ -43,6 +43,10 @@ pub struct View<'a> {
     load: &'a [f64],
     /// When the velocities were taken.
     velocities: Velocities,
+    /// Each row's clump (empty when no row is a clump's member).
+    clump: &'a [u32],
+    /// The clumps (their masses, centres and inverse inertias).
+    clumps: &'a crate::clump::Clumps,
 }
 
 impl<'a> View<'a> {
@@ -65,6 +69,8 @@ impl<'a> View<'a> {
             soon: 0.625 * world.dt,
             load: &p.contact_load[..n],
             velocities: world.velocities,
+            clump: if world.clumps.is_empty() { &[] } else { &p.clump[..n] },
+            clumps: &world.clumps,
         }
     }
 
@@ -334,6 +340,21 @@ impl<'a> View<'a> {
         }
     }
 
+    /// The masses the contact law reads for rows `idx` (positions `x[at[l]]`) pushed along
+    /// `n`: a clump member's is its clump's effective mass at the contact,
+    /// [`crate::clump::Clumps::effective_mass`] (the lever x_k − x_c: the contact point's
+    /// offset along n adds nothing to (r × n)); a free sphere keeps `mass`.
+    #[inline(always)]
+    fn effective_masses<T: Lanes>(&self, idx: &[usize; 4], (x, at): (&[DVec3], &[usize; 4]), n: V3<T>, mass: T) -> T {
+        T::gather(|l| match self.clump[idx[l]] {
+            crate::clump::FREE => mass.lane(l),
+            c => {
+                let c = c as usize;
+                self.clumps.effective_mass(c, x[at[l]] - self.clumps.position[c], DVec3::from(n.lane_array(l)))
+            }
+        })
+    }
+
     /// Evaluates the contacts `q` (at most `T::LANES`) together and reports each, in order.
     #[inline(always)]
     fn group<const LAW: usize, T: Lanes, const GHOST: bool>(
@@ -359,10 +380,15 @@ impl<'a> View<'a> {
         } else {
             (jj, (self.x, self.v, self.w))
         };
-        let bi = self.bodies::<T>(&ii, (self.v, self.w, &ii), law.patch_shift, rolling);
-        let bj = self.bodies::<T>(&jj, (vj, wj, &gj), law.patch_shift, rolling);
+        let mut bi = self.bodies::<T>(&ii, (self.v, self.w, &ii), law.patch_shift, rolling);
+        let mut bj = self.bodies::<T>(&jj, (vj, wj, &gj), law.patch_shift, rolling);
         let d_vec = V3::<T>::gather_from(xj, &gj) - V3::gather_from(self.x, &ii);
         let d = d_vec.length();
+        if !self.clump.is_empty() {
+            let n = d_vec * (T::splat(1.0) / d);
+            bi.mass = self.effective_masses(&ii, (self.x, &ii), n, bi.mass);
+            bj.mass = self.effective_masses(&jj, (xj, &gj), n, bj.mass);
+        }
         let delta = bi.radius + bj.radius - d;
         let g = Geometry::between_spheres(d_vec * (T::splat(1.0) / d), delta, &bi, &bj, rolling);
         let (stepped, shared) = (law.damping != DampingModel::Unclamped, law.damping == DampingModel::Calibrated);

@@ -190,6 +190,11 @@ impl World {
             }
             let law = ContactLaw::for_kernel::<LAW>(pair.law);
             let rolling = law.rolling == RollingModel::Epsd;
+            // A clump member pushes with its clump's effective mass at the contact.
+            let bi = match p.clump[i] {
+                crate::clump::FREE => bi,
+                b => Body { mass: self.clumps.effective_mass(b as usize, c - self.clumps.position[b as usize], k.normal), ..bi },
+            };
             let g = Geometry::with_surface(k.normal.into(), k.delta, &(&bi).into(), &(&bj).into(), rolling).with_loads(load_before, 0.0);
             let f = law.evaluate(&g, pair, &mut h, dt, self.velocities);
             force += f.force;
@@ -205,7 +210,7 @@ impl World {
             load.power += f.force.dot(bj.velocity);
             load.tangential_force += f.tangential;
             let shear = tangential(f.force, g.n.into()).dot(g.v_t.into()).abs() * dt;
-            let impact = if is_new && g.v_n < 0.0 { 0.5 * self.particles.mass[i] * g.v_n * g.v_n } else { 0.0 };
+            let impact = if is_new && g.v_n < 0.0 { 0.5 * bi.mass * g.v_n * g.v_n } else { 0.0 };
             load.shear_work += shear;
             load.impact_energy += impact;
             if !matches!(surf.shape, crate::surfaces::SurfaceShape::Plane) {

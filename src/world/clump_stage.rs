@@ -1,0 +1,171 @@
+//! The clump stage: rigid multi-sphere bodies in the step. After the contact pass each
+//! clump sums its members' forces and moments about its centre of mass (members in
+//! template order: the same bits for any number of threads and any row order); the kick
+//! pass then moves each clump as a rigid body — its centre by the same kick–drift–kick as a
+//! sphere, its orientation by the splitting of [`crate::clump::Rotation`] — and places its
+//! members rigidly, x_k = x_c + q·(s m_k), v_k = v_c + ω × (x_k − x_c), ω_k = ω.
+
+use super::World;
+use crate::clump::{Placement, Template, FREE};
+use crate::math::DVec3;
+
+/// Where the kick pass puts one member sphere.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Placed {
+    /// Its row.
+    pub row: u32,
+    /// Position, m.
+    pub x: DVec3,
+    /// Velocity, m/s.
+    pub v: DVec3,
+    /// Angular velocity, rad/s.
+    pub w: DVec3,
+}
+
+impl World {
+    /// Adds a clump of template `template` (scaled by `scale`, of material `material`) at
+    /// the pose and motion of `p`; returns its index among the clumps. Its members are
+    /// appended to the particle store, each with the share m_k = M V_k / Σ V_j of the
+    /// clump's mass that the sensors, sinks and regions count (the clump's motion reads its
+    /// own mass and inertia).
+    pub fn add_clump(&mut self, material: u16, p: Placement) -> usize {
+        assert!(!self.kick_pending, "a clump added while the final half kick is pending (sync first)");
+        let t = &self.templates[p.template as usize];
+        let density = self.materials[material as usize].density;
+        let c = self.clumps.push(t, &p, density, self.particles.next_id);
+        let (q, w, mass) = (self.clumps.rotation[c].q, self.clumps.angular_velocity(c), self.clumps.mass[c]);
+        let volumes: f64 = t.members.iter().map(|m| m.radius.powi(3)).sum();
+        for (k, m) in t.members.iter().enumerate() {
+            let d = q * (m.centre * p.scale);
+            let r = m.radius * p.scale;
+            let i = self.particles.push(material, r, density, p.position + d, p.velocity + w.cross(d), w);
+            let share = mass * m.radius.powi(3) / volumes;
+            (self.particles.mass[i], self.particles.inertia[i]) = (share, 0.4 * share * r * r);
+            (self.particles.clump[i], self.particles.member[i]) = (c as u32, k as u16);
+        }
+        self.forces_ready = false;
+        self.initial.add(mass);
+        c
+    }
+
+    /// Adds a template; returns its index (what a [`Placement`] names).
+    pub fn add_template(&mut self, t: Template) -> u16 {
+        self.templates.push(t);
+        (self.templates.len() - 1) as u16
+    }
+
+    /// Finds each clump's member rows in the particle store.
+    fn index_clump_rows(&mut self) {
+        let t = &self.templates;
+        self.clumps.index_rows(&self.particles.clump, &self.particles.member, |k| t[k as usize].members.len());
+    }
+
+    /// Each clump's force M g + Σ_k (F_k − m_k g) and moment Σ_k ((x_k − x_c) × (F_k −
+    /// m_k g) + T_k) about its centre, from its members' sums of the contact pass (each
+    /// member's began at its share m_k g; gravity acts at the clump's centre of mass).
+    pub(super) fn sum_clump_forces(&mut self) {
+        if self.clumps.is_empty() {
+            return;
+        }
+        self.index_clump_rows();
+        let (p, g, c) = (&self.particles, self.gravity, &mut self.clumps);
+        for k in 0..c.len() {
+            let (mut f, mut t) = (DVec3::ZERO, DVec3::ZERO);
+            for &r in c.rows_of(k) {
+                let r = r as usize;
+                let contact = p.force[r] - p.mass[r] * g;
+                f += contact;
+                t += (p.position[r] - c.position[k]).cross(contact) + p.torque[r];
+            }
+            c.force[k] = f + c.mass[k] * g;
+            c.torque[k] = t;
+        }
+    }
+
+    /// The clumps' share of a kick pass ([`World::kick`]): with `FINAL` the half kick that
+    /// ends a step, with `FIRST` the one that starts the next and the drift (centre x +=
+    /// v Δt, orientation by the free rotor over Δt); then where each member goes, by row.
+    /// Returns the fastest a member's point can move in the drift, |v_c| + |ω| |x_k − x_c|
+    /// (m/s), which bounds its chord for the neighbour list.
+    pub(super) fn move_clumps<const FINAL: bool, const FIRST: bool>(&mut self, h: f64) -> f64 {
+        self.index_clump_rows();
+        let (dt, c, t) = (self.dt, &mut self.clumps, &self.templates);
+        let placed = &mut self.clump_placed;
+        placed.clear();
+        let mut fastest = 0.0f64;
+        for k in 0..c.len() {
+            let (m, inertia, f, torque) = (c.mass[k], c.inertia[k], c.force[k], c.torque[k]);
+            let (v, rot) = (&mut c.velocity[k], &mut c.rotation[k]);
+            if FINAL {
+                *v += f * (h / m);
+                rot.kick(torque, h);
+            }
+            if FIRST {
+                *v += f * (h / m);
+                rot.kick(torque, h);
+                rot.drift(inertia, dt);
+                c.position[k] += *v * dt;
+                c.inverse_inertia[k] = crate::clump::InverseInertia::of(rot.q, inertia);
+            }
+            let (q, w, v, x, s) = (rot.q, rot.omega(inertia), *v, c.position[k], c.scale[k]);
+            let members = &t[c.template[k] as usize].members;
+            for (&row, m) in c.rows_of(k).iter().zip(members) {
+                let d = q * (m.centre * s);
+                placed.push(Placed { row, x: x + d, v: v + w.cross(d), w });
+                fastest = fastest.max(v.length() + w.length() * d.length());
+            }
+        }
+        placed.sort_unstable_by_key(|p| p.row);
+        fastest
+    }
+
+    /// Removes with the rows `keep[i] == false` every other member of their clumps, drops
+    /// those clumps and renumbers the rest; returns the removed clumps' masses by their
+    /// rows (the mass a sink or the domain counts for the row that left: the whole clump's
+    /// for the first member found, 0 for the others).
+    pub(super) fn remove_whole_clumps(&mut self, keep: &mut [bool]) -> Vec<f64> {
+        let mut counted = vec![0.0; keep.len()];
+        if self.clumps.is_empty() {
+            for (i, k) in keep.iter().enumerate() {
+                if !k {
+                    counted[i] = self.particles.mass[i];
+                }
+            }
+            return counted;
+        }
+        let p = &self.particles;
+        let mut gone = vec![false; self.clumps.len()];
+        for i in 0..keep.len() {
+            match (keep[i], p.clump[i]) {
+                (false, FREE) => counted[i] = p.mass[i],
+                (false, c) if !gone[c as usize] => {
+                    gone[c as usize] = true;
+                    counted[i] = self.clumps.mass[c as usize];
+                }
+                _ => {}
+            }
+        }
+        for (i, k) in keep.iter_mut().enumerate() {
+            if p.clump[i] != FREE && gone[p.clump[i] as usize] {
+                *k = false;
+            }
+        }
+        let mut next = 0u32;
+        let renumber: Vec<u32> = gone
+            .iter()
+            .map(|&g| {
+                let index = next;
+                next += !g as u32;
+                index
+            })
+            .collect();
+        for c in &mut self.particles.clump {
+            if *c != FREE {
+                *c = renumber[*c as usize];
+            }
+        }
+        let kept: Vec<bool> = gone.iter().map(|g| !g).collect();
+        self.clumps.retain(&kept);
+        counted
+    }
+}
