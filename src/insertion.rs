@@ -181,8 +181,46 @@ pub struct Factory {
     pub stop: f64,
     /// Mass after which it stops, kg.
     pub total_mass: f64,
+    /// The clump shapes it makes, with their number fractions (empty: spheres); each
+    /// particle's radius is then its clump's bounding radius.
+    pub shapes: Vec<FactoryShape>,
     /// What changes while it runs (saved in checkpoints).
     pub state: FactoryState,
+}
+
+/// One clump shape a factory makes: its template, what share of the particles by number
+/// takes it, and the template's volume and bounding radius (m³, m: the mass of one scaled
+/// to bounding radius r is ρ V (r/R_b)³).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FactoryShape {
+    /// Template index.
+    pub template: u16,
+    /// Number fraction (any positive weights; normalised by their sum).
+    pub fraction: f64,
+    /// The template's volume, m³.
+    pub volume: f64,
+    /// The template's bounding radius, m.
+    pub bounding_radius: f64,
+}
+
+/// A particle a factory places: a sphere of `radius`, or its clump `shape` scaled to
+/// that bounding radius at `orientation` (uniformly random).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Inserted {
+    /// The clump's template (the world's index), `None` for a sphere.
+    pub template: Option<u16>,
+    /// Radius (a clump's bounding radius), m.
+    pub radius: f64,
+    /// Centre, m.
+    pub position: DVec3,
+    /// Velocity, m/s.
+    pub velocity: DVec3,
+    /// Angular velocity, rad/s.
+    pub angular_velocity: DVec3,
+    /// A clump's orientation (its template frame → world).
+    pub orientation: crate::math::DQuat,
+    /// Mass, kg.
+    pub mass: f64,
 }
 
 /// A factory's changing state: its random generator and its accounting.
@@ -213,6 +251,26 @@ impl FactoryState {
 pub const PLACEMENT_ATTEMPTS: usize = 40;
 
 impl Factory {
+    /// The shape of the next particle, by the number fractions (`None`: a sphere; one
+    /// shape draws no number).
+    fn pick_shape(&mut self) -> Option<FactoryShape> {
+        match self.shapes.len() {
+            0 => None,
+            1 => Some(self.shapes[0]),
+            _ => {
+                let total: f64 = self.shapes.iter().map(|s| s.fraction).sum();
+                let mut u = self.state.rng.uniform() * total;
+                for s in &self.shapes {
+                    if u < s.fraction {
+                        return Some(*s);
+                    }
+                    u -= s.fraction;
+                }
+                self.shapes.last().copied()
+            }
+        }
+    }
+
     /// The mass (kg) or count the factory should have inserted by `t`.
     fn behind(&self, t: f64) -> bool {
         if t < self.start || self.state.inserted_mass >= self.total_mass {
@@ -240,16 +298,19 @@ impl Factory {
         (due.min(self.total_mass) - self.state.inserted_mass).max(0.0)
     }
 
-    /// Inserts what is due at time `t` into `p` (material density `self.density`), never
-    /// overlapping an existing particle. Returns true when the region was too crowded.
-    pub fn insert(&mut self, t: f64, p: &mut Particles) -> bool {
+    /// Places what is due at time `t` among the particles `p` (material density
+    /// `self.density`) into `out`, never overlapping an existing sphere or one placed
+    /// before (a clump by its bounding sphere). Returns true when the region was too
+    /// crowded. A sphere factory draws the same random numbers as before clumps came.
+    pub fn insert(&mut self, t: f64, p: &Particles, out: &mut Vec<Inserted>) -> bool {
         if !self.behind(t) {
             return false;
         }
         let (lo, hi) = self.region.aabb();
         let largest = p.radius.iter().cloned().fold(0.0, f64::max);
         let reach = DVec3::splat(self.radius.max() + largest);
-        let mut near: Vec<usize> = (0..p.len()).filter(|&i| in_box(p.position[i], lo - reach, hi + reach)).collect();
+        let mut near: Vec<(DVec3, f64)> =
+            (0..p.len()).filter(|&i| in_box(p.position[i], lo - reach, hi + reach)).map(|i| (p.position[i], p.radius[i])).collect();
         let mut crowded = false;
         while self.behind(t) {
             let r = match self.state.pending {
@@ -263,7 +324,7 @@ impl Factory {
             let mut placed = None;
             for _ in 0..PLACEMENT_ATTEMPTS {
                 let x = self.region.sample(&mut self.state.rng, r);
-                if near.iter().all(|&j| p.position[j].distance_squared(x) >= (r + p.radius[j]).powi(2)) {
+                if near.iter().all(|&(y, ry)| y.distance_squared(x) >= (r + ry).powi(2)) {
                     placed = Some(x);
                     break;
                 }
@@ -282,11 +343,27 @@ impl Factory {
                 };
                 v += d * self.velocity_spread;
             }
-            let i = p.push(self.material, r, self.density, x, v, self.angular_velocity);
-            near.push(i);
+            let (template, orientation, mass) = match self.pick_shape() {
+                None => (None, crate::math::DQuat::IDENTITY, crate::particles::sphere_mass(self.density, r)),
+                Some(s) => {
+                    // As `Clumps::push` computes it, bit for bit.
+                    let mass = self.density * s.volume * (r / s.bounding_radius).powi(3);
+                    (Some(s.template), self.state.rng.orientation(), mass)
+                }
+            };
+            out.push(Inserted {
+                template,
+                radius: r,
+                position: x,
+                velocity: v,
+                angular_velocity: self.angular_velocity,
+                orientation,
+                mass,
+            });
+            near.push((x, r));
             self.state.pending = None;
             self.state.inserted += 1;
-            self.state.inserted_mass += p.mass[i];
+            self.state.inserted_mass += mass;
         }
         if crowded {
             self.state.crowded_steps += 1;

@@ -4,6 +4,9 @@
 use crate::math::DVec3;
 use serde::{Deserialize, Serialize};
 
+/// `Particles::clump` of a sphere that belongs to no clump.
+pub const FREE: u32 = u32::MAX;
+
 /// Mass of a solid sphere of density `rho` (kg/m³) and radius `r` (m), kg.
 #[inline]
 pub fn sphere_mass(rho: f64, r: f64) -> f64 {
@@ -94,7 +97,7 @@ pub struct Particles {
     /// particle with many contacts passive together (`docs/physics.md` §2).
     pub contact_load: Vec<f64>,
     /// The clump (rigid multi-sphere body, index into the world's [`crate::clump::Clumps`])
-    /// the sphere is a member of; [`crate::clump::FREE`] for a sphere on its own.
+    /// the sphere is a member of; [`FREE`] for a sphere on its own.
     pub clump: Vec<u32>,
     /// Which member of its clump's template the sphere is (0 for a free sphere).
     pub member: Vec<u16>,
@@ -129,14 +132,14 @@ impl Particles {
         self.force.push(DVec3::ZERO);
         self.torque.push(DVec3::ZERO);
         self.contact_load.push(0.0);
-        self.clump.push(crate::clump::FREE);
+        self.clump.push(FREE);
         self.member.push(0);
         self.len() - 1
     }
 
     /// True when some sphere is a clump's member.
     pub fn has_clumps(&self) -> bool {
-        self.clump.iter().any(|&c| c != crate::clump::FREE)
+        self.clump.iter().any(|&c| c != FREE)
     }
 
     /// Keeps the particles for which `keep[i]` is true, in their order.
@@ -176,6 +179,6 @@ impl Particles {
 
     /// The indices of the spheres that are no clump's members.
     pub fn free(&self) -> impl Iterator<Item = usize> + '_ {
-        (0..self.len()).filter(|&i| self.clump[i] == crate::clump::FREE)
+        (0..self.len()).filter(|&i| self.clump[i] == FREE)
     }
 }

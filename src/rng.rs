@@ -47,6 +47,16 @@ impl Rng {
         (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
     }
 
+    /// A uniformly random rotation (Shoemake, "Uniform random rotations", Graphics Gems
+    /// III, 1992): from u₁, u₂, u₃ uniform, q = (√(1−u₁) sin 2πu₂, √(1−u₁) cos 2πu₂,
+    /// √u₁ sin 2πu₃, √u₁ cos 2πu₃) as (x, y, z, w).
+    pub fn orientation(&mut self) -> crate::math::DQuat {
+        let (u1, u2, u3) = (self.uniform(), self.uniform(), self.uniform());
+        let (a, b) = ((1.0 - u1).sqrt(), u1.sqrt());
+        let tau = std::f64::consts::TAU;
+        crate::math::DQuat::from_xyzw(a * (tau * u2).sin(), a * (tau * u2).cos(), b * (tau * u3).sin(), b * (tau * u3).cos())
+    }
+
     /// Standard normal (Box–Muller).
     pub fn normal(&mut self) -> f64 {
         let u1 = 1.0 - self.uniform();

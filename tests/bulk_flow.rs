@@ -90,6 +90,7 @@ fn factory(rate: Rate, region: Region) -> Factory {
         start: 0.1,
         stop: f64::INFINITY,
         total_mass: f64::INFINITY,
+        shapes: Vec::new(),
         state: FactoryState::new(3),
     }
 }

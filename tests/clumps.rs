@@ -225,3 +225,178 @@ fn a_shaken_box_of_clumps_never_gains_energy() {
     assert!(worst <= bound, "clumps gained {worst} of the energy in motion");
     assert!(end < start, "{end} J after {start} J");
 }
+
+/// Clumps from a factory (a mixture of two templates) and one placed, on a moving belt
+/// plane and a tilted mesh plate, with a sink and a flow sensor: `CKPT` the checkpoint
+/// interval.
+const POUR: &str = r#"Scenario(version: 1, name: "clumps", duration: 0.3, time_step: Fixed(2e-5),
+    materials: { "ore": (density: 2500.0, youngs_modulus: 1.0e7, poisson_ratio: 0.3),
+                 "steel": (density: 7800.0, youngs_modulus: 2.0e11, poisson_ratio: 0.3) },
+    interactions: [ (materials: ("ore", "ore"), restitution: 0.5, friction: 0.5),
+                    (materials: ("ore", "steel"), restitution: 0.5, friction: 0.5) ],
+    templates: { "grain2": (spheres: [((-0.4, 0.0, 0.0), 0.6), ((0.4, 0.0, 0.0), 0.6)]),
+                 "grain4": (spheres: [((0.26, 0.26, 0.26), 0.55), ((-0.26, -0.26, 0.26), 0.55),
+                                      ((-0.26, 0.26, -0.26), 0.55), ((0.26, -0.26, -0.26), 0.55)]) },
+    surfaces: [ (name: "belt", material: "steel", shape: Plane(point: (0.0, 0.0, 0.0), normal: (0.0, 0.0, 1.0)),
+                 motion: Belt(velocity: (0.5, 0.0, 0.0))),
+                (name: "plate", material: "steel", shape: Mesh(file: "PLATE"), pose: (translation: (0.0, 0.0, 0.02), rotation: (20.0, 0.0, 0.0))) ],
+    particles: [ (material: "ore", shape: "grain4", radius: 0.004, position: (0.0, 0.03, 0.01), orientation: (0.9, 0.1, 0.3, 0.2)) ],
+    factories: [ (material: "ore", region: Box(center: (0.0, 0.0, 0.06), half_extents: (0.02, 0.02, 0.01)),
+                  rate: Count(4000.0), radius: Uniform(min: 0.002, max: 0.003), shapes: [("grain2", 1.0), ("grain4", 1.0)],
+                  velocity_spread: 0.2, angular_velocity: (0.0, 0.0, 50.0), seed: 9) ],
+    sinks: [ (name: "edge", min: (0.05, -1.0, -1.0), max: (1.0, 1.0, 1.0)) ],
+    sensors: [ (name: "line", shape: Plane(point: (0.03, 0.0, 0.0), normal: (1.0, 0.0, 0.0))) ],
+    output: (frame_rate: 50.0, stats_rate: 100.0, checkpoint_every: CKPT))"#;
+
+fn pour_scenario(name: &str, ckpt: &str) -> std::path::PathBuf {
+    let plate = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/plate.stl");
+    let p = tmp(name);
+    std::fs::write(&p, POUR.replace("PLATE", plate.to_str().unwrap()).replace("CKPT", ckpt)).unwrap();
+    p
+}
+
+/// The last `/particles/state` message of an MCAP file.
+fn last_state(path: &std::path::Path) -> Vec<u8> {
+    let bytes = std::fs::read(path).unwrap();
+    let mut last = Vec::new();
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        if m.channel.topic == "/particles/state" {
+            last = m.data.to_vec();
+        }
+    }
+    last
+}
+
+/// A pour of clumps run on two threads, and the same run cut by a checkpoint at 0.13 s
+/// and resumed on one thread, end in the same bits; the state reports each sphere's body
+/// (members of one clump share its id, shape and unit orientation, and keep their
+/// template's distances), and the sink took whole clumps.
+#[test]
+fn a_pour_of_clumps_is_bit_identical_across_threads_and_a_resume() {
+    let run = |args: &[&str]| {
+        let o = sypka().args(args).output().unwrap();
+        assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stdout).to_string()
+    };
+    let full = pour_scenario("clumps_full.ron", "None");
+    let a = tmp("clumps_full.mcap");
+    let summary = run(&["run", full.to_str().unwrap(), "-o", a.to_str().unwrap(), "--threads", "2"]);
+    let cut = pour_scenario("clumps_cut.ron", "Some(0.13)");
+    let b = tmp("clumps_cut.mcap");
+    run(&["run", cut.to_str().unwrap(), "-o", b.to_str().unwrap(), "-q", "--set", "duration=0.2", "--threads", "1"]);
+    let c = tmp("clumps_resumed.mcap");
+    let ck = b.with_extension("ckpt");
+    run(&["run", cut.to_str().unwrap(), "-o", c.to_str().unwrap(), "-q", "--resume", ck.to_str().unwrap(), "--threads", "1"]);
+    let (sa, sc) = (last_state(&a), last_state(&c));
+    assert_eq!(sa, sc, "final particle state must be bit-identical");
+    let f = sypka::record::particle_frame::ParticleFrame::decode(0.3, &sa).unwrap();
+    let int = |n: &str| f.ints.iter().find(|(k, _)| k == n).unwrap().1.clone();
+    let fl = |n: &str| f.float(n).unwrap().to_vec();
+    let (body, shape) = (int("body"), int("shape"));
+    let (x, y, z) = (fl("x"), fl("y"), fl("z"));
+    let q = [fl("qw"), fl("qx"), fl("qy"), fl("qz")];
+    println!("pour: {} spheres in {} bodies; run summary:\n{summary}", f.len(), {
+        let mut b = body.clone();
+        b.sort();
+        b.dedup();
+        b.len()
+    });
+    assert!(f.len() > 2048, "enough spheres for two thread ranges: {}", f.len());
+    let mut members = std::collections::BTreeMap::<u32, Vec<usize>>::new();
+    for i in 0..f.len() {
+        assert!(shape[i] == 1 || shape[i] == 2, "every particle is a clump: shape {}", shape[i]);
+        let norm: f64 = q.iter().map(|c| c[i] * c[i]).sum();
+        assert!((norm - 1.0).abs() < 1e-12);
+        members.entry(body[i]).or_default().push(i);
+    }
+    for (id, rows) in &members {
+        let expect = if shape[rows[0]] == 1 { 2 } else { 4 };
+        assert_eq!(rows.len(), expect, "body {id}: a clump is whole or gone");
+        for &i in rows {
+            assert!(shape[i] == shape[rows[0]] && q.iter().all(|c| c[i] == c[rows[0]]), "body {id}: one shape, one orientation");
+        }
+        // Member centres 0.8 (grain2) or 0.735 (grain4) of the template's units apart
+        // scaled by the bounding radius: the distance over the largest is a template constant.
+        let d = |i: usize, j: usize| ((x[i] - x[j]).powi(2) + (y[i] - y[j]).powi(2) + (z[i] - z[j]).powi(2)).sqrt();
+        if rows.len() == 4 {
+            let ds: Vec<f64> =
+                rows.iter().flat_map(|&i| rows.iter().map(move |&j| (i, j))).filter(|(i, j)| i < j).map(|(i, j)| d(i, j)).collect();
+            let (lo, hi) = (ds.iter().cloned().fold(f64::INFINITY, f64::min), ds.iter().cloned().fold(0.0, f64::max));
+            assert!(hi - lo < 1e-12 * hi, "body {id}: a regular tetrahedron stays one: {ds:?}");
+        }
+    }
+    assert!(summary.contains("edge"), "{summary}");
+}
+
+/// The angle of repose of the heap in the last `/particles/state` of `mcap`, degrees:
+/// `tools/analyze_heap.py`'s flank fit (the surface the highest sphere top in each cell of
+/// one-diameter rings × 16 sectors about the heap's axis, a ring's height the median of its
+/// sectors, the heap's edge where that falls below a diameter, the angle the least-squares
+/// slope over 30–75 % of the edge radius). `None` when no flank stands (a spread layer).
+fn heap_angle(mcap: &std::path::Path) -> Option<f64> {
+    let f = sypka::record::particle_frame::ParticleFrame::decode(0.0, &last_state(mcap)).unwrap();
+    let (x, y, z, r) = (f.float("x")?, f.float("y")?, f.float("z")?, f.float("radius")?);
+    let keep: Vec<usize> = (0..f.len()).filter(|&i| z[i] > -0.01).collect();
+    let n = keep.len() as f64;
+    let d = 2.0 * keep.iter().map(|&i| r[i]).sum::<f64>() / n;
+    let (cx, cy) = (keep.iter().map(|&i| x[i]).sum::<f64>() / n, keep.iter().map(|&i| y[i]).sum::<f64>() / n);
+    let rho = |i: usize| (x[i] - cx).hypot(y[i] - cy);
+    let rings = ((keep.iter().map(|&i| rho(i)).fold(0.0, f64::max) + d) / d) as usize + 1;
+    let mut top = vec![[0.0f64; 16]; rings];
+    for &i in &keep {
+        let s = (((y[i] - cy).atan2(x[i] - cx) + std::f64::consts::PI) / std::f64::consts::TAU * 16.0) as usize % 16;
+        let cell = &mut top[(rho(i) / d) as usize][s];
+        *cell = cell.max(z[i] + r[i]);
+    }
+    let ring: Vec<f64> = top
+        .iter()
+        .map(|row| {
+            let mut v = row.to_vec();
+            v.sort_by(f64::total_cmp);
+            0.5 * (v[7] + v[8])
+        })
+        .collect();
+    let edge = ring.iter().position(|&h| h < d).unwrap_or(rings) as f64 * d;
+    let sel: Vec<(f64, f64)> =
+        (0..rings).map(|i| ((i as f64 + 0.5) * d, ring[i])).filter(|(at, _)| (0.30 * edge..=0.75 * edge).contains(at)).collect();
+    if sel.len() < 3 {
+        return None;
+    }
+    let m = sel.len() as f64;
+    let (xb, yb) = (sel.iter().map(|s| s.0).sum::<f64>() / m, sel.iter().map(|s| s.1).sum::<f64>() / m);
+    let slope = sel.iter().map(|(a, h)| (a - xb) * (h - yb)).sum::<f64>() / sel.iter().map(|(a, _)| (a - xb).powi(2)).sum::<f64>();
+    Some((-slope).atan().to_degrees())
+}
+
+/// A heap of tetrahedral clumps stands steeper than one of spheres with the same friction
+/// (μ 0.6), on the heap set-up of `scenarios/angle_of_repose.ron` (3 kg poured, 4.5 s; a
+/// 1 kg heap is too small: both flanks measure 16–17°): the spheres with EPSD rolling
+/// resistance 0.1 (their shipped calibration), the
+/// clumps with none (`scenarios/angle_of_repose_angular.ron`): the grains' interlocking
+/// holds the heap where spheres need a fitted rolling friction. Measured at 3 kg: clumps
+/// 29.2°, spheres 22.8° (μ_r 0.1) and no heap at all with μ_r 0 (a layer two spheres deep,
+/// 28 % of the mass off the 1 m floor). Asserted: clumps at least 3° steeper.
+#[test]
+fn a_heap_of_clumps_stands_steeper_than_a_heap_of_spheres() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let runs: Vec<_> = ["angle_of_repose", "angle_of_repose_angular"]
+        .iter()
+        .map(|name| {
+            let out = tmp(&format!("heap_{name}.mcap"));
+            let scenario = root.join(format!("scenarios/{name}.ron"));
+            let child =
+                sypka().args(["run", scenario.to_str().unwrap(), "-o", out.to_str().unwrap(), "-q", "--threads", "1"]).spawn().unwrap();
+            (child, out)
+        })
+        .collect();
+    let angles: Vec<f64> = runs
+        .into_iter()
+        .map(|(mut child, out)| {
+            assert!(child.wait().unwrap().success());
+            heap_angle(&out).expect("a heap stands")
+        })
+        .collect();
+    println!("heap, 3 kg: spheres (μ_r 0.1) {:.1}°, clumps (μ_r 0) {:.1}°", angles[0], angles[1]);
+    assert!(angles[1] > angles[0] + 3.0, "clumps {:.1}° vs spheres {:.1}°", angles[1], angles[0]);
+}

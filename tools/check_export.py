@@ -9,7 +9,7 @@ VTK's own XML readers (PyPI vtk: the library ParaView is built on), and checks t
   * VTK_DIR/run.pvd lists, at each exported frame's time, its particles .vtp (part 0) and
     every surface_<name>.vtp (parts 1…), and nothing else;
   * each particles .vtp has the frame's particles: positions, velocity and angular_velocity
-    vectors, radius, id and material equal to /particles/state's (bit for bit: float64 both);
+    vectors, radius, orientation, id, material, shape and body equal to /particles/state's (bit for bit: float64 both);
   * each surface_<name>.vtp has the last /surfaces/<name>/liner map's triangles (corners)
     and its pressure, wear and shear-work fields as cell data, equal to the JSON's;
   * each CSV_DIR/particles_<k>.csv has units in its header and the frame's values.
@@ -114,7 +114,7 @@ def main(mcap_path, vtk_dir, csv_dir):
             a = vtk_to_numpy(arr)
             for axis, c in enumerate(comps):
                 same(f"{name} {vec}.{c}", a[:, axis], fields[c])
-        for scalar in ("radius", "id", "material"):
+        for scalar in ("radius", "qw", "qx", "qy", "qz", "id", "material", "shape", "body"):
             arr = data.GetArray(scalar)
             if arr is None:
                 fail(f"{name}: no point array '{scalar}'")

@@ -5,10 +5,8 @@
 
 use super::{Rotation, Template};
 use crate::math::{DQuat, DVec3};
+use crate::particles::FREE;
 use serde::{Deserialize, Serialize};
-
-/// `Particles::clump` of a sphere that belongs to no clump.
-pub const FREE: u32 = u32::MAX;
 
 /// The world-frame inverse inertia tensor of a body, symmetric: (xx, yy, zz, xy, xz, yz),
 /// 1/(kg·m²).

@@ -8,6 +8,7 @@ mod bodies;
 mod rotation;
 mod template;
 
-pub use bodies::{Clumps, InverseInertia, Placement, FREE};
+pub use crate::particles::FREE;
+pub use bodies::{Clumps, InverseInertia, Placement};
 pub use rotation::Rotation;
 pub use template::{Member, Template};

@@ -310,7 +310,7 @@ impl VerletList {
 /// Drops from `partners[from..]` (row i's) the members of i's own clump, keeping the order.
 fn apart_from_own_clump(partners: &mut Vec<u32>, from: usize, i: usize, clump: &[u32]) {
     let Some(&own) = clump.get(i) else { return };
-    if own != crate::clump::FREE {
+    if own != crate::particles::FREE {
         let mut kept = from;
         for k in from..partners.len() {
             if clump[partners[k] as usize] != own {

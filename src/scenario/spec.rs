@@ -305,8 +305,15 @@ pub struct FactorySpec {
     pub region: RegionSpec,
     /// How fast.
     pub rate: RateSpec,
-    /// Radius distribution.
+    /// Radius distribution (of a clump: its bounding radius).
     pub radius: DistributionSpec,
+    /// The template every particle takes (a clump), or leave out for spheres.
+    #[serde(default)]
+    pub shape: Option<String>,
+    /// A mixture of templates with number fractions, `[("grain4", 0.7), ("rock8", 0.3)]`
+    /// (instead of `shape`).
+    #[serde(default)]
+    pub shapes: Vec<(String, f64)>,
     /// What the distribution's fractions count (default Number).
     #[serde(default)]
     pub basis: BasisSpec,

@@ -1,4 +1,5 @@
-//! Hold-up regions: the mass of particles whose centre lies in a box, sampled over time,
+//! Hold-up regions: the mass of particles whose centre lies in a box (of a clump, each
+//! sphere's share of its mass, `Particles::mass`), sampled over time,
 //! and the blockage alarm. A region named with the flow sensors that measure what enters
 //! and what leaves it raises the alarm when, after start-up (the first time its outflow
 //! reaches half its inflow), its hold-up keeps rising for longer than `after` seconds while
@@ -86,10 +87,11 @@ impl HoldUpRegion {
     /// left for the caller, who knows the alarm.
     pub fn sample(&self, p: &Particles, time: f64, (inflow, outflow): (f64, f64)) -> RegionSample {
         let (mut mass, mut count) = (0.0, 0);
-        for (x, m) in p.position.iter().zip(&p.mass) {
+        for ((x, m), &k) in p.position.iter().zip(&p.mass).zip(&p.member) {
             if in_box(*x, self.min, self.max) {
                 mass += m;
-                count += 1;
+                // A clump is counted by its first sphere (a free sphere's member is 0).
+                count += (k == 0) as u64;
             }
         }
         RegionSample { blocked: false, count, inflow_rate: inflow, mass, outflow_rate: outflow, time }

@@ -30,6 +30,14 @@ impl World {
     /// own mass and inertia).
     pub fn add_clump(&mut self, material: u16, p: Placement) -> usize {
         assert!(!self.kick_pending, "a clump added while the final half kick is pending (sync first)");
+        let c = self.place_clump(material, p);
+        self.forces_ready = false;
+        self.initial.add(self.clumps.mass[c]);
+        c
+    }
+
+    /// [`World::add_clump`] for a factory's insertion: not counted as placed at t = 0.
+    pub(super) fn place_clump(&mut self, material: u16, p: Placement) -> usize {
         let t = &self.templates[p.template as usize];
         let density = self.materials[material as usize].density;
         let c = self.clumps.push(t, &p, density, self.particles.next_id);
@@ -43,8 +51,6 @@ impl World {
             (self.particles.mass[i], self.particles.inertia[i]) = (share, 0.4 * share * r * r);
             (self.particles.clump[i], self.particles.member[i]) = (c as u32, k as u16);
         }
-        self.forces_ready = false;
-        self.initial.add(mass);
         c
     }
 

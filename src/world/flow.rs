@@ -2,6 +2,7 @@
 //! flow sensors counting crossings, and the mass balance.
 
 use super::World;
+use crate::clump::Placement;
 use crate::math::{in_box, DVec3};
 
 /// What a sink takes: the product (material delivered where it should go) or spillage.
@@ -148,9 +149,23 @@ impl World {
     /// rate (at the first crowded step and every 1000th).
     pub(super) fn insert_particles(&mut self) {
         let before = self.particles.len();
-        for f in &mut self.factories {
+        let (mut factories, mut new) = (std::mem::take(&mut self.factories), Vec::new());
+        for f in &mut factories {
             let first = f.state.crowded_steps == 0;
-            if f.insert(self.time, &mut self.particles) && (first || f.state.crowded_steps % 1000 == 0) {
+            new.clear();
+            let crowded = f.insert(self.time, &self.particles, &mut new);
+            for n in &new {
+                match n.template {
+                    None => _ = self.particles.push(f.material, n.radius, f.density, n.position, n.velocity, n.angular_velocity),
+                    Some(template) => {
+                        let scale = n.radius / self.templates[template as usize].bounding_radius;
+                        let (position, orientation, velocity, angular_velocity) =
+                            (n.position, n.orientation, n.velocity, n.angular_velocity);
+                        self.place_clump(f.material, Placement { template, scale, position, orientation, velocity, angular_velocity });
+                    }
+                }
+            }
+            if crowded && (first || f.state.crowded_steps % 1000 == 0) {
                 self.log.push(format!(
                     "factory '{}' at t = {:.4} s: the inlet region is too crowded to keep the rate; {:.3} kg behind \
                      ({} crowded steps so far); enlarge the region or lower the rate",
@@ -161,6 +176,7 @@ impl World {
                 ));
             }
         }
+        self.factories = factories;
         if self.particles.len() != before && self.pair_history.extend(&mut self.neighbours, before, &self.particles, self.dt) {
             let (list, p) = (&self.neighbours, &self.particles);
             self.surface_stage.candidates.append(list.version, before, list.half_skins(), &self.surfaces, p);
@@ -180,6 +196,17 @@ impl World {
         r
     }
 
+    /// The mass in the world, kg: the free spheres' and the clumps'.
+    pub fn present_mass(&self) -> f64 {
+        let p = &self.particles;
+        p.free().map(|i| p.mass[i]).sum::<f64>() + self.clumps.mass.iter().sum::<f64>()
+    }
+
+    /// How many particles (free spheres and clumps) the world holds.
+    pub fn body_count(&self) -> usize {
+        self.particles.free().count() + self.clumps.len()
+    }
+
     /// Mass bookkeeping: inserted = present + removed, to the particle.
     pub fn mass_balance(&self) -> MassBalance {
         let (mut removed, mut removed_count) = (self.domain_removed.mass, self.domain_removed.count);
@@ -194,10 +221,10 @@ impl World {
         }
         MassBalance {
             inserted,
-            present: self.particles.total_mass(),
+            present: self.present_mass(),
             removed,
             inserted_count,
-            present_count: self.particles.len() as u64,
+            present_count: self.body_count() as u64,
             removed_count,
         }
     }

@@ -255,7 +255,8 @@ impl Drawer {
                 let (a, b) = st.size_range;
                 ramp(if b > a { (f.radius[i] - a) / (b - a) } else { 0.5 })
             }
-            ColorBy::Id => id_color(f.id[i]),
+            // A clump in one colour: its body id.
+            ColorBy::Id => id_color(f.body.get(i).copied().unwrap_or(f.id[i])),
         }
     }
 

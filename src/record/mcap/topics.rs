@@ -5,7 +5,7 @@
 //! | [`GEOMETRY`] `/geometry` | foxglove.SceneUpdate | the surfaces at t = 0, then moving surfaces (and belt stripes) at every frame |
 //! | [`SURFACE_WEAR`] `/surfaces/wear` | foxglove.SceneUpdate | meshes coloured per triangle by wear depth or shear work |
 //! | [`PARTICLES`] `/particles` | foxglove.SceneUpdate | one entity, one sphere per particle (diameter), coloured by `output.color_by`, plus a legend |
-//! | [`PARTICLE_STATE`] `/particles/state` | foxglove.PointCloud | float64 x y z vx vy vz wx wy wz radius, uint32 id |
+//! | [`PARTICLE_STATE`] `/particles/state` | foxglove.PointCloud | float64 x y z vx vy vz wx wy wz radius qw qx qy qz, uint32 id material shape body |
 //! | [`CONTACTS`] `/contacts` | foxglove.SceneUpdate | the force network (only with `output.contacts` > 0) |
 //! | [`STATS`] `/stats` | JSON [`STATS_JSON`] | [`Stats`](crate::analysis::Stats): time, kinetic_energy, rotational_energy, particles, contacts, max_overlap_ratio |
 //! | [`sensor_topic`] `/sensors/<name>` | JSON [`FLOW_JSON`] | [`FlowSample`](crate::sensors::FlowSample) of a flow sensor |
@@ -18,7 +18,7 @@ use serde::Serialize;
 pub const GEOMETRY: &str = "/geometry";
 /// The particles as spheres, with the colour legend (foxglove.SceneUpdate).
 pub const PARTICLES: &str = "/particles";
-/// The particle state (foxglove.PointCloud; fields `point_cloud::STATE_FIELDS` then `id`).
+/// The particle state (foxglove.PointCloud; fields `point_cloud::STATE_FIELDS` then `point_cloud::STATE_INTS`).
 pub const PARTICLE_STATE: &str = "/particles/state";
 /// The wear map of the mesh surfaces (foxglove.SceneUpdate).
 pub const SURFACE_WEAR: &str = "/surfaces/wear";

@@ -4,9 +4,10 @@
 use super::materials::Materials;
 use super::particles::Occurrence;
 use super::problems::Problems;
-use crate::insertion::{Basis, Factory, FactoryState, RadiusDistribution, Rate, Region};
+use super::templates::Templates;
+use crate::insertion::{Basis, Factory, FactoryShape, FactoryState, RadiusDistribution, Rate, Region};
 use crate::math::{vec3, DVec3};
-use crate::scenario::spec::{BasisSpec, DistributionSpec, ParticleSpec, RateSpec, RegionSpec, Scenario};
+use crate::scenario::spec::{BasisSpec, DistributionSpec, FactorySpec, ParticleSpec, RateSpec, RegionSpec, Scenario};
 
 /// The factories made, and the fastest speed they insert at.
 pub(super) struct Factories {
@@ -18,7 +19,13 @@ pub(super) struct Factories {
 
 /// Checks the factories of `s` and makes them; each counts towards its material in
 /// `occurrence`.
-pub(super) fn factories(pr: &mut Problems, s: &Scenario, materials: &Materials, occurrence: &mut Occurrence) -> Factories {
+pub(super) fn factories(
+    pr: &mut Problems,
+    s: &Scenario,
+    materials: &Materials,
+    templates: &Templates,
+    occurrence: &mut Occurrence,
+) -> Factories {
     let Occurrence { count, smallest } = occurrence;
     let mut factories = Vec::new();
     let mut factory_speed: f64 = 0.0;
@@ -110,9 +117,15 @@ pub(super) fn factories(pr: &mut Problems, s: &Scenario, materials: &Materials, 
             pr.positive(path("total_mass"), tm);
         }
         factory_speed = factory_speed.max(vec3(f.velocity).length() + f.velocity_spread);
+        let shapes = shapes(pr, k, f, templates);
         let Some(m) = m else { continue };
         count[m] += 2;
-        let rmin = radius.min();
+        // A clump's smallest sphere: its template's smallest member at the smallest scale.
+        let least_member = shapes.iter().map(|s| {
+            let t = &templates.list[s.template as usize];
+            t.smallest_radius() / t.bounding_radius
+        });
+        let rmin = radius.min() * least_member.fold(if shapes.is_empty() { 1.0 } else { f64::INFINITY }, f64::min);
         if rmin.is_finite() && rmin > 0.0 {
             smallest[m] = Some(smallest[m].map_or(rmin, |r: f64| r.min(rmin)));
         }
@@ -133,6 +146,7 @@ pub(super) fn factories(pr: &mut Problems, s: &Scenario, materials: &Materials, 
             start: f.start,
             stop: f.stop.unwrap_or(f64::INFINITY),
             total_mass: f.total_mass.unwrap_or(f64::INFINITY),
+            shapes,
             state: FactoryState::new(f.seed),
         });
     }
@@ -142,4 +156,28 @@ pub(super) fn factories(pr: &mut Problems, s: &Scenario, materials: &Materials, 
 /// The largest radius of the placed particles and of what the factories insert.
 pub(super) fn largest_radius(particles: &[ParticleSpec], factories: &[Factory]) -> f64 {
     particles.iter().map(|p| p.radius).chain(factories.iter().map(|f| f.radius.max())).filter(|r| r.is_finite()).fold(0.0, f64::max)
+}
+
+/// The clump shapes of factory `k` (`shape`, or the `shapes` mixture), checked.
+fn shapes(pr: &mut Problems, k: usize, f: &FactorySpec, templates: &Templates) -> Vec<FactoryShape> {
+    let path = |x: &str| format!("factories[{k}].{x}");
+    if f.shape.is_some() && !f.shapes.is_empty() {
+        pr.add(path("shapes"), "give `shape` or `shapes`, not both");
+        return Vec::new();
+    }
+    let given: Vec<(String, String, f64)> = match &f.shape {
+        Some(name) => vec![(path("shape"), name.clone(), 1.0)],
+        None => f.shapes.iter().enumerate().map(|(j, (name, fr))| (format!("factories[{k}].shapes[{j}]"), name.clone(), *fr)).collect(),
+    };
+    let mut out = Vec::new();
+    for (at, name, fraction) in given {
+        if !(fraction.is_finite() && fraction > 0.0) {
+            pr.add(at.clone(), format!("a fraction must be > 0, got {fraction}"));
+        }
+        if let Some(t) = templates.lookup(pr, at, &name) {
+            let template = &templates.list[t];
+            out.push(FactoryShape { template: t as u16, fraction, volume: template.volume, bounding_radius: template.bounding_radius });
+        }
+    }
+    out
 }

@@ -79,7 +79,7 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
     particles::overlapping_particles(&mut pr, &s.particles, s.max_overlap_ratio);
     let templates = templates::templates(&mut pr, s);
     let mut occurrence = particles::placed(&mut pr, s, &materials, &templates);
-    let factories = factories::factories(&mut pr, s, &materials, &mut occurrence);
+    let factories = factories::factories(&mut pr, s, &materials, &templates, &mut occurrence);
     let interactions = materials::interactions(&mut pr, s, &materials);
     let largest = factories::largest_radius(&s.particles, &factories.list);
     let surfaces = surfaces::surfaces(&mut pr, s, &materials, file, largest);
