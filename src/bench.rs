@@ -24,8 +24,10 @@ pub const BED_DT: f64 = 4.3e-5;
 /// The result line of `sypka bench`.
 #[derive(Clone, Debug, Serialize)]
 pub struct BenchResult {
-    /// Particles in the bed.
+    /// Particles in the bed (a clump counts once).
     pub particles: usize,
+    /// Spheres in the bed (a clump's members each).
+    pub spheres: usize,
     /// Contacts at the end (particle–particle + wall).
     pub contacts: usize,
     /// Particle–particle Verlet-list entries at the end.
@@ -40,7 +42,7 @@ pub struct BenchResult {
     pub wall_seconds: f64,
     /// Process CPU seconds (user + system) of the timed steps.
     pub cpu_seconds: f64,
-    /// Particle-steps per second, by wall and by CPU time.
+    /// Particle-steps (clump-steps in a clump bed) per second, by wall and by CPU time.
     pub particle_steps_per_second: Rates,
     /// Peak resident memory of the process, bytes.
     pub peak_rss_bytes: u64,
@@ -255,9 +257,10 @@ pub fn time_steps(w: &mut World, steps: u64) -> Result<BenchResult, crate::world
     }
     w.sync()?;
     let (wall, cpu) = (t0.elapsed().as_secs_f64(), cpu_seconds() - c0);
-    let ps = w.particles.len() as f64 * steps as f64;
+    let ps = w.body_count() as f64 * steps as f64;
     Ok(BenchResult {
-        particles: w.particles.len(),
+        particles: w.body_count(),
+        spheres: w.particles.len(),
         contacts: w.contact_count(),
         list_entries: w.neighbours.len(),
         list_builds: w.neighbours.builds - b0,
@@ -268,4 +271,76 @@ pub fn time_steps(w: &mut World, steps: u64) -> Result<BenchResult, crate::world
         particle_steps_per_second: Rates { wall: ps / wall.max(1e-12), cpu: ps / cpu.max(1e-12) },
         peak_rss_bytes: peak_rss_bytes(),
     })
+}
+
+/// A settled bed of `n` clumps of the shipped template `shape` (`assets/templates.ron`),
+/// built once and cached (`~/.cache/sypka/bed_<shape>_<n>.ckpt`, a checkpoint): the bed's
+/// material with Sypka's default pair law (e 0.5, μ 0.5), bounding radii 4 / 6 / 8 mm in
+/// equal numbers (member spheres about the sphere bed's sizes), random orientations, on a
+/// lattice of 16.8 mm in a box 2.5 times the sphere bed's side (a bed as high as the
+/// sphere bed's), Δt 0.2 of the smallest member's Rayleigh step; settled as the sphere bed
+/// is (16,000 steps).
+pub fn settled_clump_bed(shape: &str, n: usize, log: &mut dyn FnMut(&str)) -> Result<World, String> {
+    let all = crate::clump::shipped();
+    let members = all
+        .get(shape)
+        .ok_or_else(|| format!("no shipped template '{shape}' (shipped: {})", all.keys().cloned().collect::<Vec<_>>().join(", ")))?;
+    let template = crate::clump::Template::new(members).ok_or_else(|| format!("the shipped template '{shape}' has no volume"))?;
+    let l = 2.5 * base_side(n);
+    let fresh = || {
+        let mut w = bed_world_rect(l, l);
+        let m = w.materials[0].clone();
+        w.pairs.set(0, 0, PairProperties::new(&m, &m, 0.5, 0.5, 0.0, ContactLaw::default()));
+        let smallest = 0.004 * template.smallest_radius() / template.bounding_radius;
+        w.dt = 0.2 * w.materials[0].rayleigh_time_step(smallest);
+        let t = w.add_template(template.clone());
+        let (s, per_row) = (0.0168, ((l - 0.002) / 0.0168).floor().max(1.0) as usize);
+        let mut rng = crate::rng::Rng::new(3);
+        for k in 0..n {
+            let (i, j, layer) = (k % per_row, (k / per_row) % per_row, k / (per_row * per_row));
+            let r = [0.004, 0.006, 0.008][k % 3];
+            let x = DVec3::new(0.001 + s * (i as f64 + 0.5), 0.001 + s * (j as f64 + 0.5), 0.0085 + s * layer as f64);
+            let orientation = rng.orientation();
+            let p = crate::clump::Placement {
+                template: t,
+                scale: r / template.bounding_radius,
+                position: x,
+                orientation,
+                velocity: DVec3::ZERO,
+                angular_velocity: DVec3::ZERO,
+            };
+            w.add_clump(0, p);
+        }
+        w
+    };
+    let home = std::env::var_os("HOME").map(PathBuf::from).unwrap_or_else(|| PathBuf::from("."));
+    let path = home.join(".cache").join("sypka").join(format!("bed_{shape}_{n}.ckpt"));
+    let mut w = fresh();
+    if let Ok(c) = crate::world::Checkpoint::load(&path) {
+        if w.restore(c).is_ok() {
+            log(&format!("loaded the settled clump bed from {}", path.display()));
+            return Ok(w);
+        }
+        w = fresh();
+    }
+    log(&format!("settling {n} '{shape}' clumps ({} spheres) for 16000 steps of {:.3e} s…", w.particles.len(), w.dt));
+    let t0 = std::time::Instant::now();
+    for k in 0..16_000 {
+        w.step().map_err(|e| format!("the clump bed is unstable: {e}"))?;
+        if (k + 1) % 4000 == 0 {
+            log(&format!(
+                "  step {}: KE {:.3e} J, {} contacts, {:.0} s",
+                k + 1,
+                w.kinetic_energy(),
+                w.contact_count(),
+                t0.elapsed().as_secs_f64()
+            ));
+        }
+    }
+    std::fs::create_dir_all(path.parent().unwrap_or(Path::new("."))).map_err(|e| e.to_string())?;
+    match w.checkpoint("bench").save(&path) {
+        Ok(()) => log(&format!("cached the settled clump bed in {}", path.display())),
+        Err(e) => log(&format!("could not cache the clump bed: {e}")),
+    }
+    Ok(w)
 }

@@ -130,9 +130,13 @@ pub enum Command {
     },
     /// Time steps on the settled polydisperse bed of the LIGGGHTS throughput anchor; prints JSON.
     Bench {
-        /// Particles in the bed.
+        /// Particles in the bed (with --shape: clumps).
         #[arg(long, default_value_t = 10_000)]
         particles: usize,
+        /// A bed of clumps of this shipped template (assets/templates.ron: grain2, grain4,
+        /// lump8) instead of spheres.
+        #[arg(long, value_name = "NAME")]
+        shape: Option<String>,
         /// Timed steps.
         #[arg(long, default_value_t = 2_000)]
         steps: u64,

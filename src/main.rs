@@ -56,7 +56,7 @@ fn main() -> ExitCode {
         }
         Command::Report { file, output, window } => cmd_report(&file, output, window),
         Command::Export { file, vtk, csv, frames } => cmd_export(&file, vtk.as_deref(), csv.as_deref(), frames),
-        Command::Bench { particles, steps, threads, force } => with_threads(threads, || {
+        Command::Bench { particles, shape, steps, threads, force } => with_threads(threads, || {
             // The estimate `run` makes (5 M particles reached 4 GB unasked).
             let need = particles as f64 * scenario::BYTES_PER_PARTICLE;
             if let Some(avail) = scenario::available_memory().filter(|&a| need > 0.8 * a && !force) {
@@ -67,7 +67,16 @@ fn main() -> ExitCode {
                 );
                 return 2;
             }
-            let mut w = sypka::bench::settled_bed(particles, &mut |l| tell!("{l}"));
+            let mut w = match &shape {
+                None => sypka::bench::settled_bed(particles, &mut |l| tell!("{l}")),
+                Some(name) => match sypka::bench::settled_clump_bed(name, particles, &mut |l| tell!("{l}")) {
+                    Ok(w) => w,
+                    Err(e) => {
+                        tell!("error: {e}");
+                        return 2;
+                    }
+                },
+            };
             match sypka::bench::time_steps(&mut w, steps) {
                 Ok(r) => {
                     say!("{}", serde_json::to_string(&r).expect("json"));
@@ -299,7 +308,7 @@ fn cmd_check(path: &std::path::Path, sets: &[String], force: bool) -> i32 {
     };
     let r = &built.report;
     say!("scenario: {} ({})", built.name, path.display());
-    say!("particles: {}   surfaces: {}", built.world.particles.len(), built.world.surfaces.len());
+    say!("particles: {}   surfaces: {}", built.world.body_count(), built.world.surfaces.len());
     say!("rayleigh time step: {:.4e} s", r.rayleigh);
     say!("time step: {:.4e} s   steps: {}   duration: {} s", r.dt, r.steps, built.plan.duration);
     say!("expected impact speed: {:.4} m/s", r.expected_speed);
@@ -535,7 +544,7 @@ fn cmd_run(
         tell!(
             "running {}: {} particles, {} surfaces, dt = {:.3e} s, {} steps",
             built.name,
-            built.world.particles.len(),
+            built.world.body_count(),
             built.world.surfaces.len(),
             built.world.dt,
             built.report.steps

@@ -229,7 +229,7 @@ pub fn run(
                 hooks.progress(Progress {
                     time: world.time,
                     end: t_end,
-                    particles: world.particles.len(),
+                    particles: world.body_count(),
                     wall: start.elapsed().as_secs_f64(),
                 });
             }

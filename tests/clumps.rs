@@ -375,7 +375,7 @@ fn heap_angle(mcap: &std::path::Path) -> Option<f64> {
 /// resistance 0.1 (their shipped calibration), the
 /// clumps with none (`scenarios/angle_of_repose_angular.ron`): the grains' interlocking
 /// holds the heap where spheres need a fitted rolling friction. Measured at 3 kg: clumps
-/// 29.2°, spheres 22.8° (μ_r 0.1) and no heap at all with μ_r 0 (a layer two spheres deep,
+/// 30.9°, spheres 21.8° (μ_r 0.1) and no heap at all with μ_r 0 (a layer two spheres deep,
 /// 28 % of the mass off the 1 m floor). Asserted: clumps at least 3° steeper.
 #[test]
 fn a_heap_of_clumps_stands_steeper_than_a_heap_of_spheres() {
@@ -399,4 +399,43 @@ fn a_heap_of_clumps_stands_steeper_than_a_heap_of_spheres() {
         .collect();
     println!("heap, 3 kg: spheres (μ_r 0.1) {:.1}°, clumps (μ_r 0) {:.1}°", angles[0], angles[1]);
     assert!(angles[1] > angles[0] + 3.0, "clumps {:.1}° vs spheres {:.1}°", angles[1], angles[0]);
+}
+
+/// A three-sphere tripod (r 4 mm, centres 10 mm apart in a horizontal triangle) dropped
+/// flat at 1 m/s onto a plane with e = 0, no gravity: its three contacts share the clump's
+/// inertia (each member's damper is clamped by the clump's contact load, Σ of its
+/// members'), so it hardly rebounds: measured 1.3 % of the impact speed, 1.7e-4 of the
+/// energy left (asserted: 3 %, 1e-3; the contact loads' ½ per surface contact let three
+/// dampers take a little more than the approach rate together). With each member's damper
+/// clamped by its own sphere's load the three take three times the approach rate and throw
+/// it back up at 17.5 % of the impact speed (3.1e-2 of the energy).
+#[test]
+fn a_clump_landing_on_three_spheres_with_zero_restitution_does_not_rebound() {
+    let r = 0.004;
+    let mut w = floor_world(0.0, 0.5, DVec3::ZERO, r);
+    let a = 0.01 / 3f64.sqrt();
+    let members: Vec<Member> = (0..3)
+        .map(|k| {
+            let phi = std::f64::consts::TAU * k as f64 / 3.0;
+            sphere(a * phi.cos(), a * phi.sin(), 0.0, r)
+        })
+        .collect();
+    let t = w.add_template(Template::new(&members).unwrap());
+    let c = w.add_clump(0, place(t, DVec3::new(0.0, 0.0, r + 1e-5), DQuat::IDENTITY, DVec3::new(0.0, 0.0, -1.0)));
+    let before = w.kinetic_energy() + w.rotational_energy();
+    let mut touched = false;
+    for _ in 0..20_000 {
+        w.step().expect("stable");
+        touched |= w.contact_count() > 0;
+        if touched && w.clumps.velocity[c].z >= 0.0 && w.contact_count() == 0 {
+            break;
+        }
+    }
+    for _ in 0..200 {
+        w.step().expect("stable");
+    }
+    let (vz, after) = (w.clumps.velocity[c].z, w.kinetic_energy() + w.rotational_energy());
+    println!("tripod, e = 0: v_z after {vz:.3e} m/s, energy after/before {:.3e}", after / before);
+    assert!(vz < 0.03, "it rebounds at {vz} m/s");
+    assert!(after < 1e-3 * before, "{after} J of {before} J left");
 }

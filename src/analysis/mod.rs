@@ -31,7 +31,7 @@ impl Stats {
             time: world.time,
             kinetic_energy: world.kinetic_energy(),
             rotational_energy: world.rotational_energy(),
-            particles: world.particles.len(),
+            particles: world.body_count(),
             contacts: world.contact_count(),
             max_overlap_ratio: world.stats.max_overlap_ratio,
         }

@@ -14,6 +14,10 @@ use crate::math::DVec3;
 /// Columns per side of the integration grid.
 const COLUMNS: usize = 512;
 
+/// The fewest grid columns across a member's radius for [`Template::resolved`] (a sphere
+/// of 8 columns' radius: its volume within about 0.3 % by the midpoint rule).
+const MIN_COLUMNS: f64 = 8.0;
+
 /// One member sphere: centre (m, in the template's frame) and radius (m).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Member {
@@ -106,6 +110,15 @@ pub struct Template {
 }
 
 impl Template {
+    /// True when the smallest member spans at least `MIN_COLUMNS` (8) grid columns across its
+    /// radius (the midpoint rule's error then stays under 0.5 % of its volume).
+    pub fn resolved(members: &[Member]) -> bool {
+        let lo = members.iter().fold(DVec3::splat(f64::INFINITY), |a, m| a.min(m.centre - DVec3::splat(m.radius)));
+        let hi = members.iter().fold(DVec3::splat(f64::NEG_INFINITY), |a, m| a.max(m.centre + DVec3::splat(m.radius)));
+        let column = (hi.x - lo.x).max(hi.y - lo.y) / COLUMNS as f64;
+        members.iter().all(|m| m.radius >= MIN_COLUMNS * column)
+    }
+
     /// The smallest member's radius, m.
     pub fn smallest_radius(&self) -> f64 {
         self.members.iter().map(|m| m.radius).fold(f64::INFINITY, f64::min)
@@ -117,12 +130,18 @@ impl Template {
     }
 
     /// The template of `members` (centres m, radii m, in any frame); `None` without a
-    /// member, or with a radius that is not positive and finite.
+    /// member, with a radius that is not positive and finite, or with a union the grid
+    /// finds no volume in. The grid's error grows as the smallest member shrinks against
+    /// the whole: [`Template::resolved`] says whether it is within 0.5 %.
     pub fn new(members: &[Member]) -> Option<Self> {
         if members.is_empty() || members.iter().any(|m| !(m.radius > 0.0 && m.radius.is_finite() && m.centre.is_finite())) {
             return None;
         }
         let m = moments(members);
+        // Members the grid does not see (far smaller than the whole) leave no volume.
+        if !(m.volume.is_finite() && m.volume > 0.0) {
+            return None;
+        }
         let c = m.first / m.volume;
         // Second moments about the centre of mass, then the inertia tensor.
         let sq = m.squares - m.volume * c * c;

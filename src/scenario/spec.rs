@@ -582,11 +582,12 @@ pub struct ParticleSpec {
     /// A template of `templates`: the particle is that clump (default: a sphere).
     #[serde(default)]
     pub shape: Option<String>,
-    /// The clump's orientation, a unit quaternion (w, x, y, z) turning the template's
-    /// principal frame into the world's (default identity; normalised).
+    /// The clump's orientation, a unit quaternion (w, x, y, z) turning the frame its
+    /// template was written in into the world's (default identity; normalised); the
+    /// clump's `position` is its centre of mass.
     #[serde(default = "identity")]
     pub orientation: (f64, f64, f64, f64),
-    /// Centre, m.
+    /// Centre (a clump's: its centre of mass), m.
     pub position: Triple,
     /// m/s.
     #[serde(default)]

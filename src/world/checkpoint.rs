@@ -115,6 +115,15 @@ impl World {
         if !c.lengths_agree() {
             return bad("columns of different lengths");
         }
+        let positive = |x: f64| x.is_finite() && x > 0.0;
+        let finite = |v: &crate::math::DVec3| v.is_finite();
+        if !(c.mass.iter().chain(&c.scale).all(|&x| positive(x))
+            && c.inertia.iter().all(|i| i.is_finite() && i.min_element() > 0.0)
+            && c.position.iter().chain(&c.velocity).chain(&c.force).chain(&c.torque).all(finite)
+            && c.rotation.iter().all(|r| r.l.is_finite() && r.q.is_finite() && (r.q.length() - 1.0).abs() < 1e-9))
+        {
+            return bad("a non-positive mass, scale or inertia, a state not finite, or an orientation not a unit quaternion");
+        }
         if c.template.iter().any(|&t| t as usize >= self.templates.len()) {
             return bad("a clump's shape is not among the scenario's templates");
         }

@@ -68,30 +68,37 @@ impl World {
 
     /// Each clump's force M g + Σ_k (F_k − m_k g) and moment Σ_k ((x_k − x_c) × (F_k −
     /// m_k g) + T_k) about its centre, from its members' sums of the contact pass (each
-    /// member's began at its share m_k g; gravity acts at the clump's centre of mass).
+    /// member's began at its share m_k g; gravity acts at the clump's centre of mass); every
+    /// member takes the clump's contact load Σ_k L_k.
     pub(super) fn sum_clump_forces(&mut self) {
         if self.clumps.is_empty() {
             return;
         }
         self.index_clump_rows();
-        let (p, g, c) = (&self.particles, self.gravity, &mut self.clumps);
+        let (p, g, c) = (&mut self.particles, self.gravity, &mut self.clumps);
         for k in 0..c.len() {
-            let (mut f, mut t) = (DVec3::ZERO, DVec3::ZERO);
+            let (mut f, mut t, mut load) = (DVec3::ZERO, DVec3::ZERO, 0.0);
             for &r in c.rows_of(k) {
                 let r = r as usize;
                 let contact = p.force[r] - p.mass[r] * g;
                 f += contact;
                 t += (p.position[r] - c.position[k]).cross(contact) + p.torque[r];
+                load += p.contact_load[r];
             }
             c.force[k] = f + c.mass[k] * g;
             c.torque[k] = t;
+            // The members' contacts share one body: each damper takes its share of the
+            // clump's load, not of its own sphere's (`Particles::contact_load`).
+            for &r in c.rows_of(k) {
+                p.contact_load[r as usize] = load;
+            }
         }
     }
 
     /// The clumps' share of a kick pass ([`World::kick`]): with `FINAL` the half kick that
     /// ends a step, with `FIRST` the one that starts the next and the drift (centre x +=
     /// v Δt, orientation by the free rotor over Δt); then where each member goes, by row.
-    /// Returns the fastest a member's point can move in the drift, |v_c| + |ω| |x_k − x_c|
+    /// Returns the fastest a member can move in the drift, |v_c| + Σ|Lᵢ/Iᵢ| |x_k − x_c|
     /// (m/s), which bounds its chord for the neighbour list.
     pub(super) fn move_clumps<const FINAL: bool, const FIRST: bool>(&mut self, h: f64) -> f64 {
         self.index_clump_rows();
@@ -115,10 +122,12 @@ impl World {
             }
             let (q, w, v, x, s) = (rot.q, rot.omega(inertia), *v, c.position[k], c.scale[k]);
             let members = &t[c.template[k] as usize].members;
+            // The splitting's turn over Δt is at most Σ|Lᵢ/Iᵢ| Δt (its five sub-turns), ≥ |ω| Δt.
+            let turn = (rot.l / inertia).abs().element_sum();
             for (&row, m) in c.rows_of(k).iter().zip(members) {
                 let d = q * (m.centre * s);
                 placed.push(Placed { row, x: x + d, v: v + w.cross(d), w });
-                fastest = fastest.max(v.length() + w.length() * d.length());
+                fastest = fastest.max(v.length() + turn * d.length());
             }
         }
         placed.sort_unstable_by_key(|p| p.row);

@@ -14,7 +14,8 @@ pub const STATE_FIELDS: [&str; 14] = ["x", "y", "z", "vx", "vy", "vz", "wx", "wy
 pub const STATE_INTS: [&str; 4] = ["id", "material", "shape", "body"];
 
 /// The frame's spheres (free ones and clump members), one point each: the [`STATE_FIELDS`]
-/// as little-endian float64 at 8-byte offsets (q the body's orientation, body → world),
+/// as little-endian float64 at 8-byte offsets (q the body's orientation: its template's
+/// frame → world),
 /// then the [`STATE_INTS`] as uint32 (stride 128 bytes).
 pub(super) fn point_cloud(f: &Frame) -> PointCloud {
     let stride = 8 * STATE_FIELDS.len() + 4 * STATE_INTS.len();

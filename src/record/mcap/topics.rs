@@ -114,7 +114,7 @@ pub const STATS_SCHEMA: &str = r#"{"type":"object","title":"sypka.Stats","proper
 "time":{"type":"number","description":"simulated time, s"},
 "kinetic_energy":{"type":"number","description":"translational kinetic energy, J"},
 "rotational_energy":{"type":"number","description":"rotational kinetic energy, J"},
-"particles":{"type":"integer"},"contacts":{"type":"integer"},
+"particles":{"type":"integer","description":"particles in the world (a clump counts once)"},"contacts":{"type":"integer"},
 "max_overlap_ratio":{"type":"number","description":"largest overlap / smaller radius"}}}"#;
 
 /// JSON schema of `/sensors/<name>` ([`sensor_topic`]).

@@ -33,7 +33,7 @@ pub(super) struct Parts<'a> {
     /// The flow sensors.
     pub(super) sensors: Vec<FlowSensor>,
     /// The clump templates.
-    pub(super) templates: super::templates::Templates<'a>,
+    pub(super) templates: super::templates::Templates,
 }
 
 /// The world of `s` at t = 0: `parts`, and the placed particles of `s`.

@@ -85,7 +85,7 @@ impl<'a> View<'a> {
     /// time, the last group padded with copies of its last contact.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    fn rows<const LAW: usize, T: Lanes, const BOUNDED: bool>(
+    fn rows<const LAW: usize, const CLUMPS: bool, T: Lanes, const BOUNDED: bool>(
         &self,
         rows: std::ops::Range<usize>,
         from: u32,
@@ -130,7 +130,7 @@ impl<'a> View<'a> {
                 if len >= FILTER {
                     let done = len - len % T::LANES;
                     for g in (0..done).step_by(T::LANES) {
-                        self.group::<LAW, T, false>(&queue[g..g + T::LANES], list, (state, base), dt, stats, sink);
+                        self.group::<LAW, CLUMPS, T, false>(&queue[g..g + T::LANES], list, (state, base), dt, stats, sink);
                     }
                     queue.copy_within(done..len, 0);
                     len -= done;
@@ -138,7 +138,7 @@ impl<'a> View<'a> {
             }
         }
         for g in (0..len).step_by(T::LANES) {
-            self.group::<LAW, T, false>(&queue[g..len.min(g + T::LANES)], list, (state, base), dt, stats, sink);
+            self.group::<LAW, CLUMPS, T, false>(&queue[g..len.min(g + T::LANES)], list, (state, base), dt, stats, sink);
         }
     }
 
@@ -146,7 +146,7 @@ impl<'a> View<'a> {
     /// and queue are written out again here: sharing them slowed two threads
     /// (`docs/performance.md`, "tried, not kept").
     #[inline(always)]
-    fn ghost_entries<const LAW: usize, T: Lanes>(
+    fn ghost_entries<const LAW: usize, const CLUMPS: bool, T: Lanes>(
         &self,
         entries: &[CrossEntry],
         list: &VerletList,
@@ -177,14 +177,14 @@ impl<'a> View<'a> {
             if len >= FILTER {
                 let done = len - len % T::LANES;
                 for g in (0..done).step_by(T::LANES) {
-                    self.group::<LAW, T, true>(&queue[g..g + T::LANES], list, (state, base), dt, stats, sink);
+                    self.group::<LAW, CLUMPS, T, true>(&queue[g..g + T::LANES], list, (state, base), dt, stats, sink);
                 }
                 queue.copy_within(done..len, 0);
                 len -= done;
             }
         }
         for g in (0..len).step_by(T::LANES) {
-            self.group::<LAW, T, true>(&queue[g..len.min(g + T::LANES)], list, (state, base), dt, stats, sink);
+            self.group::<LAW, CLUMPS, T, true>(&queue[g..len.min(g + T::LANES)], list, (state, base), dt, stats, sink);
         }
     }
 
@@ -192,7 +192,7 @@ impl<'a> View<'a> {
     /// read at run time (lanes may not mix laws).
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    fn rows_in_lanes<const LAW: usize, const BOUNDED: bool>(
+    fn rows_in_lanes<const LAW: usize, const CLUMPS: bool, const BOUNDED: bool>(
         &self,
         rows: std::ops::Range<usize>,
         from: u32,
@@ -203,16 +203,16 @@ impl<'a> View<'a> {
         sink: &mut impl ContactSink,
     ) {
         if LAW == 0 {
-            self.rows::<LAW, f64, BOUNDED>(rows, from, list, state, dt, stats, sink)
+            self.rows::<LAW, CLUMPS, f64, BOUNDED>(rows, from, list, state, dt, stats, sink)
         } else {
-            self.rows::<LAW, Simd, BOUNDED>(rows, from, list, state, dt, stats, sink)
+            self.rows::<LAW, CLUMPS, Simd, BOUNDED>(rows, from, list, state, dt, stats, sink)
         }
     }
 
     /// The cross entries of rows lo..hi (partner < lo) into `cross`, in row order; `state`
     /// holds the rows' histories. They are listed with the ghost set.
     #[inline(always)]
-    fn cross_rows<const LAW: usize>(
+    fn cross_rows<const LAW: usize, const CLUMPS: bool>(
         &self,
         list: &VerletList,
         (lo, hi): (usize, usize),
@@ -226,9 +226,9 @@ impl<'a> View<'a> {
             let s = (state, list.start[lo] as usize);
             let entries = self.ghost.entries_in(lo, hi);
             if LAW == 0 {
-                self.ghost_entries::<LAW, f64>(entries, list, s, dt, &mut stats, cross);
+                self.ghost_entries::<LAW, CLUMPS, f64>(entries, list, s, dt, &mut stats, cross);
             } else {
-                self.ghost_entries::<LAW, Simd>(entries, list, s, dt, &mut stats, cross);
+                self.ghost_entries::<LAW, CLUMPS, Simd>(entries, list, s, dt, &mut stats, cross);
             }
         }
         stats
@@ -239,7 +239,7 @@ impl<'a> View<'a> {
     /// order) taken at its start.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    fn own_rows<const LAW: usize>(
+    fn own_rows<const LAW: usize, const CLUMPS: bool>(
         &self,
         list: &VerletList,
         (lo, hi): (usize, usize),
@@ -260,11 +260,11 @@ impl<'a> View<'a> {
         // The first range has no cross entries: its rows are not bounded.
         if lo == 0 {
             let mut sink = RowSums::<false>::new(lo, sums, self.m, g, cross);
-            self.rows_in_lanes::<LAW, false>(lo..hi, 0, list, s, dt, &mut stats, &mut sink);
+            self.rows_in_lanes::<LAW, CLUMPS, false>(lo..hi, 0, list, s, dt, &mut stats, &mut sink);
             sink.finish();
         } else {
             let mut sink = RowSums::<true>::new(lo, sums, self.m, g, cross);
-            self.rows_in_lanes::<LAW, true>(lo..hi, lo as u32, list, s, dt, &mut stats, &mut sink);
+            self.rows_in_lanes::<LAW, CLUMPS, true>(lo..hi, lo as u32, list, s, dt, &mut stats, &mut sink);
             sink.finish();
         }
         stats
@@ -282,7 +282,13 @@ impl<'a> View<'a> {
         cross: &mut Vec<Cross>,
         dt: f64,
     ) -> PairStats {
-        with_best_cpu(CrossRows::<LAW> { view: self, list, range, state, cross, dt })
+        // A world with clumps reads effective masses: its own kernel, so that a sphere
+        // world's has no branch for them (it cost the sphere bench 5 %).
+        if self.clump.is_empty() {
+            with_best_cpu(CrossRows::<LAW, false> { view: self, list, range, state, cross, dt })
+        } else {
+            with_best_cpu(CrossRows::<LAW, true> { view: self, list, range, state, cross, dt })
+        }
     }
 
     /// [`View::own_rows`] compiled for the CPU at hand (see [`View::cross_rows_best`]).
@@ -298,7 +304,11 @@ impl<'a> View<'a> {
         dt: f64,
         g: DVec3,
     ) -> PairStats {
-        with_best_cpu(OwnRows::<LAW> { view: self, list, range, sums, state, cross, dt, g })
+        if self.clump.is_empty() {
+            with_best_cpu(OwnRows::<LAW, false> { view: self, list, range, sums, state, cross, dt, g })
+        } else {
+            with_best_cpu(OwnRows::<LAW, true> { view: self, list, range, sums, state, cross, dt, g })
+        }
     }
 
     /// True when particles i and j (at `xj` with `vj`, `d2` m² apart), not touching, may
@@ -357,7 +367,7 @@ impl<'a> View<'a> {
 
     /// Evaluates the contacts `q` (at most `T::LANES`) together and reports each, in order.
     #[inline(always)]
-    fn group<const LAW: usize, T: Lanes, const GHOST: bool>(
+    fn group<const LAW: usize, const CLUMPS: bool, T: Lanes, const GHOST: bool>(
         &self,
         q: &[Queued],
         list: &VerletList,
@@ -384,7 +394,7 @@ impl<'a> View<'a> {
         let mut bj = self.bodies::<T>(&jj, (vj, wj, &gj), law.patch_shift, rolling);
         let d_vec = V3::<T>::gather_from(xj, &gj) - V3::gather_from(self.x, &ii);
         let d = d_vec.length();
-        if !self.clump.is_empty() {
+        if CLUMPS {
             let n = d_vec * (T::splat(1.0) / d);
             bi.mass = self.effective_masses(&ii, (self.x, &ii), n, bi.mass);
             bj.mass = self.effective_masses(&jj, (xj, &gj), n, bj.mass);
@@ -458,7 +468,7 @@ const FILTER: usize = 16;
 const QUEUE: usize = 2 * FILTER;
 
 /// [`View::cross_rows`] as a task for [`with_best_cpu`].
-struct CrossRows<'v, 'a, const LAW: usize> {
+struct CrossRows<'v, 'a, const LAW: usize, const CLUMPS: bool> {
     view: &'v View<'a>,
     list: &'v VerletList,
     range: (usize, usize),
@@ -467,16 +477,16 @@ struct CrossRows<'v, 'a, const LAW: usize> {
     dt: f64,
 }
 
-impl<const LAW: usize> CpuTask for CrossRows<'_, '_, LAW> {
+impl<const LAW: usize, const CLUMPS: bool> CpuTask for CrossRows<'_, '_, LAW, CLUMPS> {
     type Output = PairStats;
     #[inline(always)]
     fn run(self) -> PairStats {
-        self.view.cross_rows::<LAW>(self.list, self.range, self.state, self.cross, self.dt)
+        self.view.cross_rows::<LAW, CLUMPS>(self.list, self.range, self.state, self.cross, self.dt)
     }
 }
 
 /// [`View::own_rows`] as a task for [`with_best_cpu`].
-struct OwnRows<'v, 'a, const LAW: usize> {
+struct OwnRows<'v, 'a, const LAW: usize, const CLUMPS: bool> {
     view: &'v View<'a>,
     list: &'v VerletList,
     range: (usize, usize),
@@ -487,10 +497,10 @@ struct OwnRows<'v, 'a, const LAW: usize> {
     g: DVec3,
 }
 
-impl<const LAW: usize> CpuTask for OwnRows<'_, '_, LAW> {
+impl<const LAW: usize, const CLUMPS: bool> CpuTask for OwnRows<'_, '_, LAW, CLUMPS> {
     type Output = PairStats;
     #[inline(always)]
     fn run(self) -> PairStats {
-        self.view.own_rows::<LAW>(self.list, self.range, self.sums, self.state, self.cross, self.dt, self.g)
+        self.view.own_rows::<LAW, CLUMPS>(self.list, self.range, self.sums, self.state, self.cross, self.dt, self.g)
     }
 }
