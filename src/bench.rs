@@ -171,23 +171,10 @@ pub fn settled_bed(n: usize, log: &mut dyn FnMut(&str)) -> World {
     }
     let mut w = bed_world(n);
     fill_lattice(&mut w, n);
-    let settle = if n > FAST_BED { 600 } else { 16_000 };
-    log(&format!("settling {n} particles for {settle} steps ({:.2} s simulated)…", settle as f64 * BED_DT));
-    let t0 = std::time::Instant::now();
-    for k in 0..settle {
-        if w.step().is_err() {
-            break;
-        }
-        if (k + 1) % 4000 == 0 {
-            log(&format!(
-                "  step {}: KE {:.3e} J, {} contacts, {:.0} s",
-                k + 1,
-                w.kinetic_energy(),
-                w.contact_count(),
-                t0.elapsed().as_secs_f64()
-            ));
-        }
-    }
+    let settle_steps = if n > FAST_BED { 600 } else { 16_000 };
+    log(&format!("settling {n} particles for {settle_steps} steps ({:.2} s simulated)…", settle_steps as f64 * BED_DT));
+    // An unstable lattice is cached as far as it got (the bed is stable: it would be a defect).
+    let _ = settle(&mut w, settle_steps, log);
     match save(&w, &path) {
         Ok(()) => log(&format!("cached the settled bed in {}", path.display())),
         Err(e) => log(&format!("could not cache the bed in {}: {e}", path.display())),
@@ -196,6 +183,19 @@ pub fn settled_bed(n: usize, log: &mut dyn FnMut(&str)) -> World {
     let mut fresh = bed_world(n);
     add_copy(&mut fresh, &w, DVec3::ZERO);
     fresh
+}
+
+/// Steps `w` `steps` times, logging every 4,000th step's kinetic energy and contacts.
+fn settle(w: &mut World, steps: usize, log: &mut dyn FnMut(&str)) -> Result<(), crate::world::Instability> {
+    let t0 = std::time::Instant::now();
+    for k in 0..steps {
+        w.step()?;
+        if (k + 1) % 4000 == 0 {
+            let (e, c, t) = (w.kinetic_energy(), w.contact_count(), t0.elapsed().as_secs_f64());
+            log(&format!("  step {}: KE {e:.3e} J, {c} contacts, {t:.0} s", k + 1));
+        }
+    }
+    Ok(())
 }
 
 /// Adds the particles of `from` to `to`, shifted by `offset` (m).
@@ -324,19 +324,7 @@ pub fn settled_clump_bed(shape: &str, n: usize, log: &mut dyn FnMut(&str)) -> Re
         w = fresh();
     }
     log(&format!("settling {n} '{shape}' clumps ({} spheres) for 16000 steps of {:.3e} s…", w.particles.len(), w.dt));
-    let t0 = std::time::Instant::now();
-    for k in 0..16_000 {
-        w.step().map_err(|e| format!("the clump bed is unstable: {e}"))?;
-        if (k + 1) % 4000 == 0 {
-            log(&format!(
-                "  step {}: KE {:.3e} J, {} contacts, {:.0} s",
-                k + 1,
-                w.kinetic_energy(),
-                w.contact_count(),
-                t0.elapsed().as_secs_f64()
-            ));
-        }
-    }
+    settle(&mut w, 16_000, log).map_err(|e| format!("the clump bed is unstable: {e}"))?;
     std::fs::create_dir_all(path.parent().unwrap_or(Path::new("."))).map_err(|e| e.to_string())?;
     match w.checkpoint("bench").save(&path) {
         Ok(()) => log(&format!("cached the settled clump bed in {}", path.display())),

@@ -201,6 +201,8 @@ pub struct FactoryShape {
     pub volume: f64,
     /// The template's bounding radius, m.
     pub bounding_radius: f64,
+    /// Its member spheres (rows in the particle store).
+    pub members: usize,
 }
 
 /// A particle a factory places: a sphere of `radius`, or its clump `shape` scaled to

@@ -214,17 +214,19 @@ impl FlowSensor {
         FlowSensor { name: name.into(), shape, window, profile: None, state: SensorState::default() }
     }
 
-    /// Adds one step's crossings `(particle, ±1)`, in ascending particle order (the order
-    /// the sums are taken in), at time `t` (s); `m` the particles' masses (kg), `v` the
-    /// velocities they crossed with (m/s), `x` their positions just after (m).
-    pub fn record(&mut self, found: impl Iterator<Item = (usize, i8)>, m: &[f64], v: &[DVec3], x: &[DVec3], t: f64) {
+    /// Adds one step's crossings `(sphere, ±1)`, in ascending order (the order the sums
+    /// are taken in), at time `t` (s), from the particle store `p`: the masses (a clump
+    /// member's share of its clump's), the velocities they crossed with, the positions just
+    /// after; a clump is counted as a particle when its first member crosses.
+    pub fn record(&mut self, found: impl Iterator<Item = (usize, i8)>, p: &crate::particles::Particles, t: f64) {
+        let (m, v, x) = (&p.mass, &p.velocity, &p.position);
         let mut step = Crossed { time: t, ..Crossed::default() };
         let mut momentum = DVec3::ZERO;
         let mut any = false;
         for (i, c) in found {
             any = true;
             step.mass += c as f64 * m[i];
-            self.state.particles += c as i64;
+            self.state.particles += (p.member[i] == 0) as i64 * c as i64;
             if c > 0 {
                 let speed = v[i].length();
                 step.forward_mass += m[i];

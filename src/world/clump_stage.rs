@@ -20,6 +20,9 @@ pub(super) struct Placed {
     pub v: DVec3,
     /// Angular velocity, rad/s.
     pub w: DVec3,
+    /// Its velocity after the pass's final half kick (what the guards check, as they check
+    /// a sphere's), m/s.
+    pub checked: DVec3,
 }
 
 impl World {
@@ -113,6 +116,8 @@ impl World {
                 *v += f * (h / m);
                 rot.kick(torque, h);
             }
+            // At the state the final kick ends in (before the next first kick and drift).
+            let (q_final, w_final, v_final) = (rot.q, rot.omega(inertia), *v);
             if FIRST {
                 *v += f * (h / m);
                 rot.kick(torque, h);
@@ -126,7 +131,8 @@ impl World {
             let turn = (rot.l / inertia).abs().element_sum();
             for (&row, m) in c.rows_of(k).iter().zip(members) {
                 let d = q * (m.centre * s);
-                placed.push(Placed { row, x: x + d, v: v + w.cross(d), w });
+                let checked = v_final + w_final.cross(q_final * (m.centre * s));
+                placed.push(Placed { row, x: x + d, v: v + w.cross(d), w, checked });
                 fastest = fastest.max(v.length() + turn * d.length());
             }
         }

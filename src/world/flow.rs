@@ -96,7 +96,7 @@ impl World {
     pub(super) fn record_crossings(&mut self) {
         for (k, s) in self.sensors.iter_mut().enumerate() {
             let of_k = self.flow.crossed.iter().filter(|e| e.1 as usize == k).map(|&(i, _, c)| (i as usize, c));
-            s.record(of_k, &self.particles.mass, &self.particles.velocity, &self.particles.position, self.time);
+            s.record(of_k, &self.particles, self.time);
         }
         self.flow.crossed.clear();
     }

@@ -67,7 +67,12 @@ impl World {
                 message: format!(
                     "speed {:.3e} m/s is more than 50 times the fastest expected ({:.3} m/s): energy grew without a \
                      source, a sign of an unstable contact{}",
-                    (p.velocity[i] - p.force[i] * (kicked_on / p.mass[i])).length(),
+                    if p.clump[i] == crate::particles::FREE {
+                        (p.velocity[i] - p.force[i] * (kicked_on / p.mass[i])).length()
+                    } else {
+                        // A clump member's: as it left the pass (its clump's half kick is not undone here).
+                        p.velocity[i].length()
+                    },
                     self.speed_limit / 50.0,
                     self.remedy()
                 ),

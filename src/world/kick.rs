@@ -109,7 +109,7 @@ impl World {
                         if !(q.x + q.v + q.w).element_sum().is_finite() {
                             bad = bad.min(o + k);
                         }
-                        if q.v.length_squared() > lim2 {
+                        if q.checked.length_squared() > lim2 {
                             fast = fast.min(o + k);
                         }
                     }

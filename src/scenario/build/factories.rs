@@ -176,7 +176,8 @@ fn shapes(pr: &mut Problems, k: usize, f: &FactorySpec, templates: &Templates) -
         }
         if let Some(t) = templates.lookup(pr, at, &name) {
             let template = &templates.list[t];
-            out.push(FactoryShape { template: t as u16, fraction, volume: template.volume, bounding_radius: template.bounding_radius });
+            let (volume, bounding_radius, members) = (template.volume, template.bounding_radius, template.members.len());
+            out.push(FactoryShape { template: t as u16, fraction, volume, bounding_radius, members });
         }
     }
     out

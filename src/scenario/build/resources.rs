@@ -30,16 +30,25 @@ pub(super) struct Estimate {
 /// Estimates the peak particle count of `s` (placed particles and what `factories` insert
 /// over the run) and the memory it takes, with the triangles of the `surfaces`' meshes.
 pub(super) fn estimate(s: &Scenario, factories: &[Factory], surfaces: &[Surface]) -> Estimate {
-    let mut peak = s.particles.len() as f64;
+    // Placed clumps are counted as one sphere each (a few, next to what factories make).
+    let (mut peak, mut spheres) = (s.particles.len() as f64, s.particles.len() as f64);
     for f in factories {
         let span = (f.stop.min(s.duration) - f.start).max(0.0);
         let r = 0.5 * (f.radius.min() + f.radius.max());
-        let m = crate::particles::sphere_mass(f.density, r);
+        // A clump mixture: its mean mass (ρ V (r/R_b)³) and member count by number.
+        let (m, members) = if f.shapes.is_empty() {
+            (crate::particles::sphere_mass(f.density, r), 1.0)
+        } else {
+            let total: f64 = f.shapes.iter().map(|x| x.fraction).sum();
+            let mean = |g: &dyn Fn(&crate::insertion::FactoryShape) -> f64| f.shapes.iter().map(|x| x.fraction * g(x)).sum::<f64>() / total;
+            (mean(&|x| f.density * x.volume * (r / x.bounding_radius).powi(3)), mean(&|x| x.members as f64))
+        };
         let by_rate = match f.rate {
             Rate::Mass(q) => q * span / m,
             Rate::Count(c) => c * span,
         };
-        peak += by_rate.min(f.total_mass / m);
+        let n = by_rate.min(f.total_mass / m);
+        (peak, spheres) = (peak + n, spheres + n * members);
     }
     let triangles: usize = surfaces
         .iter()
@@ -48,7 +57,7 @@ pub(super) fn estimate(s: &Scenario, factories: &[Factory], surfaces: &[Surface]
             _ => 0,
         })
         .sum();
-    let memory = peak * BYTES_PER_PARTICLE + triangles as f64 * 250.0 + 64e6;
+    let memory = spheres * BYTES_PER_PARTICLE + triangles as f64 * 250.0 + 64e6;
     Estimate { peak_particles: peak, memory_bytes: memory }
 }
 
