@@ -195,7 +195,8 @@ pub struct Factory {
 pub struct FactoryShape {
     /// Template index.
     pub template: u16,
-    /// Number fraction (any positive weights; normalised by their sum).
+    /// Number fraction (any positive weights; normalised by their sum; a scenario's mass
+    /// fractions arrive converted).
     pub fraction: f64,
     /// The template's volume, m³.
     pub volume: f64,

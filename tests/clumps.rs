@@ -439,3 +439,36 @@ fn a_clump_landing_on_three_spheres_with_zero_restitution_does_not_rebound() {
     assert!(vz < 0.03, "it rebounds at {vz} m/s");
     assert!(after < 1e-3 * before, "{after} J of {before} J left");
 }
+
+/// A factory's mixture by mass: `shapes: [("grain2", 1), ("lump8", 3)]` with `shapes_basis:
+/// Mass` inserts a quarter and three quarters of its mass as each (2,000 grains, radius
+/// 4–8 mm: within 5 %, the sampling's spread at this count being about 2 %); by number
+/// (the default) the counts split a quarter and three quarters instead.
+#[test]
+fn a_factory_mixture_counts_by_mass_or_by_number() {
+    let src = |basis: &str| {
+        format!(
+            r#"Scenario(version: 1, name: "mix", duration: 1.0,
+    materials: {{ "ore": (density: 2700.0, youngs_modulus: 1.0e8, poisson_ratio: 0.25) }},
+    interactions: [ (materials: ("ore", "ore"), restitution: 0.3, friction: 0.5) ],
+    factories: [ (material: "ore", region: Box(center: (0.0, 0.0, 1.0), half_extents: (1.0, 1.0, 1.0)), rate: Count(2000.0),
+                  radius: Uniform(min: 0.004, max: 0.008), shapes: [("grain2", 1.0), ("lump8", 3.0)], shapes_basis: {basis}) ])"#
+        )
+    };
+    for basis in ["Mass", "Number"] {
+        let (text, path) = (src(basis), std::path::Path::new("mix.ron"));
+        let mut built = sypka::scenario::build(&sypka::scenario::parse(&text, path).unwrap(), &text, path).unwrap();
+        let mut out = Vec::new();
+        built.world.factories[0].insert(1.0, &Default::default(), &mut out);
+        assert_eq!(out.len(), 2000);
+        // Templates in name order: grain2 is 0, lump8 is 1.
+        let lump = |by: fn(&sypka::insertion::Inserted) -> f64| {
+            let of = |t: u16| out.iter().filter(|n| n.template == Some(t)).map(by).sum::<f64>();
+            of(1) / (of(0) + of(1))
+        };
+        let (mass_share, count_share) = (lump(|n| n.mass), lump(|_| 1.0));
+        println!("mixture by {basis}: lump8 {:.3} of the mass, {:.3} of the number", mass_share, count_share);
+        let share = if basis == "Mass" { mass_share } else { count_share };
+        assert!((share - 0.75).abs() < 0.05 * 0.75, "{basis}: {share}");
+    }
+}

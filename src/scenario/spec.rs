@@ -310,10 +310,13 @@ pub struct FactorySpec {
     /// The template every particle takes (a clump), or leave out for spheres.
     #[serde(default)]
     pub shape: Option<String>,
-    /// A mixture of templates with number fractions, `[("grain4", 0.7), ("rock8", 0.3)]`
+    /// A mixture of templates with fractions, `[("grain4", 0.7), ("lump8", 0.3)]`
     /// (instead of `shape`).
     #[serde(default)]
     pub shapes: Vec<(String, f64)>,
+    /// What the `shapes` fractions count: `Number` (default) or `Mass`.
+    #[serde(default)]
+    pub shapes_basis: BasisSpec,
     /// What the distribution's fractions count (default Number).
     #[serde(default)]
     pub basis: BasisSpec,

@@ -177,6 +177,13 @@ fn shapes(pr: &mut Problems, k: usize, f: &FactorySpec, templates: &Templates) -
         if let Some(t) = templates.lookup(pr, at, &name) {
             let template = &templates.list[t];
             let (volume, bounding_radius, members) = (template.volume, template.bounding_radius, template.members.len());
+            // By mass: one clump of bounding radius r weighs ρ V (r/R_b)³, and every shape
+            // draws r from the same distribution, so a mass fraction f is the number
+            // weight f R_b³ / V.
+            let fraction = match f.shapes_basis {
+                BasisSpec::Number => fraction,
+                BasisSpec::Mass => fraction * bounding_radius.powi(3) / volume,
+            };
             out.push(FactoryShape { template: t as u16, fraction, volume, bounding_radius, members });
         }
     }
