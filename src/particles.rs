@@ -45,6 +45,22 @@ pub fn permute_by<T: Default>(v: &mut Vec<T>, order: &[u32]) {
     *v = order.iter().map(|&o| std::mem::take(&mut old[o as usize])).collect();
 }
 
+/// The index each element kept by `keep` gets once the others are dropped (its rank among
+/// the kept ones), `u32::MAX` for a dropped one.
+pub fn kept_indices(keep: &[bool]) -> Vec<u32> {
+    let mut next = 0u32;
+    keep.iter()
+        .map(|&kept| {
+            next += kept as u32;
+            if kept {
+                next - 1
+            } else {
+                u32::MAX
+            }
+        })
+        .collect()
+}
+
 /// Keeps the elements `v[i]` for which `keep[i]` is true, in their order (`v` may be
 /// shorter than `keep`).
 pub fn retain_by_mask<T>(v: &mut Vec<T>, keep: &[bool]) {

@@ -32,6 +32,24 @@ impl InverseInertia {
     }
 }
 
+/// Runs `$e` with `$v` bound to each per-clump column of a [`Clumps`] (borrowed `&` or
+/// `&mut`): the one list of its columns (the row index is derived and left out).
+macro_rules! each_column {
+    ([$($b:tt)*] $c:ident, |$v:ident| $e:expr) => {{
+        { let $v = $($b)* $c.template; $e; }
+        { let $v = $($b)* $c.scale; $e; }
+        { let $v = $($b)* $c.mass; $e; }
+        { let $v = $($b)* $c.inertia; $e; }
+        { let $v = $($b)* $c.position; $e; }
+        { let $v = $($b)* $c.velocity; $e; }
+        { let $v = $($b)* $c.rotation; $e; }
+        { let $v = $($b)* $c.inverse_inertia; $e; }
+        { let $v = $($b)* $c.force; $e; }
+        { let $v = $($b)* $c.torque; $e; }
+        { let $v = $($b)* $c.id; $e; }
+    }};
+}
+
 /// All clumps of a world. Units: mass kg, inertia kg·m² (principal, in the template's
 /// axes), position m, velocity m/s, force N, torque N·m.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -121,36 +139,14 @@ impl Clumps {
     /// True when every column has one entry per clump.
     pub fn lengths_agree(&self) -> bool {
         let n = self.len();
-        [
-            self.template.len(),
-            self.scale.len(),
-            self.inertia.len(),
-            self.position.len(),
-            self.velocity.len(),
-            self.rotation.len(),
-            self.inverse_inertia.len(),
-            self.force.len(),
-            self.torque.len(),
-            self.id.len(),
-        ]
-        .iter()
-        .all(|&l| l == n)
+        let mut agree = true;
+        each_column!([&] self, |v| agree &= v.len() == n);
+        agree
     }
 
     /// Keeps the clumps with `keep[c]` true, in their order.
     pub fn retain(&mut self, keep: &[bool]) {
-        use crate::particles::retain_by_mask as r;
-        r(&mut self.template, keep);
-        r(&mut self.scale, keep);
-        r(&mut self.mass, keep);
-        r(&mut self.inertia, keep);
-        r(&mut self.position, keep);
-        r(&mut self.velocity, keep);
-        r(&mut self.rotation, keep);
-        r(&mut self.inverse_inertia, keep);
-        r(&mut self.force, keep);
-        r(&mut self.torque, keep);
-        r(&mut self.id, keep);
+        each_column!([&mut] self, |v| crate::particles::retain_by_mask(v, keep));
     }
 
     /// Finds every clump's member rows from the particle store's `clump` and `member`

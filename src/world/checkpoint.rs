@@ -216,6 +216,7 @@ impl World {
         self.check_clumps(&c.particles, &c.clumps)?;
         self.particles = c.particles;
         self.clumps = c.clumps;
+        self.index_clump_rows();
         self.time = c.time;
         self.step = c.step;
         self.pair_history.set_entries(&mut self.neighbours, n, pair_entries);

@@ -63,8 +63,9 @@ impl World {
         (self.templates.len() - 1) as u16
     }
 
-    /// Finds each clump's member rows in the particle store.
-    fn index_clump_rows(&mut self) {
+    /// Finds each clump's member rows in the particle store: after each contact pass (the
+    /// rows are re-sorted, removed and inserted only before it) and after a restore.
+    pub(super) fn index_clump_rows(&mut self) {
         let t = &self.templates;
         self.clumps.index_rows(&self.particles.clump, &self.particles.member, |k| t[k as usize].members.len());
     }
@@ -104,7 +105,6 @@ impl World {
     /// Returns the fastest a member can move in the drift, |v_c| + Σ|Lᵢ/Iᵢ| |x_k − x_c|
     /// (m/s), which bounds its chord for the neighbour list.
     pub(super) fn move_clumps<const FINAL: bool, const FIRST: bool>(&mut self, h: f64) -> f64 {
-        self.index_clump_rows();
         let (dt, c, t) = (self.dt, &mut self.clumps, &self.templates);
         let placed = &mut self.clump_placed;
         placed.clear();
@@ -171,21 +171,14 @@ impl World {
                 *k = false;
             }
         }
-        let mut next = 0u32;
-        let renumber: Vec<u32> = gone
-            .iter()
-            .map(|&g| {
-                let index = next;
-                next += !g as u32;
-                index
-            })
-            .collect();
+        // The removed clumps' members go too: their rows' numbers do not matter.
+        let kept: Vec<bool> = gone.iter().map(|g| !g).collect();
+        let renumber = crate::particles::kept_indices(&kept);
         for c in &mut self.particles.clump {
             if *c != FREE {
                 *c = renumber[*c as usize];
             }
         }
-        let kept: Vec<bool> = gone.iter().map(|g| !g).collect();
         self.clumps.retain(&kept);
         counted
     }

@@ -127,18 +127,7 @@ impl World {
         self.flow.leaving.clear();
         self.particles.retain(&keep);
         self.surface_stage.history.retain(&keep);
-        let mut next = 0u32;
-        let new_index: Vec<u32> = keep
-            .iter()
-            .map(|&kept| {
-                next += kept as u32;
-                if kept {
-                    next - 1
-                } else {
-                    u32::MAX
-                }
-            })
-            .collect();
+        let new_index = crate::particles::kept_indices(&keep);
         let n = self.particles.len();
         self.pair_history.retain(&mut self.neighbours, &keep, &new_index, n);
         self.surface_stage.candidates.retain(self.neighbours.version, &keep);
