@@ -147,4 +147,17 @@ pub enum Command {
         #[arg(long)]
         force: bool,
     },
+    /// Fill a closed mesh (STL/OBJ) with overlapping spheres for a clump template: prints
+    /// how well their union matches the mesh and the template as a scenario's `templates:`
+    /// entry (a scenario may also name the mesh: `FromMesh(file: …, spheres: N)`).
+    Template {
+        /// The closed mesh.
+        mesh: PathBuf,
+        /// Spheres to fill it with (fewer when no sphere of 1/64 of its longest side adds volume).
+        #[arg(long)]
+        spheres: usize,
+        /// The template's name in the printed entry.
+        #[arg(long, default_value = "rock")]
+        name: String,
+    },
 }

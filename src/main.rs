@@ -85,8 +85,31 @@ fn main() -> ExitCode {
                 Err(e) => fail(&Error::Unstable(e)),
             }
         }),
+        Command::Template { mesh, spheres, name } => cmd_template(&mesh, spheres, &name),
     };
     ExitCode::from(code as u8)
+}
+
+/// `sypka template`: fills a mesh and prints the quality (a comment) and the entry.
+fn cmd_template(mesh: &std::path::Path, spheres: usize, name: &str) -> i32 {
+    let max = sypka::clump::MAX_SPHERES;
+    if !(1..=max).contains(&spheres) {
+        tell!("error: --spheres {spheres}: give 1 to {max}");
+        return 2;
+    }
+    let filled = sypka::surfaces::mesh_io::load_mesh(mesh, 1.0)
+        .and_then(|m| sypka::clump::fill(&m.vertices, &m.triangles, spheres).map_err(|e| format!("mesh {} {e}", mesh.display())));
+    match filled {
+        Ok(f) => {
+            say!("// {}: {}", mesh.display(), f.quality.describe(f.members.len()));
+            say!("{}", f.written(name));
+            0
+        }
+        Err(e) => {
+            tell!("error: {e}");
+            2
+        }
+    }
 }
 
 /// All cores by default (results do not depend on the thread count).
@@ -325,6 +348,9 @@ fn cmd_check(path: &std::path::Path, sets: &[String], force: bool) -> i32 {
         );
     }
     say!("estimated peak: {:.0} particles, {:.1} MB", built.peak_particles, built.memory_bytes / 1e6);
+    for n in &built.notes {
+        say!("{n}");
+    }
     for w in &built.warnings {
         say!("warning: {w}");
     }

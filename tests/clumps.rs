@@ -472,3 +472,41 @@ fn a_factory_mixture_counts_by_mass_or_by_number() {
         assert!((share - 0.75).abs() < 0.05 * 0.75, "{basis}: {share}");
     }
 }
+
+/// The shipped crushed-rock template `rock8` is the fill of its polyhedron asset
+/// (`sypka template assets/rock.stl --spheres 8`, written to 1e-7 m), and a scenario's
+/// `FromMesh(file: "…/rock.stl", spheres: 8)` makes the same template. More spheres fit the
+/// mesh better: the greedy fill only adds volume (each sphere covers points not yet covered).
+#[test]
+fn the_crushed_rock_template_is_the_fill_of_its_polyhedron() {
+    let mesh = sypka::surfaces::mesh_io::load_mesh(std::path::Path::new("assets/rock.stl"), 1.0).unwrap();
+    let fill = sypka::clump::fill(&mesh.vertices, &mesh.triangles, 8).unwrap();
+    let shipped = &sypka::clump::shipped()["rock8"];
+    assert_eq!(fill.members.len(), shipped.len());
+    for (a, b) in fill.members.iter().zip(shipped) {
+        assert!((a.centre - b.centre).abs().max_element() <= 5.1e-8 && (a.radius - b.radius).abs() <= 5.1e-8, "{a:?} vs {b:?}");
+    }
+    let mut last = -1.0;
+    for n in [1, 2, 4, 8, 16, 32] {
+        let q = sypka::clump::fill(&mesh.vertices, &mesh.triangles, n).unwrap().quality;
+        println!("rock.stl, {}", q.describe(n));
+        assert!(q.volume_error() > last && q.volume_error() < 0.0, "{n}: {}", q.volume_error());
+        last = q.volume_error();
+    }
+    let text = r#"Scenario(version: 1, name: "rocks", duration: 0.1,
+        materials: { "ore": (density: 2700.0, youngs_modulus: 1.0e8, poisson_ratio: 0.25) },
+        interactions: [ (materials: ("ore", "ore"), restitution: 0.3, friction: 0.5) ],
+        templates: { "rock": FromMesh(file: "../assets/rock.stl", spheres: 8) },
+        particles: [ (material: "ore", shape: "rock", radius: 0.02, position: (0.0, 0.0, 0.5)),
+                     (material: "ore", shape: "rock8", radius: 0.02, position: (0.1, 0.0, 0.5)) ])"#;
+    let path = std::path::Path::new("tests/rocks.ron");
+    let built = sypka::scenario::build(&sypka::scenario::parse(text, path).unwrap(), text, path).unwrap();
+    let (t, shipped) = (&built.world.templates[0], &built.world.templates[1]);
+    assert!((t.volume / shipped.volume - 1.0).abs() < 1e-5 && (t.inertia / shipped.inertia - DVec3::ONE).abs().max_element() < 1e-4);
+    assert!(built.inputs.iter().any(|p| p.ends_with("assets/rock.stl")), "{:?}", built.inputs);
+    assert!(
+        built.notes[0].starts_with("template rock from tests/../assets/rock.stl: 8 spheres: union volume -34.7 %"),
+        "{:?}",
+        built.notes
+    );
+}

@@ -4,6 +4,10 @@
 plate.stl: a flat square plate, 40 mm x 40 mm at z = 0, centred on the origin, 8 x 8 quads
 split along alternating diagonals (vertices shared by 4 and 8 triangles), so a sphere
 dropped on its centre lands exactly on a vertex.
+
+rock.stl: a crushed-rock grain, the convex hull of 14 points on an ellipsoid of semi-axes
+30 x 22 x 16 mm (radii jittered 0.8-1.0, seed 26; 37 x 36 x 30 mm across): the polyhedron the shipped `rock8`
+template fills (`sypka template assets/rock.stl --spheres 8`, assets/templates.ron).
 """
 import os
 import struct
@@ -92,10 +96,42 @@ def annulus(d_orifice, r_outer=0.105, nseg=64):
     return tris
 
 
+def rock(n=14, axes=(0.030, 0.022, 0.016), seed=26):
+    """Convex hull of n random points on a jittered ellipsoid, by brute force: a triple of
+    points is a face when every other point lies strictly behind its plane (the points are
+    in general position, so every face is a triangle); faces wound outwards."""
+    import math
+    import random
+    rnd = random.Random(seed)
+    pts = []
+    for _ in range(n):
+        z = rnd.uniform(-1.0, 1.0)
+        phi = rnd.uniform(0.0, 2.0 * math.pi)
+        s = math.sqrt(1.0 - z * z) * rnd.uniform(0.8, 1.0)
+        r = rnd.uniform(0.8, 1.0)
+        u = (s * math.cos(phi), s * math.sin(phi), z * r)
+        pts.append(tuple(axes[i] * u[i] for i in range(3)))
+    sub = lambda a, b: [a[i] - b[i] for i in range(3)]
+    cross = lambda u, v: [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]]
+    dot = lambda u, v: sum(u[i] * v[i] for i in range(3))
+    tris = []
+    for i in range(n):
+        for j in range(i + 1, n):
+            for k in range(j + 1, n):
+                a, b, c = pts[i], pts[j], pts[k]
+                nrm = cross(sub(b, a), sub(c, a))
+                side = [dot(nrm, sub(p, a)) for m, p in enumerate(pts) if m not in (i, j, k)]
+                if all(x < 0 for x in side):
+                    tris.append((a, b, c))
+                elif all(x > 0 for x in side):
+                    tris.append((a, c, b))
+    return tris
+
+
 if __name__ == "__main__":
     os.makedirs(ASSETS, exist_ok=True)
     meshes = [("plate.stl", plate()), ("hood.stl", hood()), ("spoon.stl", spoon()),
-              ("hopper_plate_D060.stl", annulus(0.06)), ("hopper_plate_D080.stl", annulus(0.08))]
+              ("hopper_plate_D060.stl", annulus(0.06)), ("hopper_plate_D080.stl", annulus(0.08)), ("rock.stl", rock())]
     for name, tris in meshes:
         write_stl(os.path.join(ASSETS, name), tris)
         print(f"wrote assets/{name} ({len(tris)} triangles)")

@@ -28,7 +28,7 @@ mod tests {
     #[test]
     fn every_shipped_template_is_one() {
         let all = super::shipped();
-        assert!(["grain2", "grain4", "lump8"].iter().all(|n| all.contains_key(*n)));
+        assert!(["grain2", "grain4", "lump8", "rock8"].iter().all(|n| all.contains_key(*n)));
         for (name, members) in all {
             let t = super::super::Template::new(&members).unwrap_or_else(|| panic!("{name}"));
             assert!(t.volume > 0.0 && t.inertia.min_element() > 0.0, "{name}");

@@ -11,6 +11,9 @@
 
 use crate::math::DVec3;
 
+/// The most spheres a template may have (its mass properties take about 0.3 s at this).
+pub const MAX_SPHERES: usize = 1000;
+
 /// Columns per side of the integration grid.
 const COLUMNS: usize = 512;
 

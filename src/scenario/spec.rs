@@ -565,13 +565,51 @@ pub struct PoseSpec {
     pub rotation: Triple,
 }
 
-/// A clump template: its member spheres, in the template's own frame (the engine moves
-/// them into the principal frame of their union).
+/// A clump template: its member spheres in the template's own frame (the engine moves
+/// them into the principal frame of their union), `(spheres: [((x, y, z), r), …])`; or a
+/// closed mesh filled with N spheres, `FromMesh(file: "rock.stl", spheres: 8)`
+/// (`clump::fill`; the file beside the scenario, in any units: a particle scales it).
 #[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(rename = "FromMesh", deny_unknown_fields)]
 pub struct TemplateSpec {
-    /// ((x, y, z) centre m, radius m) of each member sphere.
-    pub spheres: Vec<(Triple, f64)>,
+    /// A closed STL or OBJ mesh to fill, relative to the scenario's folder.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub file: Option<String>,
+    /// The member spheres, ((x, y, z) centre m, radius m) each; with `file`, how many.
+    pub spheres: TemplateSpheres,
+}
+
+/// A template's spheres: given, or how many to fill its mesh with.
+#[derive(Clone, Debug, Serialize)]
+#[serde(untagged)]
+pub enum TemplateSpheres {
+    /// ((x, y, z) centre, radius) of each member sphere, m.
+    Given(Vec<(Triple, f64)>),
+    /// The number of spheres to fill the mesh with.
+    Count(u64),
+}
+
+impl<'de> Deserialize<'de> for TemplateSpheres {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Either;
+        impl<'de> serde::de::Visitor<'de> for Either {
+            type Value = TemplateSpheres;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a list of spheres [((x, y, z), radius), …], or with `file:` a number of spheres")
+            }
+            fn visit_u64<E: serde::de::Error>(self, n: u64) -> Result<Self::Value, E> {
+                Ok(TemplateSpheres::Count(n))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Self::Value, A::Error> {
+                let mut list = Vec::new();
+                while let Some(s) = seq.next_element()? {
+                    list.push(s);
+                }
+                Ok(TemplateSpheres::Given(list))
+            }
+        }
+        d.deserialize_any(Either)
+    }
 }
 
 /// One particle: a sphere, or a clump when it names a `shape`.

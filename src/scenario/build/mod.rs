@@ -45,6 +45,8 @@ pub struct Built {
     pub report: TimeStepReport,
     /// Warnings to print before running.
     pub warnings: Vec<String>,
+    /// What `check` says besides the numbers: how each `FromMesh` template matches its mesh.
+    pub notes: Vec<String>,
     /// What would fail the run at once (`hazards.rs`): refused unless `--force`.
     pub hazards: Vec<crate::error::InputError>,
     /// Estimated peak particle count (placed + what the factories insert over the run).
@@ -53,8 +55,8 @@ pub struct Built {
     pub memory_bytes: f64,
     /// How the run is drawn.
     pub style: crate::record::Style,
-    /// The files the scenario was read from: itself and every mesh (no output may land on
-    /// one of them).
+    /// The files the scenario was read from: itself and every mesh, a template's too (no
+    /// output may land on one of them).
     pub inputs: Vec<PathBuf>,
     /// FNV-1a of the scenario as parsed, its duration and outputs left out: what a
     /// checkpoint must match to be resumed.
@@ -77,7 +79,7 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
     let materials = materials::materials(&mut pr, s);
     names::unique(&mut pr, s);
     particles::overlapping_particles(&mut pr, &s.particles, s.max_overlap_ratio);
-    let templates = templates::templates(&mut pr, s);
+    let mut templates = templates::templates(&mut pr, s, file);
     let mut occurrence = particles::placed(&mut pr, s, &materials, &templates);
     let factories = factories::factories(&mut pr, s, &materials, &templates, &mut occurrence);
     let interactions = materials::interactions(&mut pr, s, &materials);
@@ -101,6 +103,9 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
 
     let estimate = resources::estimate(s, &factories.list, &surfaces.list);
     let style = style::style(s, &materials.list, &surfaces.list, &occurrence.smallest, largest, speed);
+    let mut inputs = surfaces.inputs;
+    inputs.append(&mut templates.inputs);
+    let notes = std::mem::take(&mut templates.notes);
     let has_liner: Vec<bool> = surfaces.list.iter().map(|x| x.shape.liner_len() > 0).collect();
     let world = world::world(
         s,
@@ -142,7 +147,8 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
         peak_particles: estimate.peak_particles,
         memory_bytes: estimate.memory_bytes,
         style,
-        inputs: surfaces.inputs,
+        inputs,
+        notes,
         fingerprint: fingerprint(s),
     })
 }
