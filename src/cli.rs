@@ -156,6 +156,9 @@ pub enum Command {
         /// Spheres to fill it with (fewer when no sphere of 1/64 of its longest side adds volume).
         #[arg(long)]
         spheres: usize,
+        /// The smallest sphere, as a fraction of the largest inscribed one's radius.
+        #[arg(long, default_value_t = sypka::clump::SMALLEST_DEFAULT)]
+        smallest: f64,
         /// The template's name in the printed entry.
         #[arg(long, default_value = "rock")]
         name: String,

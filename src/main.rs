@@ -85,20 +85,24 @@ fn main() -> ExitCode {
                 Err(e) => fail(&Error::Unstable(e)),
             }
         }),
-        Command::Template { mesh, spheres, name } => cmd_template(&mesh, spheres, &name),
+        Command::Template { mesh, spheres, smallest, name } => cmd_template(&mesh, spheres, smallest, &name),
     };
     ExitCode::from(code as u8)
 }
 
 /// `sypka template`: fills a mesh and prints the quality (a comment) and the entry.
-fn cmd_template(mesh: &std::path::Path, spheres: usize, name: &str) -> i32 {
+fn cmd_template(mesh: &std::path::Path, spheres: usize, smallest: f64, name: &str) -> i32 {
     let max = sypka::clump::MAX_SPHERES;
     if !(1..=max).contains(&spheres) {
         tell!("error: --spheres {spheres}: give 1 to {max}");
         return 2;
     }
+    if !(0.0..=1.0).contains(&smallest) {
+        tell!("error: --smallest {smallest}: give a fraction of the largest sphere's radius, 0 to 1");
+        return 2;
+    }
     let filled = sypka::surfaces::mesh_io::load_mesh(mesh, 1.0)
-        .and_then(|m| sypka::clump::fill(&m.vertices, &m.triangles, spheres).map_err(|e| format!("mesh {} {e}", mesh.display())));
+        .and_then(|m| sypka::clump::fill(&m.vertices, &m.triangles, spheres, smallest).map_err(|e| format!("mesh {} {e}", mesh.display())));
     match filled {
         Ok(f) => {
             say!("// {}: {}", mesh.display(), f.quality.describe(f.members.len()));

@@ -89,7 +89,7 @@ fn check_prints_the_derived_numbers() {
 }
 
 /// `sypka template` prints the fit and the entry of the shipped `rock8` (its source), and
-/// refuses an open mesh with exit 2; `check` of the angular main job prints its fit.
+/// refuses an open mesh with exit 2; `check` of the angular heap (which defines `rock`) prints its fit.
 #[test]
 fn template_fills_a_mesh_and_check_reports_the_fit() {
     let o = sypka().args(["template", root("assets/rock.stl").to_str().unwrap(), "--spheres", "8", "--name", "rock8"]).output().unwrap();
@@ -98,12 +98,12 @@ fn template_fills_a_mesh_and_check_reports_the_fit() {
     let shipped: String = include_str!("../assets/templates.ron").lines().skip_while(|l| !l.contains("\"rock8\"")).map(str::trim).collect();
     let entry = s.lines().nth(1).unwrap().replace("), ((", "),((");
     assert!(shipped.starts_with(&entry), "{entry}\nvs\n{shipped}");
-    assert!(s.starts_with(&format!("// {}: 8 spheres: union volume -34.7 %", root("assets/rock.stl").display())), "{s}");
+    assert!(s.starts_with(&format!("// {}: 8 spheres: union volume -35.0 %", root("assets/rock.stl").display())), "{s}");
     let o = sypka().args(["template", root("assets/plate.stl").to_str().unwrap(), "--spheres", "8"]).output().unwrap();
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("is not closed: 64 edges belong to one triangle only"));
-    let o = sypka().args(["check", root("scenarios/transfer_chute_angular.ron").to_str().unwrap()]).output().unwrap();
-    assert!(String::from_utf8_lossy(&o.stdout).contains("rock.stl: 8 spheres: union volume -34.7 % of the mesh's"));
+    let o = sypka().args(["check", root("scenarios/angle_of_repose_angular.ron").to_str().unwrap()]).output().unwrap();
+    assert!(String::from_utf8_lossy(&o.stdout).contains("rock.stl: 8 spheres: union volume -35.0 % of the mesh's"));
 }
 
 #[test]

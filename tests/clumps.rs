@@ -476,11 +476,12 @@ fn a_factory_mixture_counts_by_mass_or_by_number() {
 /// The shipped crushed-rock template `rock8` is the fill of its polyhedron asset
 /// (`sypka template assets/rock.stl --spheres 8`, written to 1e-7 m), and a scenario's
 /// `FromMesh(file: "…/rock.stl", spheres: 8)` makes the same template. More spheres fit the
-/// mesh better: the greedy fill only adds volume (each sphere covers points not yet covered).
+/// mesh better: the greedy fill only adds volume (each sphere covers points not yet
+/// covered; shown without a smallest size, which would end the fill early).
 #[test]
 fn the_crushed_rock_template_is_the_fill_of_its_polyhedron() {
     let mesh = sypka::surfaces::mesh_io::load_mesh(std::path::Path::new("assets/rock.stl"), 1.0).unwrap();
-    let fill = sypka::clump::fill(&mesh.vertices, &mesh.triangles, 8).unwrap();
+    let fill = sypka::clump::fill(&mesh.vertices, &mesh.triangles, 8, sypka::clump::SMALLEST_DEFAULT).unwrap();
     let shipped = &sypka::clump::shipped()["rock8"];
     assert_eq!(fill.members.len(), shipped.len());
     for (a, b) in fill.members.iter().zip(shipped) {
@@ -488,7 +489,7 @@ fn the_crushed_rock_template_is_the_fill_of_its_polyhedron() {
     }
     let mut last = -1.0;
     for n in [1, 2, 4, 8, 16, 32] {
-        let q = sypka::clump::fill(&mesh.vertices, &mesh.triangles, n).unwrap().quality;
+        let q = sypka::clump::fill(&mesh.vertices, &mesh.triangles, n, 0.0).unwrap().quality;
         println!("rock.stl, {}", q.describe(n));
         assert!(q.volume_error() > last && q.volume_error() < 0.0, "{n}: {}", q.volume_error());
         last = q.volume_error();
@@ -505,7 +506,7 @@ fn the_crushed_rock_template_is_the_fill_of_its_polyhedron() {
     assert!((t.volume / shipped.volume - 1.0).abs() < 1e-5 && (t.inertia / shipped.inertia - DVec3::ONE).abs().max_element() < 1e-4);
     assert!(built.inputs.iter().any(|p| p.ends_with("assets/rock.stl")), "{:?}", built.inputs);
     assert!(
-        built.notes[0].starts_with("template rock from tests/../assets/rock.stl: 8 spheres: union volume -34.7 %"),
+        built.notes[0].starts_with("template rock from tests/../assets/rock.stl: 8 spheres: union volume -35.0 %"),
         "{:?}",
         built.notes
     );

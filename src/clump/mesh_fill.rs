@@ -9,7 +9,9 @@
 //! time, each the candidate covering the most inside points not yet covered — the lazy
 //! greedy of submodular coverage (a stale count is an upper bound, so only the top of the
 //! queue is recounted), ties to the lower lattice index, so the fill is deterministic.
-//! Spheres smaller than 1/64 of the longest side are not taken (`Template::resolved`).
+//! Spheres smaller than a fraction `smallest` of the largest inscribed one
+//! (`SMALLEST_DEFAULT`), or than 1/64 of the longest side (`Template::resolved`), are not
+//! taken.
 //!
 //! The union lies inside the mesh, so its volume falls short of the mesh's (exact, by the
 //! divergence theorem); the report gives that error and the Hausdorff distance between the
@@ -29,6 +31,12 @@ const GRID: usize = 48;
 /// The smallest sphere taken, as a fraction of the longest side (1/64: the template's mass
 /// properties then stay within 0.5 %, `Template::resolved`).
 const SMALLEST: f64 = 1.0 / 64.0;
+
+/// The smallest sphere a fill takes by default, as a fraction of the largest inscribed
+/// sphere's radius: a clump's whole mass can land on any one of its spheres, and a small
+/// one overlaps deep (δ/r ∝ r^(−6/5)); `assets/rock.stl` filled without this bound (down to
+/// 0.44) stopped the soft (E 1e7) heap pour on an overlap, at 0.7 it ran (docs/clumps.md).
+pub const SMALLEST_DEFAULT: f64 = 0.7;
 
 /// Points sampled on each member sphere for the union → mesh distance.
 const SPHERE_SAMPLES: usize = 512;
@@ -99,9 +107,9 @@ impl Fill {
 }
 
 /// Fills the closed mesh (`vertices`, `triangles` in any units) with up to `spheres`
-/// spheres (fewer when no sphere of the smallest size adds volume). Errors say what is
-/// wrong with the mesh.
-pub fn fill(vertices: &[DVec3], triangles: &[[u32; 3]], spheres: usize) -> Result<Fill, String> {
+/// spheres, none smaller than `smallest` times the largest inscribed sphere (fewer when
+/// no such sphere adds volume). Errors say what is wrong with the mesh.
+pub fn fill(vertices: &[DVec3], triangles: &[[u32; 3]], spheres: usize, smallest: f64) -> Result<Fill, String> {
     let (vertices, mut triangles) = weld(vertices, triangles);
     closed(&triangles)?;
     let volume =
@@ -118,7 +126,7 @@ pub fn fill(vertices: &[DVec3], triangles: &[[u32; 3]], spheres: usize) -> Resul
     let mesh = TriMesh::with_flags(vertices.clone(), triangles.clone(), TriMeshFlags::ORIENTED)
         .map_err(|e| format!("is not a valid solid ({e:?})"))?;
     let lattice = Lattice::new(&mesh, &vertices);
-    let members = lattice.greedy(spheres);
+    let members = lattice.greedy(spheres, smallest);
     let template = Template::new(&members).ok_or("is too thin for any sphere of 1/64 of its longest side")?;
     let spacing = 0.5 * lattice.h;
     let quality = FillQuality {
@@ -247,9 +255,10 @@ impl Lattice {
         }
     }
 
-    /// The lazy greedy fill (module doc): up to `spheres` spheres.
-    fn greedy(&self, spheres: usize) -> Vec<Member> {
-        let smallest = SMALLEST * self.longest;
+    /// The lazy greedy fill (module doc): up to `spheres` spheres, none under `smallest`
+    /// of the largest inscribed one.
+    fn greedy(&self, spheres: usize, smallest: f64) -> Vec<Member> {
+        let smallest = (SMALLEST * self.longest).max(smallest * self.depth.iter().fold(0.0, |a: f64, &d| a.max(d)));
         let mut covered = vec![false; self.points.len()];
         // (points it would cover — exact when its round is the current one, else an upper
         // bound —, lower index first, the round it was counted in).
@@ -347,7 +356,7 @@ mod tests {
     #[test]
     fn two_balls_fill_a_double_cube() {
         let (v, t) = cuboid(DVec3::new(1.0, 0.5, 0.5));
-        let f = fill(&v, &t, 2).unwrap();
+        let f = fill(&v, &t, 2, 0.0).unwrap();
         let h = 2.0 / GRID as f64;
         assert_eq!(f.members.len(), 2);
         let mut x: Vec<f64> = f.members.iter().map(|m| m.centre.x).collect();
@@ -392,7 +401,7 @@ mod tests {
             }
         }
         assert_eq!(t.len(), 20);
-        let f = fill(&v, &t, 1).unwrap();
+        let f = fill(&v, &t, 1, 0.0).unwrap();
         let a = 4.0 / (10.0 + 2.0 * 5.0f64.sqrt()).sqrt();
         let r = 3.0f64.sqrt() / 12.0 * (3.0 + 5.0f64.sqrt()) * a;
         let (m, q) = (f.members[0], f.quality);
@@ -408,9 +417,9 @@ mod tests {
     fn open_or_misfolded_meshes_are_refused() {
         let (v, mut t) = cuboid(DVec3::ONE);
         t.pop();
-        assert!(fill(&v, &t, 4).unwrap_err().contains("not closed: 3 edges"));
+        assert!(fill(&v, &t, 4, 0.0).unwrap_err().contains("not closed: 3 edges"));
         let (v, mut t) = cuboid(DVec3::ONE);
         t[0].swap(1, 2);
-        assert!(fill(&v, &t, 4).unwrap_err().contains("wound against"));
+        assert!(fill(&v, &t, 4, 0.0).unwrap_err().contains("wound against"));
     }
 }

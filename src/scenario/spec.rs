@@ -577,6 +577,10 @@ pub struct TemplateSpec {
     pub file: Option<String>,
     /// The member spheres, ((x, y, z) centre m, radius m) each; with `file`, how many.
     pub spheres: TemplateSpheres,
+    /// With `file`: the smallest sphere, as a fraction of the largest inscribed one's
+    /// radius (default `clump::SMALLEST_DEFAULT`, 0.5).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub smallest: Option<f64>,
 }
 
 /// A template's spheres: given, or how many to fill its mesh with.

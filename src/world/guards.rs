@@ -80,12 +80,26 @@ impl World {
         }
         if self.overlap_beyond_limit() {
             let i = self.stats.worst_particle;
+            // A clump's whole mass lands on one of its spheres: the smaller that sphere
+            // against the clump, the deeper (δ/r ∝ r^(−6/5) at a given clump mass).
+            let clump = match p.clump.get(i) {
+                Some(&c) if c != crate::particles::FREE => {
+                    let t = &self.templates[self.clumps.template[c as usize] as usize];
+                    format!(
+                        "; it is a sphere of a clump (clump {}, its sphere {:.2} of the clump's bounding radius, the smallest {:.2}): a template whose smallest sphere is larger overlaps less (FromMesh: raise `smallest`)",
+                        self.clumps.id[c as usize],
+                        t.members[p.member[i] as usize].radius / t.bounding_radius,
+                        t.smallest_radius() / t.bounding_radius
+                    )
+                }
+                _ => String::new(),
+            };
             return Err(Instability {
                 particle: p.id[i],
                 time: self.time,
                 message: format!(
                     "overlap reached {:.3} of its radius (limit max_overlap_ratio = {}); the contact is too soft for the \
-                     impact speed or the time step {:.3e} s too large: raise youngs_modulus or lower the speed{}",
+                     impact speed or the time step {:.3e} s too large: raise youngs_modulus or lower the speed{}{clump}",
                     self.stats.max_overlap_ratio,
                     self.max_overlap_ratio,
                     self.dt,

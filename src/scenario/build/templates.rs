@@ -45,6 +45,7 @@ impl Templates {
 fn shipped() -> BTreeMap<String, TemplateSpec> {
     let spec = |m: Vec<Member>| TemplateSpec {
         file: None,
+        smallest: None,
         spheres: TemplateSpheres::Given(m.iter().map(|m| ((m.centre.x, m.centre.y, m.centre.z), m.radius)).collect()),
     };
     crate::clump::shipped().into_iter().map(|(name, m)| (name, spec(m))).collect()
@@ -90,6 +91,17 @@ pub(super) fn templates(pr: &mut Problems, s: &Scenario, file: &Path) -> Templat
 /// and quality go into `t`); `None` after a problem.
 fn members(pr: &mut Problems, name: &str, spec: &TemplateSpec, file: &Path, t: &mut Templates) -> Option<Vec<Member>> {
     let path = |f: &str| format!("templates.{name}.{f}");
+    match (spec.smallest, &spec.file) {
+        (Some(x), Some(_)) if !(0.0..=1.0).contains(&x) => {
+            pr.add(path("smallest"), format!("{x}: give the smallest sphere as a fraction of the largest one's radius, 0 to 1"));
+            return None;
+        }
+        (Some(_), None) => {
+            pr.add(path("smallest"), "`smallest` sets how a mesh is filled: it goes with `file:`");
+            return None;
+        }
+        _ => {}
+    }
     match (&spec.file, &spec.spheres) {
         (None, TemplateSpheres::Given(list)) => {
             if list.is_empty() {
@@ -117,7 +129,8 @@ fn members(pr: &mut Problems, name: &str, spec: &TemplateSpec, file: &Path, t: &
                 return None;
             }
             let filled = crate::surfaces::mesh_io::load_mesh(&full, 1.0).and_then(|m| {
-                crate::clump::fill(&m.vertices, &m.triangles, *n as usize).map_err(|e| format!("mesh {} {e}", full.display()))
+                crate::clump::fill(&m.vertices, &m.triangles, *n as usize, spec.smallest.unwrap_or(crate::clump::SMALLEST_DEFAULT))
+                    .map_err(|e| format!("mesh {} {e}", full.display()))
             });
             match filled {
                 Ok(fill) => {
