@@ -153,7 +153,7 @@ pub enum Command {
     Template {
         /// The closed mesh.
         mesh: PathBuf,
-        /// Spheres to fill it with (fewer when no sphere of 1/64 of its longest side adds volume).
+        /// Spheres to fill it with (fewer when no sphere of at least --smallest of the largest adds volume).
         #[arg(long)]
         spheres: usize,
         /// The smallest sphere, as a fraction of the largest inscribed one's radius.

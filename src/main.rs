@@ -101,9 +101,7 @@ fn cmd_template(mesh: &std::path::Path, spheres: usize, smallest: f64, name: &st
         tell!("error: --smallest {smallest}: give a fraction of the largest sphere's radius, 0 to 1");
         return 2;
     }
-    let filled = sypka::surfaces::mesh_io::load_mesh(mesh, 1.0)
-        .and_then(|m| sypka::clump::fill(&m.vertices, &m.triangles, spheres, smallest).map_err(|e| format!("mesh {} {e}", mesh.display())));
-    match filled {
+    match sypka::clump::fill_file(mesh, spheres, smallest) {
         Ok(f) => {
             say!("// {}: {}", mesh.display(), f.quality.describe(f.members.len()));
             say!("{}", f.written(name));

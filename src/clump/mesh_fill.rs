@@ -15,8 +15,9 @@
 //!
 //! The union lies inside the mesh, so its volume falls short of the mesh's (exact, by the
 //! divergence theorem); the report gives that error and the Hausdorff distance between the
-//! two surfaces, sampled at half the lattice spacing both ways: mesh → union (corners the
-//! spheres cut off) and union → mesh (grooves between spheres).
+//! two surfaces, sampled at half the lattice spacing both ways (coarser when that would
+//! take more than `MAX_SAMPLES` points): mesh → union (corners the spheres cut off) and
+//! union → mesh (grooves between spheres).
 
 use super::{Member, Template};
 use crate::math::DVec3;
@@ -38,8 +39,11 @@ const SMALLEST: f64 = 1.0 / 64.0;
 /// 0.44) stopped the soft (E 1e7) heap pour on an overlap, at 0.7 it ran (docs/clumps.md).
 pub const SMALLEST_DEFAULT: f64 = 0.7;
 
-/// Points sampled on each member sphere for the union → mesh distance.
-const SPHERE_SAMPLES: usize = 512;
+/// The most surface points each one-way distance is sampled at (a few seconds at most).
+const MAX_SAMPLES: f64 = 2.0e6;
+
+/// The most triangles a mesh to fill may have (a particle's shape; decimate a finer scan).
+pub const MAX_FILL_TRIANGLES: usize = 200_000;
 
 /// A mesh filled with spheres.
 #[derive(Clone, Debug)]
@@ -102,21 +106,34 @@ impl Fill {
         let f = |x: f64| format!("{:.*}", decimals, x + 0.0);
         let spheres: Vec<String> =
             self.members.iter().map(|m| format!("(({}, {}, {}), {})", f(m.centre.x), f(m.centre.y), f(m.centre.z), f(m.radius))).collect();
-        format!("\"{name}\": (spheres: [{}]),", spheres.join(", "))
+        format!("{name:?}: (spheres: [{}]),", spheres.join(", "))
     }
+}
+
+/// Loads the mesh at `path` (STL or OBJ, any units) and fills it ([`fill`]); errors name
+/// the file.
+pub fn fill_file(path: &std::path::Path, spheres: usize, smallest: f64) -> Result<Fill, String> {
+    let mesh = crate::surfaces::mesh_io::load_mesh(path, 1.0)?;
+    fill(&mesh.vertices, &mesh.triangles, spheres, smallest).map_err(|e| {
+        let dropped = if mesh.dropped > 0 && e.contains("not closed") {
+            format!(" ({} zero-area triangles were dropped on loading: their edges may be the holes)", mesh.dropped)
+        } else {
+            String::new()
+        };
+        format!("mesh {} {e}{dropped}", path.display())
+    })
 }
 
 /// Fills the closed mesh (`vertices`, `triangles` in any units) with up to `spheres`
 /// spheres, none smaller than `smallest` times the largest inscribed sphere (fewer when
 /// no such sphere adds volume). Errors say what is wrong with the mesh.
 pub fn fill(vertices: &[DVec3], triangles: &[[u32; 3]], spheres: usize, smallest: f64) -> Result<Fill, String> {
+    if triangles.len() > MAX_FILL_TRIANGLES {
+        return Err(format!("has {} triangles: a template's mesh may have at most {MAX_FILL_TRIANGLES}; decimate it", triangles.len()));
+    }
     let (vertices, mut triangles) = weld(vertices, triangles);
     closed(&triangles)?;
-    let volume =
-        triangles.iter().map(|t| vertices[t[0] as usize].dot(vertices[t[1] as usize].cross(vertices[t[2] as usize]))).sum::<f64>() / 6.0;
-    if !(volume.abs() > 0.0 && volume.is_finite()) {
-        return Err("encloses no volume".into());
-    }
+    let volume = solid_volume(&vertices, &triangles)?;
     // Outward winding (positive volume), which the inside test of the pseudo-normals needs.
     if volume < 0.0 {
         for t in &mut triangles {
@@ -128,12 +145,12 @@ pub fn fill(vertices: &[DVec3], triangles: &[[u32; 3]], spheres: usize, smallest
     let lattice = Lattice::new(&mesh, &vertices);
     let members = lattice.greedy(spheres, smallest);
     let template = Template::new(&members).ok_or("is too thin for any sphere of 1/64 of its longest side")?;
-    let spacing = 0.5 * lattice.h;
+    let spacing = sample_spacing(0.5 * lattice.h, &vertices, &triangles, &members);
     let quality = FillQuality {
         mesh_volume: volume.abs(),
         union_volume: template.volume,
         mesh_to_union: mesh_to_union(&vertices, &triangles, &members, spacing),
-        union_to_mesh: union_to_mesh(&mesh, &members),
+        union_to_mesh: union_to_mesh(&mesh, &members, spacing),
         bounding_radius: template.bounding_radius,
         spacing,
     };
@@ -183,6 +200,64 @@ fn closed(triangles: &[[u32; 3]]) -> Result<(), String> {
         ));
     }
     Ok(())
+}
+
+/// The signed volume the triangles enclose (divergence theorem), the same sign in each
+/// connected part: a part wound the other way is inside out, or a cavity, and a grain has
+/// none.
+fn solid_volume(vertices: &[DVec3], triangles: &[[u32; 3]]) -> Result<f64, String> {
+    // Parts by union–find over the triangles' vertices.
+    let mut root: Vec<u32> = (0..vertices.len() as u32).collect();
+    fn find(root: &mut [u32], mut a: u32) -> u32 {
+        while root[a as usize] != a {
+            root[a as usize] = root[root[a as usize] as usize];
+            a = root[a as usize];
+        }
+        a
+    }
+    for t in triangles {
+        for k in 1..3 {
+            let (a, b) = (find(&mut root, t[0]), find(&mut root, t[k]));
+            root[a.max(b) as usize] = a.min(b);
+        }
+    }
+    let mut parts: std::collections::BTreeMap<u32, f64> = std::collections::BTreeMap::new();
+    for t in triangles {
+        let [a, b, c] = t.map(|i| vertices[i as usize]);
+        *parts.entry(find(&mut root, t[0])).or_default() += a.dot(b.cross(c)) / 6.0;
+    }
+    let total: f64 = parts.values().sum();
+    let largest = parts.values().fold(0.0, |a: f64, &v| if v.abs() > a.abs() { v } else { a });
+    let against = parts.values().filter(|v| v.signum() != largest.signum()).count();
+    if !(largest.abs() > 0.0 && total.is_finite()) {
+        return Err("encloses no volume".into());
+    }
+    if against > 0 {
+        return Err(format!(
+            "has {against} of its {} closed parts wound the other way (inside out, or a cavity): a fill takes solids whose triangles all face out (or all in)",
+            parts.len()
+        ));
+    }
+    Ok(total)
+}
+
+/// The spacing the surfaces are sampled at: `finest`, or coarser so that neither one-way
+/// distance takes more than `MAX_SAMPLES` points (a triangle takes its edges at the
+/// spacing and its area over the spacing squared; a sphere its area over it).
+fn sample_spacing(finest: f64, vertices: &[DVec3], triangles: &[[u32; 3]], members: &[Member]) -> f64 {
+    let (mut edges, mut area) = (0.0, 0.0);
+    for t in triangles {
+        let [a, b, c] = t.map(|i| vertices[i as usize]);
+        edges += (b - a).length() + (c - b).length() + (a - c).length();
+        area += 0.5 * (b - a).cross(c - a).length();
+    }
+    let spheres: f64 = members.iter().map(|m| 4.0 * std::f64::consts::PI * m.radius * m.radius).sum();
+    let count = |h: f64| (edges / h + 2.0 * area.max(spheres) / (h * h)).max(spheres / (h * h));
+    let mut h = finest;
+    while count(h) > MAX_SAMPLES {
+        h *= 1.25;
+    }
+    h
 }
 
 /// The lattice of inside points: each one's position and its distance to the surface.
@@ -293,17 +368,23 @@ impl Lattice {
     }
 }
 
-/// The largest distance from the mesh's surface (sampled on each triangle at `spacing` or
-/// finer, corners included) to the union of `members`.
+/// The largest distance from the mesh's surface to the union of `members`: each triangle
+/// sampled along its edges at `spacing` (corners included) and inside on a barycentric
+/// lattice of about its area over `spacing`² points.
 fn mesh_to_union(vertices: &[DVec3], triangles: &[[u32; 3]], members: &[Member], spacing: f64) -> f64 {
     let outside = |p: DVec3| members.iter().map(|m| (p - m.centre).length() - m.radius).fold(f64::INFINITY, f64::min).max(0.0);
     let mut worst: f64 = 0.0;
     for t in triangles {
-        let (a, b, c) = (vertices[t[0] as usize], vertices[t[1] as usize], vertices[t[2] as usize]);
-        let edge = (b - a).length().max((c - a).length()).max((c - b).length());
-        let n = ((edge / spacing).ceil() as usize).max(1);
-        for i in 0..=n {
-            for j in 0..=n - i {
+        let [a, b, c] = t.map(|i| vertices[i as usize]);
+        for (p, q) in [(a, b), (b, c), (c, a)] {
+            let n = ((p - q).length() / spacing).ceil().max(1.0) as usize;
+            for k in 0..n {
+                worst = worst.max(outside(p + (q - p) * (k as f64 / n as f64)));
+            }
+        }
+        let n = ((b - a).cross(c - a).length() / (spacing * spacing)).sqrt().ceil() as usize;
+        for i in 1..n {
+            for j in 1..n - i {
                 worst = worst.max(outside(a + (b - a) * (i as f64 / n as f64) + (c - a) * (j as f64 / n as f64)));
             }
         }
@@ -311,14 +392,15 @@ fn mesh_to_union(vertices: &[DVec3], triangles: &[[u32; 3]], members: &[Member],
     worst
 }
 
-/// The largest distance from the union's surface (`SPHERE_SAMPLES` Fibonacci points on
-/// each member, those inside another member left out) to the mesh's surface.
-fn union_to_mesh(mesh: &TriMesh, members: &[Member]) -> f64 {
+/// The largest distance from the union's surface (Fibonacci points on each member, about
+/// its area over `spacing`², those inside another member left out) to the mesh's surface.
+fn union_to_mesh(mesh: &TriMesh, members: &[Member], spacing: f64) -> f64 {
     let golden = std::f64::consts::PI * (3.0 - 5.0f64.sqrt());
     let mut worst: f64 = 0.0;
     for (k, m) in members.iter().enumerate() {
-        for s in 0..SPHERE_SAMPLES {
-            let z = 1.0 - (2 * s + 1) as f64 / SPHERE_SAMPLES as f64;
+        let samples = ((4.0 * std::f64::consts::PI * m.radius * m.radius / (spacing * spacing)).ceil() as usize).max(64);
+        for s in 0..samples {
+            let z = 1.0 - (2 * s + 1) as f64 / samples as f64;
             let (ring, phi) = ((1.0 - z * z).sqrt(), s as f64 * golden);
             let q = m.centre + m.radius * DVec3::new(ring * phi.cos(), ring * phi.sin(), z);
             if members.iter().enumerate().any(|(j, o)| j != k && (q - o.centre).length() < o.radius) {
@@ -370,9 +452,12 @@ mod tests {
         assert!((q.mesh_volume - 2.0).abs() < 1e-12);
         assert!((q.volume_error() - (std::f64::consts::PI / 6.0 - 1.0)).abs() < 1e-3, "{}", q.volume_error());
         assert!((q.mesh_to_union - (0.75f64.sqrt() - 0.5)).abs() < h, "{}", q.mesh_to_union);
-        // The waist: 0.5 from the box for touching balls, 0.5 − 0.143/√2 = 0.40 where the
-        // closer pair's spheres cross; sampled on 512 points a ball (0.08 apart).
-        assert!(q.union_to_mesh > 0.3 && q.union_to_mesh <= 0.5 + 1e-12, "{}", q.union_to_mesh);
+        // The waist, where the balls' spheres cross on a circle of radius ρ = √(0.25 − (d/2)²)
+        // (d their distance): its points on the diagonals lie 0.5 − ρ/√2 from the box, the
+        // farthest of the union's surface; sampled about h/2 apart, within h of it.
+        let rho = (0.25 - (0.5 * (x[1] - x[0])).powi(2)).max(0.0).sqrt();
+        let waist = 0.5 - rho / 2.0f64.sqrt();
+        assert!(q.union_to_mesh <= waist + 1e-9 && q.union_to_mesh > waist - h, "{} vs {waist}", q.union_to_mesh);
     }
 
     /// One sphere in a regular icosahedron (circumradius 1) is its insphere: radius
@@ -421,5 +506,19 @@ mod tests {
         let (v, mut t) = cuboid(DVec3::ONE);
         t[0].swap(1, 2);
         assert!(fill(&v, &t, 4, 0.0).unwrap_err().contains("wound against"));
+        // Two cubes apart, the second inside out: refused (its outside would read as inside);
+        // both wound outwards, or both inwards, they fill.
+        let (v, t) = cuboid(DVec3::ONE);
+        let mut two = v.clone();
+        two.extend(v.iter().map(|p| *p + DVec3::new(5.0, 0.0, 0.0)));
+        let shifted = |flip: bool| t.iter().map(move |x| if flip { [x[0] + 8, x[2] + 8, x[1] + 8] } else { x.map(|i| i + 8) });
+        let against: Vec<[u32; 3]> = t.iter().copied().chain(shifted(true)).collect();
+        assert!(fill(&two, &against, 4, 0.0).unwrap_err().contains("1 of its 2 closed parts wound the other way"));
+        let alike: Vec<[u32; 3]> = t.iter().copied().chain(shifted(false)).collect();
+        let inward: Vec<[u32; 3]> = alike.iter().map(|x| [x[0], x[2], x[1]]).collect();
+        for tris in [alike, inward] {
+            assert!((fill(&two, &tris, 2, 0.0).unwrap().quality.mesh_volume - 16.0).abs() < 1e-12);
+        }
+        assert!(fill(&v, &vec![[0, 1, 2]; MAX_FILL_TRIANGLES + 1], 4, 0.0).unwrap_err().contains("decimate it"));
     }
 }

@@ -13,7 +13,7 @@ mod template;
 
 pub use crate::particles::FREE;
 pub use bodies::{Clumps, InverseInertia, Placement};
-pub use mesh_fill::{fill, Fill, FillQuality, SMALLEST_DEFAULT};
+pub use mesh_fill::{fill, fill_file, Fill, FillQuality, MAX_FILL_TRIANGLES, SMALLEST_DEFAULT};
 pub use rotation::Rotation;
 pub use shipped::shipped;
 pub use template::{Member, Template, MAX_SPHERES};

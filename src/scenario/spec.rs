@@ -578,7 +578,7 @@ pub struct TemplateSpec {
     /// The member spheres, ((x, y, z) centre m, radius m) each; with `file`, how many.
     pub spheres: TemplateSpheres,
     /// With `file`: the smallest sphere, as a fraction of the largest inscribed one's
-    /// radius (default `clump::SMALLEST_DEFAULT`, 0.5).
+    /// radius (default `clump::SMALLEST_DEFAULT`, 0.7).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub smallest: Option<f64>,
 }

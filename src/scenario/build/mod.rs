@@ -100,6 +100,7 @@ pub fn build(s: &Scenario, src: &str, file: &Path) -> Result<Built, Error> {
     }
     let mut warnings = surfaces.warnings;
     warnings.extend(step.report.warnings());
+    warnings.append(&mut templates.warnings);
 
     let estimate = resources::estimate(s, &factories.list, &surfaces.list);
     let style = style::style(s, &materials.list, &surfaces.list, &occurrence.smallest, largest, speed);

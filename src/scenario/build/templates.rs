@@ -19,6 +19,8 @@ pub(super) struct Templates {
     pub(super) inputs: Vec<PathBuf>,
     /// How each filled template matches its mesh, a line each for `check`.
     pub(super) notes: Vec<String>,
+    /// Fills that came back with fewer spheres than asked.
+    pub(super) warnings: Vec<String>,
 }
 
 impl Templates {
@@ -55,7 +57,7 @@ fn shipped() -> BTreeMap<String, TemplateSpec> {
 /// them: its own, and the shipped ones its particles and factories name that it does not
 /// define.
 pub(super) fn templates(pr: &mut Problems, s: &Scenario, file: &Path) -> Templates {
-    let mut t = Templates { list: Vec::new(), index: BTreeMap::new(), inputs: Vec::new(), notes: Vec::new() };
+    let mut t = Templates { list: Vec::new(), index: BTreeMap::new(), inputs: Vec::new(), notes: Vec::new(), warnings: Vec::new() };
     let named = s.particles.iter().filter_map(|p| p.shape.as_deref());
     let named =
         named.chain(s.factories.iter().flat_map(|f| f.shape.iter().map(String::as_str).chain(f.shapes.iter().map(|x| x.0.as_str()))));
@@ -128,13 +130,18 @@ fn members(pr: &mut Problems, name: &str, spec: &TemplateSpec, file: &Path, t: &
                 pr.add(path("file"), format!("mesh file not found: {}", full.display()));
                 return None;
             }
-            let filled = crate::surfaces::mesh_io::load_mesh(&full, 1.0).and_then(|m| {
-                crate::clump::fill(&m.vertices, &m.triangles, *n as usize, spec.smallest.unwrap_or(crate::clump::SMALLEST_DEFAULT))
-                    .map_err(|e| format!("mesh {} {e}", full.display()))
-            });
+            let filled = crate::clump::fill_file(&full, *n as usize, spec.smallest.unwrap_or(crate::clump::SMALLEST_DEFAULT));
             match filled {
                 Ok(fill) => {
                     t.notes.push(format!("template {name} from {}: {}", full.display(), fill.quality.describe(fill.members.len())));
+                    if fill.members.len() < *n as usize {
+                        t.warnings.push(format!(
+                            "{}: {} spheres fill {} where {n} were asked: no place left for a sphere of at least `smallest` of the largest (lower it for more)",
+                            path("spheres"),
+                            fill.members.len(),
+                            full.display()
+                        ));
+                    }
                     Some(fill.members)
                 }
                 Err(e) => {
