@@ -69,3 +69,42 @@ pub fn write_by_rename(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
         let _ = std::fs::remove_file(&tmp);
     })
 }
+
+/// Refuses a run whose outputs — the MCAP `out`, its `.layout.json` and its `.ckpt` — would
+/// land on one another or on an input: the scenario, a mesh (a surface's or a template's),
+/// the checkpoint being resumed.
+pub fn outputs_clear(out: &Path, inputs: &[PathBuf], resume: Option<&Path>) -> Result<(), String> {
+    let layout = out.with_extension("layout.json");
+    let ckpt = out.with_extension("ckpt");
+    for (derived, what) in [(&layout, "Foxglove layout"), (&ckpt, "checkpoint")] {
+        if same_path(out, derived) {
+            return Err(format!("-o {}: the MCAP would be its own {what} file; give the output the .mcap extension", out.display()));
+        }
+    }
+    let mut sources: Vec<(&Path, &str)> =
+        inputs.iter().enumerate().map(|(k, p)| (p.as_path(), if k == 0 { "the scenario" } else { "a mesh" })).collect();
+    if let Some(r) = resume {
+        sources.push((r, "the checkpoint being resumed"));
+    }
+    for (o, what) in [(out, "the MCAP"), (layout.as_path(), "its Foxglove layout"), (ckpt.as_path(), "its checkpoint")] {
+        for &(i, kind) in &sources {
+            if same_path(o, i) {
+                return Err(format!("{} ({what}) would overwrite {} ({kind}); choose another output with -o", o.display(), i.display()));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Whether `a` and `b` name one file: the same device and inode when both exist, else the
+/// same name in the same (canonical) folder.
+pub fn same_path(a: &Path, b: &Path) -> bool {
+    if a.exists() && b.exists() {
+        return same_file(a, b);
+    }
+    let norm = |p: &Path| {
+        let dir = p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        std::fs::canonicalize(dir).ok().map(|d| d.join(p.file_name().unwrap_or_default()))
+    };
+    matches!((norm(a), norm(b)), (Some(x), Some(y)) if x == y)
+}
