@@ -44,8 +44,13 @@ pub struct BenchResult {
     pub cpu_seconds: f64,
     /// Particle-steps (clump-steps in a clump bed) per second, by wall and by CPU time.
     pub particle_steps_per_second: Rates,
-    /// Peak resident memory of the process, bytes.
+    /// Peak resident memory of the process (the largest of the ranks'), bytes.
     pub peak_rss_bytes: u64,
+    /// Processes (MPI ranks) the bed was cut among.
+    pub ranks: usize,
+    /// FNV-1a of the final state's bits (every sphere's id, x, v, ω in row order): equal
+    /// digests, equal runs, whatever the threads and ranks.
+    pub state_digest: String,
 }
 
 /// Particle-steps per second.
@@ -247,6 +252,8 @@ pub fn peak_rss_bytes() -> u64 {
 
 /// Relaxes the bed for 200 untimed steps (contact history is not cached), then times `steps`;
 /// stops at an instability (the bed is stable: one would be a defect).
+/// On a world cut among ranks (collective), sums and wall and CPU times are over all of
+/// them, and the world is gathered on rank 0 at the end for the digest.
 pub fn time_steps(w: &mut World, steps: u64) -> Result<BenchResult, crate::world::Instability> {
     for _ in 0..200 {
         w.advance()?;
@@ -257,20 +264,46 @@ pub fn time_steps(w: &mut World, steps: u64) -> Result<BenchResult, crate::world
     }
     w.sync()?;
     let (wall, cpu) = (t0.elapsed().as_secs_f64(), cpu_seconds() - c0);
-    let ps = w.body_count() as f64 * steps as f64;
+    use crate::cluster::Reduce::{Max, Sum};
+    let sum = |v: usize| w.across_ranks(v as f64, Sum) as usize;
+    let particles = sum(w.own_body_count());
+    let (spheres, contacts, list_entries) = (sum(w.own_sphere_count()), sum(w.contact_count()), sum(w.neighbours.len()));
+    let (wall, cpu, rss) = (w.across_ranks(wall, Max), w.across_ranks(cpu, Sum), w.across_ranks(peak_rss_bytes() as f64, Max));
+    let ps = particles as f64 * steps as f64;
+    let ranks = crate::cluster::rank_and_size().1;
+    w.gather();
     Ok(BenchResult {
-        particles: w.body_count(),
-        spheres: w.particles.len(),
-        contacts: w.contact_count(),
-        list_entries: w.neighbours.len(),
+        particles,
+        spheres,
+        contacts,
+        list_entries,
         list_builds: w.neighbours.builds - b0,
         steps,
         threads: rayon::current_num_threads(),
         wall_seconds: wall,
         cpu_seconds: cpu,
         particle_steps_per_second: Rates { wall: ps / wall.max(1e-12), cpu: ps / cpu.max(1e-12) },
-        peak_rss_bytes: peak_rss_bytes(),
+        peak_rss_bytes: rss as u64,
+        ranks,
+        state_digest: format!("{:016x}", state_digest(&w.particles)),
     })
+}
+
+/// FNV-1a over every sphere's id and the bits of x, v and ω, in row order.
+pub fn state_digest(p: &crate::particles::Particles) -> u64 {
+    let mut h = 0xcbf2_9ce4_8422_2325u64;
+    let mut eat = |b: u64| {
+        for byte in b.to_le_bytes() {
+            h = (h ^ byte as u64).wrapping_mul(0x100_0000_01b3);
+        }
+    };
+    for i in 0..p.len() {
+        eat(p.id[i] as u64);
+        for v in [p.position[i], p.velocity[i], p.angular_velocity[i]] {
+            v.to_array().into_iter().for_each(|x| eat(x.to_bits()));
+        }
+    }
+    h
 }
 
 /// A settled bed of `n` clumps of the shipped template `shape` (`assets/templates.ron`),

@@ -52,6 +52,7 @@
 pub mod analysis;
 pub mod bench;
 pub mod clump;
+pub mod cluster;
 pub mod contact;
 pub mod error;
 pub mod files;

@@ -37,12 +37,23 @@ use sypka::record::McapRecorder;
 use sypka::scenario;
 use sypka::simulation::run;
 
+mod bench_command;
 #[path = "cli.rs"]
 mod cli;
 use cli::{Cli, Command};
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    // Only the bench is cut among ranks so far: another command started on several ranks
+    // would run once per rank, into the same files.
+    if let Some((rank, ranks)) = sypka::cluster::launched_as().filter(|&(_, n)| n > 1) {
+        if !matches!(cli.command, Command::Bench { .. }) {
+            if rank == 0 {
+                tell!("error: mpirun started {ranks} ranks: only `sypka bench` runs on several ranks so far (`docs/cluster.md`); run the other commands in one process");
+            }
+            return ExitCode::from(2);
+        }
+    }
     let code = match cli.command {
         Command::Run { scenario, output, quiet, sets, threads, resume, force, live } => {
             with_threads(threads.unwrap_or_else(default_threads), || {
@@ -56,35 +67,9 @@ fn main() -> ExitCode {
         }
         Command::Report { file, output, window } => cmd_report(&file, output, window),
         Command::Export { file, vtk, csv, frames } => cmd_export(&file, vtk.as_deref(), csv.as_deref(), frames),
-        Command::Bench { particles, shape, steps, threads, force } => with_threads(threads, || {
-            // The estimate `run` makes (5 M particles reached 4 GB unasked).
-            let need = particles as f64 * scenario::BYTES_PER_PARTICLE;
-            if let Some(avail) = scenario::available_memory().filter(|&a| need > 0.8 * a && !force) {
-                tell!(
-                    "error: a bed of {particles} particles needs about {:.1} GB; the machine has {:.1} GB available: use fewer --particles, or pass --force",
-                    need / 1e9,
-                    avail / 1e9
-                );
-                return 2;
-            }
-            let mut w = match &shape {
-                None => sypka::bench::settled_bed(particles, &mut |l| tell!("{l}")),
-                Some(name) => match sypka::bench::settled_clump_bed(name, particles, &mut |l| tell!("{l}")) {
-                    Ok(w) => w,
-                    Err(e) => {
-                        tell!("error: {e}");
-                        return 2;
-                    }
-                },
-            };
-            match sypka::bench::time_steps(&mut w, steps) {
-                Ok(r) => {
-                    say!("{}", serde_json::to_string(&r).expect("json"));
-                    0
-                }
-                Err(e) => fail(&Error::Unstable(e)),
-            }
-        }),
+        Command::Bench { particles, shape, steps, threads, force } => {
+            with_threads(threads, || on_ranks(|| bench_command::bench(particles, shape.as_deref(), steps, force)))
+        }
         Command::Template { mesh, spheres, smallest, name } => cmd_template(&mesh, spheres, smallest, &name),
     };
     ExitCode::from(code as u8)
@@ -128,6 +113,15 @@ fn with_threads(n: usize, f: impl FnOnce() -> i32 + Send) -> i32 {
             2
         }
     }
+}
+
+/// Runs `f` as one of the ranks `mpirun` started (or alone): joins them first and leaves
+/// them after.
+fn on_ranks(f: impl FnOnce() -> i32) -> i32 {
+    sypka::cluster::join();
+    let code = f();
+    sypka::cluster::leave();
+    code
 }
 
 fn fail(e: &Error) -> i32 {

@@ -168,6 +168,25 @@ impl Particles {
         each_array!(self, permute_by, order);
     }
 
+    /// The particles at `rows`, in that order (`next_id` kept).
+    pub fn pick(&self, rows: &[u32]) -> Particles {
+        let mut out = Particles { next_id: self.next_id, ..Particles::default() };
+        macro_rules! pick {
+            ($($f:ident),*) => { $( out.$f = rows.iter().map(|&i| self.$f[i as usize]).collect(); )* };
+        }
+        pick!(position, velocity, angular_velocity, radius, mass, inertia, material, id, force, torque, contact_load, clump, member);
+        out
+    }
+
+    /// Appends `other`'s particles after these (`next_id` the larger of the two).
+    pub fn append(&mut self, other: Particles) {
+        macro_rules! append {
+            ($($f:ident),*) => { $( self.$f.extend(other.$f); )* };
+        }
+        append!(position, velocity, angular_velocity, radius, mass, inertia, material, id, force, torque, contact_load, clump, member);
+        self.next_id = self.next_id.max(other.next_id);
+    }
+
     /// True when every per-particle array has the same length.
     pub fn lengths_agree(&self) -> bool {
         let n = self.len();

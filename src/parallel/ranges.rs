@@ -19,8 +19,10 @@ pub fn boundaries(ranges: &[(usize, usize)]) -> impl Iterator<Item = usize> + '_
     ranges.iter().map(|r| r.0).chain(ranges.last().map(|r| r.1))
 }
 
-/// `v` cut at the ranges' boundaries (ranges contiguous from 0 to `v.len()`).
-pub fn split_mut<'a, T>(mut v: &'a mut [T], ranges: &[(usize, usize)]) -> Vec<&'a mut [T]> {
+/// `v` cut at the ranges' boundaries (ranges contiguous to `v.len()`, from the first
+/// range's start: rows before it, a rank's ghosts, are left out).
+pub fn split_mut<'a, T>(v: &'a mut [T], ranges: &[(usize, usize)]) -> Vec<&'a mut [T]> {
+    let mut v = &mut v[ranges.first().map_or(0, |r| r.0)..];
     ranges
         .iter()
         .map(|&(lo, hi)| {
@@ -37,44 +39,50 @@ pub fn threads_for(n: usize) -> usize {
     rayon::current_num_threads().min(n / MIN_ROWS_PER_THREAD).max(1)
 }
 
-/// The split of the rows into one range per thread: boundaries, first 0, last n.
+/// The split of the rows `first..n` (a rank's own rows; its ghost rows come before
+/// `first`) into one range per thread: boundaries, first `first`, last n; boundaries
+/// are `first` plus multiples of [`RANGE_ALIGN`].
 #[derive(Clone, Debug, Default)]
 pub struct ThreadRanges {
     split: Vec<usize>,
 }
 
 impl ThreadRanges {
-    /// True when the split holds one range per thread over n particles.
-    fn fits(&self, threads: usize, n: usize) -> bool {
-        self.split.len() == threads + 1 && self.split.first() == Some(&0) && self.split.last() == Some(&n)
+    /// True when the split holds one range per thread over rows first..n.
+    fn fits(&self, threads: usize, first: usize, n: usize) -> bool {
+        self.split.len() == threads + 1 && self.split.first() == Some(&first) && self.split.last() == Some(&n)
     }
 
-    /// The ranges of the coming contact pass over n rows with list row starts `start`:
-    /// last step's, or equal numbers of entries when the thread count or the particle
-    /// count changed.
-    pub fn for_pass(&mut self, n: usize, start: &[u32]) -> Vec<(usize, usize)> {
-        let threads = threads_for(n);
-        if !self.fits(threads, n) {
-            let total = start.last().map_or(0, |&s| s as u64);
+    /// The ranges of the coming contact pass over rows first..n with list row starts
+    /// `start`: last step's, or equal numbers of entries when the thread count or the
+    /// rows changed.
+    pub fn for_pass(&mut self, first: usize, n: usize, start: &[u32]) -> Vec<(usize, usize)> {
+        let threads = threads_for(n - first);
+        if !self.fits(threads, first, n) {
+            let (base, total) = (start[first] as u64, start.last().map_or(0, |&s| s as u64) - start[first] as u64);
             self.split = (0..=threads)
                 .map(|t| match t {
-                    0 => 0,
+                    0 => first,
                     t if t == threads => n,
-                    t => round_chunk(start.partition_point(|&s| (s as u64) * (threads as u64) < total * t as u64), n),
+                    t => {
+                        let row = start.partition_point(|&s| (s as u64 - base.min(s as u64)) * (threads as u64) < total * t as u64);
+                        first + round_chunk(row.max(first) - first, n - first)
+                    }
                 })
                 .collect();
         }
-        self.current(n)
+        self.current(first, n)
     }
 
-    /// The current split if it fits n particles, else one range per thread of about equal
-    /// size (for passes that follow the contact pass's split).
-    pub fn current(&self, n: usize) -> Vec<(usize, usize)> {
-        let threads = threads_for(n);
-        if self.fits(threads, n) {
+    /// The current split if it fits rows first..n, else one range per thread of about
+    /// equal size (for passes that follow the contact pass's split).
+    pub fn current(&self, first: usize, n: usize) -> Vec<(usize, usize)> {
+        let threads = threads_for(n - first);
+        if self.fits(threads, first, n) {
             return self.split.windows(2).map(|w| (w[0], w[1])).collect();
         }
-        (0..threads).map(|t| (t * n / threads, (t + 1) * n / threads)).collect()
+        let rows = n - first;
+        (0..threads).map(|t| (first + t * rows / threads, first + (t + 1) * rows / threads)).collect()
     }
 
     /// How many ranges the last contact pass ran (1 on one thread).
@@ -90,6 +98,7 @@ impl ThreadRanges {
         if ranges.len() < 2 || total <= 0.0 {
             return;
         }
+        let (first, n) = (ranges[0].0, ranges[ranges.len() - 1].1);
         let (mut r, mut before) = (0, 0.0);
         // t is also the range's share of the total.
         #[allow(clippy::needless_range_loop)]
@@ -102,10 +111,10 @@ impl ThreadRanges {
             let (lo, hi) = ranges[r];
             let share = if busy[r] > 0.0 { ((target - before) / busy[r]).clamp(0.0, 1.0) } else { 0.0 };
             let entry = start[lo] as f64 + share * (start[hi] - start[lo]) as f64;
-            let row = start.partition_point(|&s| (s as f64) < entry).min(ranges[ranges.len() - 1].1);
-            split[t] = round_chunk((split[t] + row) / 2, ranges[ranges.len() - 1].1);
+            let row = start.partition_point(|&s| (s as f64) < entry).clamp(first, n);
+            split[t] = first + round_chunk((split[t] + row) / 2 - first, n - first);
         }
-        let mut floor = 0;
+        let mut floor = first;
         for b in split.iter_mut() {
             floor = (*b).max(floor);
             *b = floor;

@@ -41,6 +41,10 @@ struct Pass<'a> {
     published: Vec<OnceLock<Vec<Cross>>>,
     dt: f64,
     g: DVec3,
+    /// The ghost set's range of range 0 (1 when ghost rows of other ranks come first).
+    ghost_range: usize,
+    /// The surface forces wait for the other ranks' cross entries ([`World::return_cross`]).
+    defer_surface: bool,
 }
 
 impl Pass<'_> {
@@ -53,8 +57,8 @@ impl Pass<'_> {
         let Sums { force: f, torque: t, load: ld } = sums;
         let (view, list, published) = (&self.view, &self.world.neighbours, &self.published);
         let clock = std::time::Instant::now();
-        if r > 0 {
-            self.world.pair_stage.ghosts.prefetch_below(r);
+        if r + self.ghost_range > 0 {
+            self.world.pair_stage.ghosts.prefetch_below(r + self.ghost_range);
         }
         let first = view.cross_rows_best::<LAW>(list, range, EntrySlots { state: &mut *s, active: &mut *a }, &mut buf, self.dt);
         let _ = published[r].set(buf);
@@ -75,11 +79,13 @@ impl Pass<'_> {
                 ld[j - range.0] += c.l[1];
             }
         }
-        for s in &scratch.forces {
-            let k = s.particle as usize - range.0;
-            f[k] += s.force;
-            t[k] += s.torque;
-            ld[k] += s.load;
+        if !self.defer_surface {
+            for s in &scratch.forces {
+                let k = s.particle as usize - range.0;
+                f[k] += s.force;
+                t[k] += s.torque;
+                ld[k] += s.load;
+            }
         }
         busy += clock.elapsed().as_secs_f64();
         RangeDone { stats: first.and(second), busy }
@@ -90,7 +96,7 @@ impl World {
     /// All contacts: writes every particle's force (starting from m g) and torque, and the
     /// surfaces' loads and wear. The Verlet list is rebuilt first when stale.
     pub(super) fn contacts(&mut self) {
-        let ranges = self.ranges.current(self.particles.len());
+        let ranges = self.ranges.current(self.first_own(), self.particles.len());
         self.pair_history.refresh(&mut self.neighbours, &self.particles, &ranges, self.dt);
         self.prepare_surfaces();
         let stats = match self.pairs.kernel_law() {
@@ -109,12 +115,16 @@ impl World {
     fn contact_pass<const LAW: usize>(&mut self) -> PairStats {
         let (dt, g) = (self.dt, self.gravity);
         self.fill_reach();
-        let ranges = self.ranges.for_pass(self.particles.len(), &self.neighbours.start);
-        if ranges.len() > 1 {
+        let first = self.first_own();
+        let ranges = self.ranges.for_pass(first, self.particles.len(), &self.neighbours.start);
+        let ghost_range = (first > 0) as usize;
+        if ranges.len() > 1 || first > 0 {
             let (l, p) = (&self.neighbours, &self.particles);
             let list = crate::parallel::ghosts::ListRows { version: l.version, start: &l.start, partner: &l.partner };
             let state = crate::parallel::ghosts::Moving { x: &p.position, v: &p.velocity, w: &p.angular_velocity };
-            self.pair_stage.ghosts.ready(list, &ranges, state);
+            // Other ranks' ghost rows read as a lower range's particles are.
+            let with_ghosts: Vec<(usize, usize)> = std::iter::repeat_n((0, first), ghost_range).chain(ranges.iter().copied()).collect();
+            self.pair_stage.ghosts.ready(list, &with_ghosts, state);
         }
         let mut force = std::mem::take(&mut self.particles.force);
         let mut torque = std::mem::take(&mut self.particles.torque);
@@ -130,8 +140,10 @@ impl World {
         cross.resize_with(ranges.len(), Vec::new);
         let mut parts = Vec::with_capacity(ranges.len());
         {
+            // The own rows and their entries (ghost rows' entries are not evaluated).
+            let e = list.start[first] as usize;
             let (mut f, mut t, mut l, mut s, mut a) =
-                (&mut force[..], &mut torque[..], &mut load[..], &mut hist.state[..], &mut hist.active[..]);
+                (&mut force[first..], &mut torque[first..], &mut load[first..], &mut hist.state[e..], &mut hist.active[e..]);
             for ((&(lo, hi), buf), sc) in ranges.iter().zip(cross.drain(..)).zip(&mut scratch) {
                 let entries = (list.start[hi] - list.start[lo]) as usize;
                 let (f0, f1) = std::mem::take(&mut f).split_at_mut(hi - lo);
@@ -150,7 +162,9 @@ impl World {
                 });
             }
         }
-        let pass = Pass { world: self, view, published: ranges.iter().map(|_| OnceLock::new()).collect(), dt, g };
+        let defer_surface = self.share.is_some();
+        let published = ranges.iter().map(|_| OnceLock::new()).collect();
+        let pass = Pass { world: self, view, published, dt, g, ghost_range, defer_surface };
         let done: Vec<RangeDone> = on_threads(parts, |r, work| pass.range::<LAW>(r, work));
         let published = pass.published;
         self.pair_stage.cross = published.into_iter().map(|p| p.into_inner().unwrap_or_default()).collect();
@@ -161,7 +175,22 @@ impl World {
         surface_history.passed();
         self.surface_stage.history = surface_history;
         self.surface_stage.scratch = scratch;
+        if defer_surface {
+            let cross = std::mem::take(&mut self.pair_stage.cross);
+            self.return_cross(&cross);
+            self.pair_stage.cross = cross;
+            let p = &mut self.particles;
+            for s in self.surface_stage.scratch.iter().flat_map(|s| &s.forces) {
+                let k = s.particle as usize;
+                p.force[k] += s.force;
+                p.torque[k] += s.torque;
+                p.contact_load[k] += s.load;
+            }
+        }
         let busy: Vec<f64> = done.iter().map(|d| d.busy).collect();
+        if let Some(share) = &mut self.share {
+            share.busy += busy.iter().sum::<f64>();
+        }
         self.ranges.rebalance(&self.neighbours.start, &ranges, &busy);
         done.iter().fold(PairStats::default(), |s, d| s.and(d.stats))
     }

@@ -37,7 +37,7 @@ impl World {
         let clumped = !self.clumps.is_empty();
         let clump_fastest = if clumped { self.move_clumps::<FINAL, FIRST>(h) } else { 0.0 };
         // The contact pass's ranges, so that each thread keeps its particles in cache.
-        let ranges = self.ranges.current(self.particles.len());
+        let ranges = self.ranges.current(self.first_own(), self.particles.len());
         // The flow sensors compare each range's positions before and after its drift,
         // copied and scanned by the range's own thread (serially it cost 5 % of a run).
         let (sensors, sense) = (&self.sensors, FIRST && !self.sensors.is_empty());

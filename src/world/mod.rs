@@ -10,6 +10,7 @@ mod guards;
 mod kick;
 mod ordering;
 mod pair_stage;
+mod ranks;
 mod stats;
 mod step;
 mod surface_stage;
@@ -18,6 +19,7 @@ pub use checkpoint::{Checkpoint, CHECKPOINT_VERSION, MAGIC};
 pub use energy::Energy;
 pub use flow::{MassBalance, Removals, Sink, SinkKind, Tally};
 pub use guards::Instability;
+pub use ranks::Share;
 pub use stats::ContactStats;
 
 use crate::contact::{PairTable, Velocities};
@@ -113,6 +115,8 @@ pub struct World {
     velocities: Velocities,
     /// The last step's final half kick is still to be applied (see [`World::advance`]).
     kick_pending: bool,
+    /// This rank's share when the world is cut among ranks (`ranks.rs`; none in one process).
+    share: Option<Share>,
 }
 
 /// What a working surface carries: the force sums of the last step and the energies
@@ -202,6 +206,7 @@ impl World {
             forces_ready: false,
             kick_pending: false,
             velocities: Velocities::AtState,
+            share: None,
         }
     }
 

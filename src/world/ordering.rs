@@ -12,11 +12,12 @@ impl World {
     /// that particles close in space are close in memory and the threads' ranges meet along
     /// near-planar surfaces. Histories follow their particles; ids do not change. The order
     /// depends on the state only (not on the skin, the rebuild schedule or the threads), so
-    /// results stay bit-identical.
-    pub(super) fn sort_particles(&mut self) {
+    /// results stay bit-identical. Returns the order applied (new row k was row
+    /// `order[k]`; none when nothing moved).
+    pub(super) fn sort_particles(&mut self) -> Option<Vec<u32>> {
         let order = bisection_order(&self.particles.position);
         if order.iter().enumerate().all(|(k, &o)| o as usize == k) {
-            return;
+            return None;
         }
         let mut new_index = vec![0u32; order.len()];
         for (k, &o) in order.iter().enumerate() {
@@ -26,6 +27,7 @@ impl World {
         self.surface_stage.history.permute(&order);
         let n = self.particles.len();
         self.pair_history.renumber(&mut self.neighbours, &new_index, n);
+        Some(order)
     }
 }
 

@@ -46,8 +46,9 @@ impl World {
             return self.sync();
         }
         let kicked = if pending { self.kick::<true, true>(h) } else { self.kick::<false, true>(h) };
-        // Counted before anything can return: the particles have drifted.
-        self.neighbours.drifted(kicked.fastest, self.dt);
+        // Counted before anything can return: the particles have drifted (the ghosts too).
+        let fastest = self.across_ranks(kicked.fastest, crate::cluster::Reduce::Max);
+        self.neighbours.drifted(fastest, self.dt);
         if pending {
             self.guards((kicked.bad, kicked.fast), h)?;
         }
@@ -75,11 +76,14 @@ impl World {
     }
 
     /// Evaluates all forces and torques at the current state (gravity and contacts); every
-    /// `sort_interval` steps the particles are first re-sorted.
+    /// `sort_interval` steps the particles are first re-sorted. A world cut among ranks
+    /// first exchanges what its ghost rows need (`ranks.rs`).
     pub fn compute_forces(&mut self) {
         // One surface-history list per particle, also for those inserted since the last call.
         self.surface_stage.history.resize(self.particles.len());
-        if self.sort_interval > 0 && self.step.is_multiple_of(self.sort_interval) && self.particles.len() >= SORT_MIN_PARTICLES {
+        if self.share.is_some() {
+            self.ranks_before_pass();
+        } else if self.sort_interval > 0 && self.step.is_multiple_of(self.sort_interval) && self.particles.len() >= SORT_MIN_PARTICLES {
             self.sort_particles();
         }
         self.stats = ContactStats::default();

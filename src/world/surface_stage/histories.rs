@@ -90,17 +90,25 @@ impl SurfaceHistories {
         crate::particles::permute_by(&mut self.runs, order);
     }
 
+    /// Replaces the first `old` particles' runs by `new` empty ones (a rank's ghost rows,
+    /// which have no surface histories, exchanged for others).
+    pub fn replace_leading(&mut self, old: usize, new: usize) {
+        self.runs.splice(..old, std::iter::repeat_n(Run::default(), new));
+    }
+
     /// Keeps the runs of the particles with `keep[i]`.
     pub fn retain(&mut self, keep: &[bool]) {
         crate::particles::retain_by_mask(&mut self.runs, keep);
     }
 
-    /// Splits the histories among `ranges` (contiguous, from particle 0) for a pass.
+    /// Splits the histories among `ranges` (contiguous to the last particle; the rows
+    /// before the first range, a rank's ghosts, have none) for a pass.
     pub fn split(&mut self, ranges: &[(usize, usize)]) -> Vec<HistoryPart<'_>> {
         let k = ranges.len().max(self.done.len());
         self.done.resize_with(k, Buffer::default);
         self.spare.resize_with(k, Buffer::default);
-        let (mut runs, done) = (&mut self.runs[..], &self.done[..]);
+        let first = ranges.first().map_or(0, |r| r.0);
+        let (mut runs, done) = (&mut self.runs[first..], &self.done[..]);
         let mut parts = Vec::with_capacity(ranges.len());
         for (b, (&(lo, hi), new)) in ranges.iter().zip(&mut self.spare).enumerate() {
             let (mine, rest) = std::mem::take(&mut runs).split_at_mut(hi - lo);

@@ -1,0 +1,405 @@
+//! A world cut among ranks (processes under `mpirun`; `docs/cluster.md`). Each rank owns
+//! a contiguous block of the global row order (the re-sort's recursive-bisection order,
+//! so a block is a compact region of space) and keeps, before its own rows, ghost rows:
+//! copies of the lower ranks' particles that its rows may touch before the Verlet list's
+//! next rebuild. A row's list entries name lower rows, so an entry between two ranks sits
+//! in the higher one's row and is evaluated there, as a thread range evaluates its cross
+//! entries. Per step the ghosts' moving state goes up (lower to higher ranks) and the
+//! cross entries' reactions come back down, subtracted after the rank's own terms in row
+//! order: each particle's force is summed in the order one process sums it in
+//! (`pair_stage/sums.rs`), so any rank count gives the same bits. A re-sort gathers the
+//! world on rank 0, sorts it there as one process does, and deals it out again, cut by
+//! the ranks' measured cost.
+
+use super::ordering::SORT_MIN_PARTICLES;
+use super::pair_stage::Cross;
+use super::surface_stage::SurfaceHistories;
+use super::World;
+use crate::cluster::{self, Reduce};
+use crate::contact::SurfaceHistory;
+use crate::math::DVec3;
+use crate::neighbours::{PairEntry, SKIN_GROWTH};
+use crate::parallel::ranges::RANGE_ALIGN;
+use crate::particles::Particles;
+use serde::{Deserialize, Serialize};
+
+/// This rank's share of a world cut among ranks.
+#[derive(Clone, Debug, Default)]
+pub struct Share {
+    /// This rank.
+    rank: usize,
+    /// Each rank's first global row, then the global row count.
+    cuts: Vec<u32>,
+    /// How many ghost rows come before the own ones.
+    pub ghosts: usize,
+    /// The global row of each ghost row, ascending.
+    ghost_global: Vec<u32>,
+    /// The first ghost row copied from each rank, then the ghost count.
+    ghost_from: Vec<usize>,
+    /// Per rank, the own rows (local) it keeps ghost copies of.
+    send: Vec<Vec<u32>>,
+    /// This rank's busy time in contact passes since it was dealt its block, s.
+    pub busy: f64,
+}
+
+impl Share {
+    /// This rank's first global row.
+    fn lo(&self) -> u32 {
+        self.cuts[self.rank]
+    }
+
+    /// The global row of local row k.
+    fn global(&self, k: usize) -> u32 {
+        if k < self.ghosts {
+            self.ghost_global[k]
+        } else {
+            self.lo() + (k - self.ghosts) as u32
+        }
+    }
+
+    /// The local row of global row `g`: an own row, a ghost row, or none.
+    fn local(&self, g: u32) -> Option<usize> {
+        if (self.lo()..self.cuts[self.rank + 1]).contains(&g) {
+            return Some(self.ghosts + (g - self.lo()) as usize);
+        }
+        self.ghost_global.binary_search(&g).ok()
+    }
+
+    /// The rank whose particle ghost row k copies.
+    fn owner_of_ghost(&self, k: usize) -> usize {
+        self.ghost_from.partition_point(|&f| f <= k) - 1
+    }
+}
+
+/// A rank's block as it is dealt and gathered: its rows in global order, their surface
+/// histories and their lasting pair contacts (by global row), and the clock.
+#[derive(Default, Serialize, Deserialize)]
+struct Block {
+    particles: Particles,
+    surface: Vec<Vec<SurfaceHistory>>,
+    pairs: Vec<PairEntry>,
+    cuts: Vec<u32>,
+    time: f64,
+    step: u64,
+    forces_ready: bool,
+    /// The sender's busy time since it was dealt its block, s.
+    busy: f64,
+}
+
+/// Ghost copies as they are sent up at a list rebuild: global rows and particles.
+#[derive(Default, Serialize, Deserialize)]
+struct GhostRows {
+    global: Vec<u32>,
+    particles: Particles,
+}
+
+/// Doubles sent up per ghost each step: x, v, ω (m, m/s, rad/s) and the contact load.
+const FORWARD: usize = 10;
+/// Doubles sent down per cross entry: the partner's global row, the force on the row's
+/// particle (N; its partner takes minus it), the torque on the partner (N·m), the load.
+const RETURN: usize = 8;
+
+fn encode<T: Serialize>(v: &T) -> Vec<u8> {
+    bincode::serialize(v).expect("a block encodes")
+}
+
+fn decode<T: for<'a> Deserialize<'a>>(b: &[u8]) -> T {
+    bincode::deserialize(b).unwrap_or_else(|e| {
+        cluster::with(|c| {
+            eprintln!("error: rank {}: a message from another rank does not decode ({e})", c.rank());
+            c.abort(70)
+        })
+    })
+}
+
+impl World {
+    /// The first own row (the rows before it are ghosts; 0 in one process).
+    pub(super) fn first_own(&self) -> usize {
+        self.share.as_ref().map_or(0, |s| s.ghosts)
+    }
+
+    /// `v` reduced over the ranks (itself in one process).
+    pub fn across_ranks(&self, v: f64, op: Reduce) -> f64 {
+        if self.share.is_none() {
+            return v;
+        }
+        cluster::with(|c| c.reduce(&[v], op)[0])
+    }
+
+    /// How many spheres this rank owns (its ghost rows left out).
+    pub fn own_sphere_count(&self) -> usize {
+        self.particles.len() - self.first_own()
+    }
+
+    /// How many particles (free spheres and clumps) this rank owns.
+    pub fn own_body_count(&self) -> usize {
+        let first = self.first_own();
+        self.particles.clump[first..].iter().filter(|&&c| c == crate::clump::FREE).count() + self.clumps.len()
+    }
+
+    /// Cuts the world among the ranks (collective; nothing in one process): rank 0 holds
+    /// it whole, the others hold no particles but the same surfaces, materials and
+    /// settings. The rows are cut into one block per rank at multiples of 256 rows, by
+    /// `cost` (per row, s; equal numbers of rows when none), each rank gets its block and
+    /// then its ghost rows. Refuses (on every rank) what cannot be cut yet.
+    pub fn deal(&mut self, cost: Option<&[f64]>) -> Result<(), String> {
+        let (rank, size) = cluster::rank_and_size();
+        if size == 1 {
+            return Ok(());
+        }
+        if !(self.factories.is_empty() && self.sinks.is_empty() && self.sensors.is_empty() && self.domain.is_none()) {
+            return Err("a world with factories, sinks, sensors or domain bounds does not run on several ranks yet".into());
+        }
+        if !self.clumps.is_empty() || !self.templates.is_empty() {
+            return Err("a world with clumps does not run on several ranks yet".into());
+        }
+        let mut out = vec![Vec::new(); size];
+        if rank == 0 {
+            let n = self.particles.len();
+            let cuts = cut(n, size, cost);
+            let identity: Vec<u32> = (0..n as u32).collect();
+            let mut pairs = self.pair_history.entries_by_id(&self.neighbours, &identity);
+            pairs.sort_unstable_by_key(|e| e.i);
+            let mut surface = self.surface_stage.history.to_lists();
+            surface.resize(n, Vec::new());
+            for (r, o) in out.iter_mut().enumerate() {
+                let (lo, hi) = (cuts[r], cuts[r + 1]);
+                let rows: Vec<u32> = (lo..hi).collect();
+                let (a, b) = (pairs.partition_point(|e| e.i < lo), pairs.partition_point(|e| e.i < hi));
+                *o = encode(&Block {
+                    particles: self.particles.pick(&rows),
+                    surface: surface[lo as usize..hi as usize].to_vec(),
+                    pairs: pairs[a..b].to_vec(),
+                    cuts: cuts.clone(),
+                    time: self.time,
+                    step: self.step,
+                    forces_ready: self.forces_ready,
+                    busy: 0.0,
+                });
+            }
+        }
+        let incoming = cluster::with(|c| c.exchange_bytes(out));
+        let block: Block = decode(&incoming[0]);
+        self.particles = block.particles;
+        self.surface_stage.history = SurfaceHistories::from_lists(block.surface);
+        (self.time, self.step, self.forces_ready) = (block.time, block.step, block.forces_ready);
+        self.share =
+            Some(Share { rank, cuts: block.cuts, ghost_from: vec![0; size + 1], send: vec![Vec::new(); size], ..Share::default() });
+        self.exchange_ghosts(block.pairs);
+        Ok(())
+    }
+
+    /// Gathers the world whole on rank 0 in global row order (collective; the other ranks
+    /// are left with no particles, and no world is cut any more). Returns, on rank 0, each
+    /// row's cost: its rank's busy time over its rank's rows.
+    pub fn gather(&mut self) -> Vec<f64> {
+        let Some(share) = self.share.take() else { return Vec::new() };
+        let (n, g) = (self.particles.len(), share.ghosts);
+        let global: Vec<u32> = (0..n).map(|k| share.global(k)).collect();
+        let own: Vec<u32> = (g as u32..n as u32).collect();
+        let mut surface = self.surface_stage.history.to_lists();
+        surface.resize(n, Vec::new());
+        let pairs = self.pair_history.entries_by_id(&self.neighbours, &global);
+        let block = Block {
+            particles: self.particles.pick(&own),
+            surface: surface.split_off(g),
+            pairs: pairs.into_iter().filter(|e| e.i >= share.lo()).collect(),
+            busy: share.busy,
+            ..Block::default()
+        };
+        let mut out = vec![Vec::new(); share.cuts.len() - 1];
+        out[0] = encode(&block);
+        let incoming = cluster::with(|c| c.exchange_bytes(out));
+        let (mut particles, mut surface, mut pairs, mut cost) = (Particles::default(), Vec::new(), Vec::new(), Vec::new());
+        particles.next_id = self.particles.next_id;
+        if share.rank == 0 {
+            for b in incoming.iter().map(|b| decode::<Block>(b)) {
+                let rows = b.particles.len();
+                cost.extend(std::iter::repeat_n(b.busy / rows.max(1) as f64, rows));
+                particles.append(b.particles);
+                surface.extend(b.surface);
+                pairs.extend(b.pairs);
+            }
+        }
+        let n = particles.len();
+        self.particles = particles;
+        self.surface_stage.history = SurfaceHistories::from_lists(surface);
+        self.pair_history.set_entries(&mut self.neighbours, n, pairs);
+        cost
+    }
+
+    /// Before a contact pass of a world cut among ranks (collective): every
+    /// `sort_interval` steps the re-sort (gathered, sorted on rank 0, dealt again by the
+    /// measured cost), else new ghost rows when any rank's Verlet list is stale, else the
+    /// ghosts' moving state sent up.
+    pub(super) fn ranks_before_pass(&mut self) {
+        let Some(total) = self.share.as_ref().map(|s| *s.cuts.last().expect("cuts") as usize) else { return };
+        if self.sort_interval > 0 && self.step.is_multiple_of(self.sort_interval) && total >= SORT_MIN_PARTICLES {
+            let mut cost = self.gather();
+            if let Some(order) = self.sort_particles() {
+                crate::particles::permute_by(&mut cost, &order);
+            }
+            let cost = cost.iter().any(|&c| c > 0.0).then_some(&cost[..]);
+            self.deal(cost).expect("a world that was dealt deals again");
+            return;
+        }
+        let n = self.particles.len();
+        let stale = n > 0 && self.neighbours.stale(&self.particles.position, &[(0, n)]);
+        if self.across_ranks(stale as u8 as f64, Reduce::Max) > 0.0 {
+            let share = self.share.as_ref().expect("cut");
+            let global: Vec<u32> = (0..n).map(|k| share.global(k)).collect();
+            let pairs = self.pair_history.entries_by_id(&self.neighbours, &global);
+            self.exchange_ghosts(pairs);
+        } else {
+            self.forward_ghosts();
+        }
+    }
+
+    /// New ghost rows (collective): each rank sends every higher rank its particles within
+    /// the list's longest reach (2 r_max + the largest skin) of that rank's own particles'
+    /// box; the ghosts go before the own rows, by rank and so by global row; `pairs` (by
+    /// global row) become the lasting contacts of the new rows, and the list is left to be
+    /// rebuilt.
+    fn exchange_ghosts(&mut self, pairs: Vec<PairEntry>) {
+        let share = self.share.as_mut().expect("a world cut among ranks");
+        let (rank, size) = (share.rank, share.cuts.len() - 1);
+        let (g0, n) = (share.ghosts, self.particles.len());
+        let p = &self.particles;
+        let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+        for x in &p.position[g0..] {
+            (lo, hi) = (lo.min(*x), hi.max(*x));
+        }
+        let r_max = p.radius[g0..].iter().fold(0.0f64, |a, &b| a.max(b));
+        let r_min = p.radius[g0..].iter().fold(f64::INFINITY, |a, &b| a.min(b));
+        let radii = cluster::with(|c| c.reduce(&[r_max, -r_min], Reduce::Max));
+        if self.neighbours.skin <= 0.0 {
+            // The default one process takes (`PairHistories::refresh`), from all ranks' radii.
+            self.neighbours.skin = 0.4 * -radii[1];
+        }
+        let reach = (2.0 * radii[0] + SKIN_GROWTH * self.neighbours.skin) * (1.0 + 1e-9);
+        let boxes = cluster::with(|c| c.all_gather(&[lo.x, lo.y, lo.z, hi.x, hi.y, hi.z]));
+        let mut send = vec![Vec::new(); size];
+        let mut out = vec![Vec::new(); size];
+        for b in rank + 1..size {
+            let bx = &boxes[6 * b..6 * b + 6];
+            let (blo, bhi) = (DVec3::new(bx[0], bx[1], bx[2]), DVec3::new(bx[3], bx[4], bx[5]));
+            if blo.x > bhi.x {
+                continue;
+            }
+            let near = |x: DVec3| (blo - x).max(x - bhi).max(DVec3::ZERO).length_squared() <= reach * reach;
+            let rows: Vec<u32> = (g0..n).filter(|&k| near(p.position[k])).map(|k| k as u32).collect();
+            if !rows.is_empty() {
+                out[b] = encode(&GhostRows { global: rows.iter().map(|&k| share.global(k as usize)).collect(), particles: p.pick(&rows) });
+            }
+            send[b] = rows;
+        }
+        let incoming = cluster::with(|c| c.exchange_bytes(out));
+        let mut rows = Particles::default();
+        let (mut ghost_global, mut ghost_from) = (Vec::new(), vec![0]);
+        for (a, bytes) in incoming.iter().enumerate() {
+            if a < rank && !bytes.is_empty() {
+                let got: GhostRows = decode(bytes);
+                ghost_global.extend(got.global);
+                rows.append(got.particles);
+            }
+            ghost_from.push(ghost_global.len());
+        }
+        let g = rows.len();
+        let own: Vec<u32> = (g0 as u32..n as u32).collect();
+        let own = self.particles.pick(&own);
+        rows.next_id = own.next_id;
+        rows.append(own);
+        self.particles = rows;
+        self.surface_stage.history.replace_leading(g0, g);
+        // Own rows move from g0.. to g..: their partners' ghost rows and own rows alike.
+        for list in &mut send {
+            for k in list.iter_mut() {
+                *k = (*k as usize - g0 + g) as u32;
+            }
+        }
+        (share.ghosts, share.ghost_global, share.ghost_from, share.send) = (g, ghost_global, ghost_from, send);
+        let local = |r: u32| share.local(r).map_or(u32::MAX, |k| k as u32);
+        let pairs = pairs.into_iter().map(|e| PairEntry { i: local(e.i), j: local(e.j), history: e.history }).collect();
+        let n = self.particles.len();
+        self.pair_history.set_entries(&mut self.neighbours, n, pairs);
+    }
+
+    /// Sends the ghosts' moving state up (collective): x, v, ω and contact load of every
+    /// own row a higher rank keeps a copy of, written into its ghost rows.
+    fn forward_ghosts(&mut self) {
+        let share = self.share.as_ref().expect("a world cut among ranks");
+        let p = &self.particles;
+        let out = share
+            .send
+            .iter()
+            .map(|rows| {
+                let mut v = Vec::with_capacity(FORWARD * rows.len());
+                for &k in rows {
+                    let k = k as usize;
+                    v.extend(p.position[k].to_array().into_iter().chain(p.velocity[k].to_array()).chain(p.angular_velocity[k].to_array()));
+                    v.push(p.contact_load[k]);
+                }
+                v
+            })
+            .collect();
+        let incoming = cluster::with(|c| c.exchange(out));
+        let p = &mut self.particles;
+        for (a, got) in incoming.iter().enumerate().take(share.rank) {
+            for (k, d) in (share.ghost_from[a]..share.ghost_from[a + 1]).zip(got.chunks_exact(FORWARD)) {
+                p.position[k] = DVec3::new(d[0], d[1], d[2]);
+                p.velocity[k] = DVec3::new(d[3], d[4], d[5]);
+                p.angular_velocity[k] = DVec3::new(d[6], d[7], d[8]);
+                p.contact_load[k] = d[9];
+            }
+        }
+    }
+
+    /// After a contact pass's pair stage (collective): the cross entries that name ghost
+    /// rows go down to their particles' ranks, and those from the higher ranks are taken
+    /// off this rank's particles, ranks ascending, each rank's in its row order (after
+    /// this rank's own terms: the order one process sums in). `published` holds each
+    /// thread range's cross entries, in row order.
+    pub(super) fn return_cross(&mut self, published: &[Vec<Cross>]) {
+        let Some(share) = &self.share else { return };
+        let g = share.ghosts;
+        let mut out = vec![Vec::new(); share.cuts.len() - 1];
+        for c in published.iter().flatten().filter(|c| (c.j as usize) < g) {
+            let v: &mut Vec<f64> = &mut out[share.owner_of_ghost(c.j as usize)];
+            v.push(share.global(c.j as usize) as f64);
+            v.extend(c.c[0].to_array().into_iter().chain(c.c[2].to_array()));
+            v.push(c.l[1]);
+        }
+        let incoming = cluster::with(|c| c.exchange(out));
+        let p = &mut self.particles;
+        for got in incoming.iter().skip(share.rank + 1) {
+            for d in got.chunks_exact(RETURN) {
+                let k = g + (d[0] as u32 - share.lo()) as usize;
+                p.force[k] -= DVec3::new(d[1], d[2], d[3]);
+                p.torque[k] += DVec3::new(d[4], d[5], d[6]);
+                p.contact_load[k] += d[7];
+            }
+        }
+    }
+}
+
+/// Block boundaries of n rows among `ranks`: equal shares of the cost (per row; equal
+/// numbers of rows without it), each boundary at a multiple of [`RANGE_ALIGN`] rows (the
+/// surface stage's chunks then lie in one rank), ascending, first 0, last n.
+fn cut(n: usize, ranks: usize, cost: Option<&[f64]>) -> Vec<u32> {
+    let mut cuts = vec![0u32];
+    let mut rows_before = Vec::with_capacity(n + 1);
+    let mut s = 0.0;
+    rows_before.push(0.0);
+    for k in 0..n {
+        s += cost.map_or(1.0, |c| c[k]);
+        rows_before.push(s);
+    }
+    for t in 1..ranks {
+        let target = s * t as f64 / ranks as f64;
+        let row = rows_before.partition_point(|&c| c < target).min(n);
+        let aligned = ((row + RANGE_ALIGN / 2) / RANGE_ALIGN * RANGE_ALIGN).min(n) as u32;
+        cuts.push(aligned.max(*cuts.last().expect("one")));
+    }
+    cuts.push(n as u32);
+    cuts
+}

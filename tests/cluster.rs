@@ -1,0 +1,113 @@
+//! Sypka over MPI (`--features mpi`, OpenMPI's `mpirun`): the bench bed cut among 1, 2 and
+//! 3 ranks (and with two threads in each of two ranks) ends in the same bits as one
+//! process; a rank that dies stops the others within seconds, naming it; commands not
+//! cut among ranks yet refuse to start on several, with one message.
+#![cfg(feature = "mpi")]
+
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+/// `mpirun` with the settings this machine needs: run as root allowed, more ranks than
+/// cores allowed, and OpenMPI's shared-memory single copy off (a container without ptrace
+/// rights fails large messages with errno 14 otherwise).
+fn mpirun(np: usize) -> Command {
+    let mut c = Command::new("mpirun");
+    c.args(["--oversubscribe", "-np", &np.to_string()])
+        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+        .env("OMPI_MCA_btl_vader_single_copy_mechanism", "none")
+        .arg(env!("CARGO_BIN_EXE_sypka"));
+    c
+}
+
+fn ok(out: Output, what: &str) -> String {
+    let (stdout, stderr) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert!(out.status.success(), "{what} failed ({}):\n{stdout}\n{stderr}", out.status);
+    stdout.into_owned()
+}
+
+/// The bench's result line, parsed.
+fn bench(mut c: Command, particles: usize, steps: u64, threads: usize, what: &str) -> serde_json::Value {
+    c.args(["bench", "--particles", &particles.to_string(), "--steps", &steps.to_string(), "--threads", &threads.to_string()]);
+    let out = ok(c.output().expect("mpirun starts (OpenMPI's openmpi-bin)"), what);
+    let line = out.lines().last().unwrap_or_else(|| panic!("{what} printed nothing"));
+    serde_json::from_str(line).unwrap_or_else(|e| panic!("{what}: {e}: {line}"))
+}
+
+/// The settled bed of 4,000 spheres, 200 + 1,300 steps (re-sorted, gathered and dealt
+/// again at steps 0 and 1,000, the list rebuilt about 16 times, ghosts exchanged each
+/// time): the final state's digest (every sphere's id, x, v, ω bit for bit, in row order)
+/// is the one process's on 1, 2 and 3 ranks. One bit's difference in any sum changes it.
+#[test]
+fn the_bench_bed_ends_in_the_same_bits_on_any_number_of_ranks() {
+    let alone = bench(Command::new(env!("CARGO_BIN_EXE_sypka")), 4000, 1300, 1, "one process");
+    assert_eq!(alone["ranks"], 1);
+    for np in [1, 2, 3] {
+        let r = bench(mpirun(np), 4000, 1300, 1, &format!("mpirun -np {np}"));
+        assert_eq!(r["ranks"], np);
+        for key in ["particles", "contacts", "state_digest"] {
+            assert_eq!(r[key], alone[key], "{key} on {np} ranks");
+        }
+    }
+}
+
+/// Ranks × threads: 10,000 spheres on 2 ranks of 2 threads each (5,000 rows per rank, two
+/// thread ranges in each) end as one process on one thread does.
+#[test]
+fn ranks_with_threads_end_in_the_same_bits() {
+    let alone = bench(Command::new(env!("CARGO_BIN_EXE_sypka")), 10_000, 900, 1, "one process");
+    let r = bench(mpirun(2), 10_000, 900, 2, "mpirun -np 2 --threads 2");
+    assert_eq!((r["ranks"].as_u64(), r["threads"].as_u64()), (Some(2), Some(2)));
+    assert_eq!(r["state_digest"], alone["state_digest"]);
+}
+
+/// A rank killed mid-run (SIGKILL to rank 1 of 3): mpirun stops the others and exits
+/// non-zero within 10 s, naming the rank that died.
+#[test]
+fn a_rank_that_dies_stops_the_others() {
+    let mut c = mpirun(3);
+    c.args(["bench", "--particles", "4000", "--steps", "1000000"]).stdout(Stdio::null()).stderr(Stdio::piped());
+    let mut run = c.spawn().expect("mpirun starts");
+    // Rank 1 is the sypka process whose environment says so.
+    let t0 = Instant::now();
+    let rank1 = loop {
+        assert!(t0.elapsed() < Duration::from_secs(120), "rank 1 never started");
+        std::thread::sleep(Duration::from_millis(200));
+        let found = std::fs::read_dir("/proc").expect("/proc").flatten().find_map(|e| {
+            let pid: u32 = e.file_name().to_str()?.parse().ok()?;
+            let env = std::fs::read(e.path().join("environ")).ok()?;
+            let exe = std::fs::read_link(e.path().join("exe")).ok()?;
+            let ours = exe.file_name()? == "sypka" && env.split(|&b| b == 0).any(|v| v == b"OMPI_COMM_WORLD_RANK=1");
+            ours.then_some(pid)
+        });
+        if let Some(pid) = found {
+            break pid;
+        }
+    };
+    // Well into the steps (the bed is dealt and stepping).
+    std::thread::sleep(Duration::from_secs(3));
+    assert!(Command::new("kill").args(["-KILL", &rank1.to_string()]).status().expect("kill").success());
+    let killed = Instant::now();
+    let status = loop {
+        if let Some(s) = run.try_wait().expect("wait") {
+            break s;
+        }
+        assert!(killed.elapsed() < Duration::from_secs(10), "the other ranks still run 10 s after rank 1 died");
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    let mut err = String::new();
+    std::io::Read::read_to_string(run.stderr.as_mut().expect("stderr"), &mut err).expect("stderr");
+    assert!(!status.success(), "mpirun exited 0 after a rank died");
+    assert!(err.contains("rank 1"), "the message does not name rank 1:\n{err}");
+}
+
+/// A command not cut among ranks yet, started on 2: exit 2 and one message (rank 0's).
+#[test]
+fn other_commands_refuse_several_ranks() {
+    let mut c = mpirun(2);
+    c.args(["check", "scenarios/rebound.ron"]);
+    let out = c.output().expect("mpirun starts");
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.matches("only `sypka bench` runs on several ranks").count(), 1, "{err}");
+}
