@@ -48,9 +48,23 @@ pub struct BenchResult {
     pub peak_rss_bytes: u64,
     /// Processes (MPI ranks) the bed was cut among.
     pub ranks: usize,
+    /// Per rank and timed step, the mean of what the ranks' exchanges carried (none in
+    /// one process): messages, bytes, seconds in them (waiting included).
+    pub exchange_per_rank_step: Option<ExchangeRates>,
     /// FNV-1a of the final state's bits (every sphere's id, x, v, ω in row order): equal
     /// digests, equal runs, whatever the threads and ranks.
     pub state_digest: String,
+}
+
+/// What a rank's per-step exchanges carried, per timed step, the ranks' mean.
+#[derive(Clone, Debug, Serialize)]
+pub struct ExchangeRates {
+    /// Messages sent per step.
+    pub messages: f64,
+    /// Bytes sent per step.
+    pub bytes: f64,
+    /// Seconds per step in the exchanges (waiting for slower ranks included), s.
+    pub seconds: f64,
 }
 
 /// Particle-steps per second.
@@ -259,6 +273,7 @@ pub fn time_steps(w: &mut World, steps: u64) -> Result<BenchResult, crate::world
         w.advance()?;
     }
     let (t0, c0, b0) = (std::time::Instant::now(), cpu_seconds(), w.neighbours.builds);
+    w.take_traffic();
     for _ in 0..steps {
         w.advance()?;
     }
@@ -271,6 +286,10 @@ pub fn time_steps(w: &mut World, steps: u64) -> Result<BenchResult, crate::world
     let (wall, cpu, rss) = (w.across_ranks(wall, Max), w.across_ranks(cpu, Sum), w.across_ranks(peak_rss_bytes() as f64, Max));
     let ps = particles as f64 * steps as f64;
     let ranks = crate::cluster::rank_and_size().1;
+    let t = w.take_traffic();
+    let per = |x: f64| w.across_ranks(x, Sum) / (ranks as f64 * steps.max(1) as f64);
+    let exchange_per_rank_step =
+        (ranks > 1).then(|| ExchangeRates { messages: per(t.messages as f64), bytes: per(t.bytes as f64), seconds: per(t.seconds) });
     w.gather();
     Ok(BenchResult {
         particles,
@@ -285,6 +304,7 @@ pub fn time_steps(w: &mut World, steps: u64) -> Result<BenchResult, crate::world
         particle_steps_per_second: Rates { wall: ps / wall.max(1e-12), cpu: ps / cpu.max(1e-12) },
         peak_rss_bytes: rss as u64,
         ranks,
+        exchange_per_rank_step,
         state_digest: format!("{:016x}", state_digest(&w.particles)),
     })
 }

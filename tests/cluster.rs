@@ -1,6 +1,7 @@
 //! Sypka over MPI (`--features mpi`, OpenMPI's `mpirun`): the bench bed cut among 1, 2 and
 //! 3 ranks (and with two threads in each of two ranks) ends in the same bits as one
-//! process; a rank that dies stops the others within seconds, naming it; commands not
+//! process, and so does a hot gas whose spheres cross every cut between 4 ranks' blocks;
+//! a rank that dies stops the others within seconds, naming it; commands not
 //! cut among ranks yet refuse to start on several, with one message.
 #![cfg(feature = "mpi")]
 
@@ -10,14 +11,19 @@ use std::time::{Duration, Instant};
 /// `mpirun` with the settings this machine needs: run as root allowed, more ranks than
 /// cores allowed, and OpenMPI's shared-memory single copy off (a container without ptrace
 /// rights fails large messages with errno 14 otherwise).
-fn mpirun(np: usize) -> Command {
+fn mpirun_of(np: usize, program: &std::path::Path) -> Command {
     let mut c = Command::new("mpirun");
     c.args(["--oversubscribe", "-np", &np.to_string()])
         .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
         .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
         .env("OMPI_MCA_btl_vader_single_copy_mechanism", "none")
-        .arg(env!("CARGO_BIN_EXE_sypka"));
+        .arg(program);
     c
+}
+
+/// [`mpirun_of`] the sypka binary.
+fn mpirun(np: usize) -> Command {
+    mpirun_of(np, std::path::Path::new(env!("CARGO_BIN_EXE_sypka")))
 }
 
 fn ok(out: Output, what: &str) -> String {
@@ -110,4 +116,67 @@ fn other_commands_refuse_several_ranks() {
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(err.matches("only `sypka bench` runs on several ranks").count(), 1, "{err}");
+}
+
+/// A hot gas of 2,100 spheres in a 0.2 × 0.2 m box (floor and four walls, gravity),
+/// velocity components uniform in ±1.5 m/s (faster ones overlap the soft bed material
+/// beyond the limit), 10,000 steps (0.43 s): spheres cross the cuts between the ranks'
+/// blocks (4 ranks cut the flat box 2 × 2 × 1), faces and corners; re-sorted every 500
+/// steps, the list rebuilt every few steps. The digest of its final state, and on rank 0
+/// the share of its last block's spheres that were not in its first (0 in one process).
+fn gas_digest() -> String {
+    let mut w = sypka::bench::bed_world_rect(0.2, 0.2);
+    w.sort_interval = 500;
+    let mut rng = sypka::rng::Rng::new(11);
+    for k in 0..2100 {
+        let (i, j, l) = (k % 15, (k / 15) % 14, k / 210);
+        let x = sypka::math::DVec3::new(0.01 + 0.0128 * i as f64, 0.01 + 0.0128 * j as f64, 0.006 + 0.0128 * l as f64);
+        let v = sypka::math::DVec3::new(rng.uniform() - 0.5, rng.uniform() - 0.5, rng.uniform() - 0.5) * 3.0;
+        w.add_particle(0, [0.004, 0.005][k % 2], x, v, sypka::math::DVec3::ZERO);
+    }
+    sypka::cluster::join();
+    w.deal(None).expect("the gas deals");
+    let ids = |w: &sypka::world::World| w.particles.id[w.own_rows()].to_vec();
+    let first = ids(&w);
+    for _ in 0..10_000 {
+        w.advance().expect("the gas stays stable");
+    }
+    w.sync().expect("stable");
+    let last = ids(&w);
+    let moved = last.iter().filter(|i| !first.contains(i)).count() as f64 / last.len().max(1) as f64;
+    w.gather();
+    let (rank, _) = sypka::cluster::rank_and_size();
+    sypka::cluster::leave();
+    if rank == 0 {
+        format!("{:016x} {moved:.3}", sypka::bench::state_digest(&w.particles))
+    } else {
+        String::new()
+    }
+}
+
+/// Run on 4 ranks by [`the_hot_gas_crosses_every_cut_and_ends_in_the_same_bits`].
+#[test]
+#[ignore = "runs under mpirun, started by the_hot_gas_crosses_every_cut_and_ends_in_the_same_bits"]
+fn hot_gas_on_ranks() {
+    let d = gas_digest();
+    if !d.is_empty() {
+        println!("GAS_DIGEST {d} ");
+    }
+}
+
+/// The hot gas on 4 ranks (this test binary run again under mpirun) ends in the bits of
+/// one process, with at least a tenth of rank 0's last block come from other blocks.
+#[test]
+fn the_hot_gas_crosses_every_cut_and_ends_in_the_same_bits() {
+    let alone = gas_digest();
+    let alone = alone.split(' ').next().expect("a digest");
+    let mut c = mpirun_of(4, &std::env::current_exe().expect("the test binary"));
+    c.args(["--ignored", "--exact", "hot_gas_on_ranks", "--nocapture", "--test-threads", "1"]);
+    let out = ok(c.output().expect("mpirun starts"), "the hot gas on 4 ranks");
+    // The ranks' harness lines interleave: the digest is the 16 digits after its tag.
+    let got: Vec<&str> = out.split("GAS_DIGEST ").nth(1).unwrap_or_else(|| panic!("no digest:\n{out}")).split(' ').take(2).collect();
+    assert_eq!(got[0], alone);
+    let moved: f64 = got[1].parse().expect("a share");
+    println!("moved between blocks: {moved}");
+    assert!(moved >= 0.1, "only {moved} of rank 0's spheres came from other blocks");
 }

@@ -9,6 +9,7 @@
 mod comm;
 #[cfg(feature = "mpi")]
 mod mpi_comm;
+pub mod reach;
 
 pub use comm::{Comm, Reduce, Solo};
 

@@ -50,7 +50,8 @@ impl PairHistories {
         }
         let (old_start, old_partner) = (std::mem::take(&mut list.start), std::mem::take(&mut list.partner));
         let old_state = std::mem::take(&mut self.state);
-        list.build(&p.position, &p.radius, &p.velocity, clumps(p), dt);
+        let first = ranges.first().map_or(0, |r| r.0);
+        list.build(first, &p.position, &p.radius, &p.velocity, clumps(p), dt);
         let mut state = vec![ContactHistory::default(); list.len()];
         let old_rows = old_start.len().saturating_sub(1);
         for i in 0..old_rows.min(p.len()) {

@@ -149,8 +149,9 @@ impl VerletList {
     /// 1/g of the fastest get skins in proportion to their speed, so that they all last
     /// about as long as the fastest one does (g times longer than with the base skin).
     /// Members of one clump (`clump`, [`crate::particles::Particles::clump`]; empty when
-    /// there are none) are not listed against each other.
-    pub fn build(&mut self, pos: &[DVec3], radius: &[f64], velocity: &[DVec3], clump: &[u32], dt: f64) {
+    /// there are none) are not listed against each other. Rows before `first` (a rank's
+    /// ghost rows, which are partners only) are left empty.
+    pub fn build(&mut self, first: usize, pos: &[DVec3], radius: &[f64], velocity: &[DVec3], clump: &[u32], dt: f64) {
         let (skin, n) = (self.skin, pos.len());
         let fastest = velocity.iter().fold(0.0, |m: f64, v| m.max(v.length()));
         self.lasts = (0.5 * SKIN_GROWTH * skin / (fastest * dt)).min(SKIN_STEPS);
@@ -165,9 +166,10 @@ impl VerletList {
         let grid = &self.grid;
         // One contiguous block of rows per team thread (`on_threads`: rayon's workers would
         // share the cores with the team's helpers, which spin between the step's passes).
-        let threads = rayon::current_num_threads().min(n.div_ceil(BUILD_BLOCK)).max(1);
+        let rows = n - first;
+        let threads = rayon::current_num_threads().min(rows.div_ceil(BUILD_BLOCK)).max(1);
         let blocks: Vec<(Vec<u32>, Vec<u32>)> =
-            on_threads((0..threads).map(|t| t * n / threads..(t + 1) * n / threads).collect(), |_, rows| {
+            on_threads((0..threads).map(|t| first + t * rows / threads..first + (t + 1) * rows / threads).collect(), |_, rows| {
                 let (mut counts, mut partners, mut scratch) = (Vec::with_capacity(rows.len()), Vec::new(), Vec::new());
                 for i in rows {
                     let first = partners.len();
@@ -180,7 +182,7 @@ impl VerletList {
             });
         self.start.clear();
         self.start.reserve(n + 1);
-        self.start.push(0);
+        self.start.resize(first + 1, 0);
         self.partner.clear();
         self.partner.reserve(blocks.iter().map(|b| b.1.len()).sum());
         for (counts, partners) in blocks {
@@ -343,7 +345,7 @@ mod tests {
             |k: usize| -> Vec<DVec3> { base.iter().enumerate().map(|(i, v)| *v * (0.5 + 0.5 * ((i + k / 7) % 3) as f64)).collect() };
         let mut list = VerletList { skin, ..Default::default() };
         let r = vec![0.004; n];
-        list.build(&x, &r, &velocity(0), &[], dt);
+        list.build(0, &x, &r, &velocity(0), &[], dt);
         let (mut reference, mut builds, mut skipped) = (x.clone(), 0, 0);
         for k in 0..2000 {
             let v = velocity(k);
@@ -356,7 +358,7 @@ mod tests {
             let stale = list.stale(&x, &[(0, n)]);
             assert!(stale || !moved, "a particle moved past half its skin and the list was kept");
             if stale {
-                list.build(&x, &r, &v, &[], dt);
+                list.build(0, &x, &r, &v, &[], dt);
                 reference.clone_from(&x);
                 builds += 1;
             }
@@ -395,7 +397,7 @@ mod tests {
         }
         let fastest = v.iter().map(|v| v.length()).fold(0.0, f64::max);
         let mut list = VerletList { skin, ..Default::default() };
-        list.build(&x, &r, &v, &[], dt);
+        list.build(0, &x, &r, &v, &[], dt);
         let h = list.half_skins();
         assert!(h.iter().all(|&h| h >= 0.5 * skin && h <= 0.5 * SKIN_GROWTH * skin));
         assert_eq!(
@@ -420,7 +422,7 @@ mod tests {
             }
             let n = x.len();
             if list.stale(&x, &[(0, n)]) {
-                list.build(&x, &r, &v, &[], dt);
+                list.build(0, &x, &r, &v, &[], dt);
                 builds += 1;
             }
             let listed: std::collections::HashSet<(usize, usize)> = list.iter().collect();

@@ -19,7 +19,7 @@ pub use checkpoint::{Checkpoint, CHECKPOINT_VERSION, MAGIC};
 pub use energy::Energy;
 pub use flow::{MassBalance, Removals, Sink, SinkKind, Tally};
 pub use guards::Instability;
-pub use ranks::Share;
+pub use ranks::{Share, Traffic};
 pub use stats::ContactStats;
 
 use crate::contact::{PairTable, Velocities};
@@ -117,6 +117,8 @@ pub struct World {
     kick_pending: bool,
     /// This rank's share when the world is cut among ranks (`ranks.rs`; none in one process).
     share: Option<Share>,
+    /// What this rank's per-step exchanges carried (`ranks.rs`).
+    traffic: Traffic,
 }
 
 /// What a working surface carries: the force sums of the last step and the energies
@@ -207,6 +209,7 @@ impl World {
             kick_pending: false,
             velocities: Velocities::AtState,
             share: None,
+            traffic: Traffic::default(),
         }
     }
 

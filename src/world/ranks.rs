@@ -15,7 +15,7 @@ use super::ordering::SORT_MIN_PARTICLES;
 use super::pair_stage::Cross;
 use super::surface_stage::SurfaceHistories;
 use super::World;
-use crate::cluster::{self, Reduce};
+use crate::cluster::{self, reach, Reduce};
 use crate::contact::SurfaceHistory;
 use crate::math::DVec3;
 use crate::neighbours::{PairEntry, SKIN_GROWTH};
@@ -40,6 +40,36 @@ pub struct Share {
     send: Vec<Vec<u32>>,
     /// This rank's busy time in contact passes since it was dealt its block, s.
     pub busy: f64,
+}
+
+/// What a rank's per-step exchanges (ghost state up, cross entries down) carried, and
+/// the time spent in them (waiting for slower ranks included).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct Traffic {
+    /// Exchanges (two per step: up and down).
+    pub exchanges: u64,
+    /// Messages sent to other ranks (non-empty ones).
+    pub messages: u64,
+    /// Bytes sent to other ranks.
+    pub bytes: u64,
+    /// Seconds in the exchanges.
+    pub seconds: f64,
+}
+
+/// Exchanges `out` (one vector per rank) and counts it in `traffic` (what goes to this
+/// rank itself left out).
+fn exchange_counted(out: Vec<Vec<f64>>, rank: usize, traffic: &mut Traffic) -> Vec<Vec<f64>> {
+    let sent = out.iter().enumerate().filter(|(r, v)| *r != rank && !v.is_empty()).map(|(_, v)| v.len() as u64);
+    let (messages, doubles) = sent.fold((0, 0), |(m, d), k| (m + 1, d + k));
+    let clock = std::time::Instant::now();
+    let incoming = cluster::with(|c| c.exchange(out));
+    *traffic = Traffic {
+        exchanges: traffic.exchanges + 1,
+        messages: traffic.messages + messages,
+        bytes: traffic.bytes + 8 * doubles,
+        seconds: traffic.seconds + clock.elapsed().as_secs_f64(),
+    };
+    incoming
 }
 
 impl Share {
@@ -126,9 +156,20 @@ impl World {
         cluster::with(|c| c.reduce(&[v], op)[0])
     }
 
+    /// What this rank's per-step exchanges carried since the last call (zero in one
+    /// process); the count starts again.
+    pub fn take_traffic(&mut self) -> Traffic {
+        std::mem::take(&mut self.traffic)
+    }
+
     /// How many spheres this rank owns (its ghost rows left out).
     pub fn own_sphere_count(&self) -> usize {
         self.particles.len() - self.first_own()
+    }
+
+    /// The rows this rank owns (all in one process; the rows before them are ghosts).
+    pub fn own_rows(&self) -> std::ops::Range<usize> {
+        self.first_own()..self.particles.len()
     }
 
     /// How many particles (free spheres and clumps) this rank owns.
@@ -256,10 +297,11 @@ impl World {
     }
 
     /// New ghost rows (collective): each rank sends every higher rank its particles within
-    /// the list's longest reach (2 r_max + the largest skin) of that rank's own particles'
-    /// box; the ghosts go before the own rows, by rank and so by global row; `pairs` (by
-    /// global row) become the lasting contacts of the new rows, and the list is left to be
-    /// rebuilt.
+    /// the list's longest reach (2 r_max + the largest skin) of that rank's own particles:
+    /// of the boxes around runs of its rows ([`crate::cluster::reach`]), which each rank
+    /// sends the lower ranks whose box is within reach of its own. The ghosts go before
+    /// the own rows, by rank and so by global row; `pairs` (by global row) become the
+    /// lasting contacts of the new rows, and the list is left to be rebuilt.
     fn exchange_ghosts(&mut self, pairs: Vec<PairEntry>) {
         let share = self.share.as_mut().expect("a world cut among ranks");
         let (rank, size) = (share.rank, share.cuts.len() - 1);
@@ -278,16 +320,22 @@ impl World {
         }
         let reach = (2.0 * radii[0] + SKIN_GROWTH * self.neighbours.skin) * (1.0 + 1e-9);
         let boxes = cluster::with(|c| c.all_gather(&[lo.x, lo.y, lo.z, hi.x, hi.y, hi.z]));
+        let block = |r: usize| (DVec3::from_slice(&boxes[6 * r..]), DVec3::from_slice(&boxes[6 * r + 3..]));
+        let apart = |a: (DVec3, DVec3), b: (DVec3, DVec3)| (a.0 - b.1).max(b.0 - a.1).max(DVec3::ZERO).length_squared() > reach * reach;
+        // This rank's run boxes to the lower ranks within reach (empty blocks have none).
+        let runs = reach::run_boxes(&p.position[g0..]);
+        let to_lower =
+            (0..size).map(|a| if a < rank && g0 < n && !apart(block(a), block(rank)) { runs.clone() } else { Vec::new() }).collect();
+        let runs_above = cluster::with(|c| c.exchange(to_lower));
         let mut send = vec![Vec::new(); size];
         let mut out = vec![Vec::new(); size];
         for b in rank + 1..size {
-            let bx = &boxes[6 * b..6 * b + 6];
-            let (blo, bhi) = (DVec3::new(bx[0], bx[1], bx[2]), DVec3::new(bx[3], bx[4], bx[5]));
-            if blo.x > bhi.x {
+            if runs_above[b].is_empty() {
                 continue;
             }
-            let near = |x: DVec3| (blo - x).max(x - bhi).max(DVec3::ZERO).length_squared() <= reach * reach;
-            let rows: Vec<u32> = (g0..n).filter(|&k| near(p.position[k])).map(|k| k as u32).collect();
+            let (near, (blo, bhi)) = (reach::Near::new(&runs_above[b], reach), block(b));
+            let close = |x: DVec3| (blo - x).max(x - bhi).max(DVec3::ZERO).length_squared() <= reach * reach && near.holds(x);
+            let rows: Vec<u32> = (g0..n).filter(|&k| close(p.position[k])).map(|k| k as u32).collect();
             if !rows.is_empty() {
                 out[b] = encode(&GhostRows { global: rows.iter().map(|&k| share.global(k as usize)).collect(), particles: p.pick(&rows) });
             }
@@ -342,7 +390,7 @@ impl World {
                 v
             })
             .collect();
-        let incoming = cluster::with(|c| c.exchange(out));
+        let incoming = exchange_counted(out, share.rank, &mut self.traffic);
         let p = &mut self.particles;
         for (a, got) in incoming.iter().enumerate().take(share.rank) {
             for (k, d) in (share.ghost_from[a]..share.ghost_from[a + 1]).zip(got.chunks_exact(FORWARD)) {
@@ -369,7 +417,7 @@ impl World {
             v.extend(c.c[0].to_array().into_iter().chain(c.c[2].to_array()));
             v.push(c.l[1]);
         }
-        let incoming = cluster::with(|c| c.exchange(out));
+        let incoming = exchange_counted(out, share.rank, &mut self.traffic);
         let p = &mut self.particles;
         for got in incoming.iter().skip(share.rank + 1) {
             for d in got.chunks_exact(RETURN) {
