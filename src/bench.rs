@@ -180,7 +180,7 @@ fn load(n: usize, path: &Path) -> Option<World> {
 /// above [`FAST_BED`] particles, 600 steps from a tighter lattice (a packed, not fully
 /// settled bed: compare contacts per particle).
 pub fn settled_bed(n: usize, log: &mut dyn FnMut(&str)) -> World {
-    if n > FAST_BED && n.is_multiple_of(10_000) {
+    if tiled(n) {
         return tiled_bed(n, log);
     }
     let path = cache_path(n);
@@ -229,21 +229,48 @@ fn add_copy(to: &mut World, from: &World, offset: DVec3) {
 /// tiles, walls only around the whole), relaxed by the 200 untimed steps of
 /// [`time_steps`]. Ids follow tile order.
 fn tiled_bed(n: usize, log: &mut dyn FnMut(&str)) -> World {
-    let m = n / 10_000;
-    let mut tx = (m as f64).sqrt().floor() as usize;
-    while !m.is_multiple_of(tx) {
-        tx -= 1;
-    }
-    let ty = m / tx;
+    let Tiles { x: tx, y: ty } = tiles(n);
     let tile = settled_bed(10_000, log);
     log(&format!("tiling the settled 10k bed {tx} × {ty} into {n} particles"));
-    let mut w = bed_world_rect(0.2 * tx as f64, 0.2 * ty as f64);
+    let mut w = empty_bed(n);
     for a in 0..tx {
         for b in 0..ty {
             add_copy(&mut w, &tile, DVec3::new(0.2 * a as f64, 0.2 * b as f64, 0.0));
         }
     }
     w
+}
+
+/// The world [`settled_bed`] makes, without its particles (for a tiled bed, the walls
+/// around all its tiles): what the ranks other than 0 hold until the bed is dealt.
+pub fn empty_bed(n: usize) -> World {
+    if tiled(n) {
+        let t = tiles(n);
+        bed_world_rect(0.2 * t.x as f64, 0.2 * t.y as f64)
+    } else {
+        bed_world(n)
+    }
+}
+
+/// True when [`settled_bed`] tiles the settled 10k bed for n particles.
+fn tiled(n: usize) -> bool {
+    n > FAST_BED && n.is_multiple_of(10_000)
+}
+
+/// How many 10k tiles a tiled bed has along x and along y.
+struct Tiles {
+    x: usize,
+    y: usize,
+}
+
+/// The tiles of a tiled bed of n particles, as near a square as n / 10,000 allows.
+fn tiles(n: usize) -> Tiles {
+    let m = n / 10_000;
+    let mut x = (m as f64).sqrt().floor() as usize;
+    while !m.is_multiple_of(x) {
+        x -= 1;
+    }
+    Tiles { x, y: m / x }
 }
 
 /// Process CPU time (user + system), s, from `/proc/self/stat` (0 where unavailable).
@@ -285,7 +312,7 @@ pub fn time_steps(w: &mut World, steps: u64) -> Result<BenchResult, crate::world
     let (spheres, contacts, list_entries) = (sum(w.own_sphere_count()), sum(w.contact_count()), sum(w.neighbours.len()));
     let (wall, cpu, rss) = (w.across_ranks(wall, Max), w.across_ranks(cpu, Sum), w.across_ranks(peak_rss_bytes() as f64, Max));
     let ps = particles as f64 * steps as f64;
-    let ranks = crate::cluster::rank_and_size().1;
+    let ranks = crate::cluster::place().ranks;
     let t = w.take_traffic();
     let per = |x: f64| w.across_ranks(x, Sum) / (ranks as f64 * steps.max(1) as f64);
     let exchange_per_rank_step =

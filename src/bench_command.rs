@@ -6,15 +6,29 @@ use sypka::scenario;
 
 /// Runs the bench; returns the exit code.
 pub fn bench(particles: usize, shape: Option<&str>, steps: u64, force: bool) -> i32 {
-    let (rank, ranks) = sypka::cluster::rank_and_size();
-    // The estimate `run` makes (5 M particles reached 4 GB unasked).
-    let need = particles as f64 * scenario::BYTES_PER_PARTICLE / ranks as f64;
-    if let Some(avail) = scenario::available_memory().filter(|&a| need > 0.8 * a && !force) {
+    let sypka::cluster::Place { rank, ranks } = sypka::cluster::place();
+    if let Some(launched) = sypka::cluster::launched_as().filter(|p| p.ranks > ranks) {
+        if launched.rank == 0 {
+            tell!(
+                "error: mpirun started {} ranks, but this sypka was built without the mpi feature: build it with --features mpi",
+                launched.ranks
+            );
+        }
+        return 2;
+    }
+    // The estimate `run` makes (5 M particles reached 4 GB unasked), on rank 0, which
+    // holds the whole bed before it is dealt and at every re-sort; its answer is everyone's.
+    let need = particles as f64 * scenario::BYTES_PER_PARTICLE;
+    let short = (rank == 0).then(scenario::available_memory).flatten().filter(|&a| need > 0.8 * a && !force);
+    if let Some(avail) = short {
         tell!(
-            "error: a bed of {particles} particles needs about {:.1} GB per rank; the machine has {:.1} GB available: use fewer --particles, or pass --force",
+            "error: a bed of {particles} particles needs about {:.1} GB on rank 0; the machine has {:.1} GB available: use fewer --particles, or pass --force",
             need / 1e9,
             avail / 1e9
         );
+    }
+    let short = sypka::cluster::with(|c| c.reduce(&[short.is_some() as u8 as f64], sypka::cluster::Reduce::Max)[0] > 0.0);
+    if short {
         return 2;
     }
     let mut w = match shape {
@@ -25,7 +39,7 @@ pub fn bench(particles: usize, shape: Option<&str>, steps: u64, force: bool) -> 
             return 2;
         }
         // Rank 0 builds or loads the bed and deals it out.
-        None if rank > 0 => sypka::bench::bed_world(particles),
+        None if rank > 0 => sypka::bench::empty_bed(particles),
         None => sypka::bench::settled_bed(particles, &mut |l| tell!("{l}")),
         Some(name) => match sypka::bench::settled_clump_bed(name, particles, &mut |l| tell!("{l}")) {
             Ok(w) => w,

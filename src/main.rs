@@ -46,7 +46,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     // Only the bench is cut among ranks so far: another command started on several ranks
     // would run once per rank, into the same files.
-    if let Some((rank, ranks)) = sypka::cluster::launched_as().filter(|&(_, n)| n > 1) {
+    if let Some(sypka::cluster::Place { rank, ranks }) = sypka::cluster::launched_as().filter(|p| p.ranks > 1) {
         if !matches!(cli.command, Command::Bench { .. }) {
             if rank == 0 {
                 tell!("error: mpirun started {ranks} ranks: only `sypka bench` runs on several ranks so far (`docs/cluster.md`); run the other commands in one process");

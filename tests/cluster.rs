@@ -8,6 +8,15 @@
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
+/// One mpirun at a time: the ranks wait for messages by spinning, so two runs of several
+/// ranks on 2 cores slow each other down many times over.
+static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+/// Holds [`ONE_AT_A_TIME`] (also after another test failed while holding it).
+fn alone() -> std::sync::MutexGuard<'static, ()> {
+    ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner())
+}
+
 /// `mpirun` with the settings this machine needs: run as root allowed, more ranks than
 /// cores allowed, and OpenMPI's shared-memory single copy off (a container without ptrace
 /// rights fails large messages with errno 14 otherwise).
@@ -46,6 +55,7 @@ fn bench(mut c: Command, particles: usize, steps: u64, threads: usize, what: &st
 /// is the one process's on 1, 2 and 3 ranks. One bit's difference in any sum changes it.
 #[test]
 fn the_bench_bed_ends_in_the_same_bits_on_any_number_of_ranks() {
+    let _one = alone();
     let alone = bench(Command::new(env!("CARGO_BIN_EXE_sypka")), 4000, 1300, 1, "one process");
     assert_eq!(alone["ranks"], 1);
     for np in [1, 2, 3] {
@@ -61,6 +71,7 @@ fn the_bench_bed_ends_in_the_same_bits_on_any_number_of_ranks() {
 /// thread ranges in each) end as one process on one thread does.
 #[test]
 fn ranks_with_threads_end_in_the_same_bits() {
+    let _one = alone();
     let alone = bench(Command::new(env!("CARGO_BIN_EXE_sypka")), 10_000, 900, 1, "one process");
     let r = bench(mpirun(2), 10_000, 900, 2, "mpirun -np 2 --threads 2");
     assert_eq!((r["ranks"].as_u64(), r["threads"].as_u64()), (Some(2), Some(2)));
@@ -71,6 +82,7 @@ fn ranks_with_threads_end_in_the_same_bits() {
 /// non-zero within 10 s, naming the rank that died.
 #[test]
 fn a_rank_that_dies_stops_the_others() {
+    let _one = alone();
     let mut c = mpirun(3);
     c.args(["bench", "--particles", "4000", "--steps", "1000000"]).stdout(Stdio::null()).stderr(Stdio::piped());
     let mut run = c.spawn().expect("mpirun starts");
@@ -110,6 +122,7 @@ fn a_rank_that_dies_stops_the_others() {
 /// A command not cut among ranks yet, started on 2: exit 2 and one message (rank 0's).
 #[test]
 fn other_commands_refuse_several_ranks() {
+    let _one = alone();
     let mut c = mpirun(2);
     c.args(["check", "scenarios/rebound.ron"]);
     let out = c.output().expect("mpirun starts");
@@ -145,7 +158,7 @@ fn gas_digest() -> String {
     let last = ids(&w);
     let moved = last.iter().filter(|i| !first.contains(i)).count() as f64 / last.len().max(1) as f64;
     w.gather();
-    let (rank, _) = sypka::cluster::rank_and_size();
+    let rank = sypka::cluster::place().rank;
     sypka::cluster::leave();
     if rank == 0 {
         format!("{:016x} {moved:.3}", sypka::bench::state_digest(&w.particles))
@@ -168,6 +181,7 @@ fn hot_gas_on_ranks() {
 /// one process, with at least a tenth of rank 0's last block come from other blocks.
 #[test]
 fn the_hot_gas_crosses_every_cut_and_ends_in_the_same_bits() {
+    let _one = alone();
     let alone = gas_digest();
     let alone = alone.split(' ').next().expect("a digest");
     let mut c = mpirun_of(4, &std::env::current_exe().expect("the test binary"));
@@ -179,4 +193,33 @@ fn the_hot_gas_crosses_every_cut_and_ends_in_the_same_bits() {
     let moved: f64 = got[1].parse().expect("a share");
     println!("moved between blocks: {moved}");
     assert!(moved >= 0.1, "only {moved} of rank 0's spheres came from other blocks");
+}
+
+/// Run on 2 ranks by [`ranks_that_built_different_worlds_refuse_to_deal`]: rank 1 builds
+/// its world with another time step.
+#[test]
+#[ignore = "runs under mpirun, started by ranks_that_built_different_worlds_refuse_to_deal"]
+fn different_worlds_on_ranks() {
+    sypka::cluster::join();
+    let rank = sypka::cluster::place().rank;
+    let mut w = sypka::bench::bed_world(2100);
+    if rank == 1 {
+        w.dt *= 0.5;
+    }
+    if let Err(e) = w.deal(None) {
+        println!("REFUSED rank {rank}: {e}");
+    }
+    sypka::cluster::leave();
+}
+
+/// Ranks whose worlds differ (here the time step) are refused on every rank before
+/// anything is dealt, instead of running a wrong mix or waiting for each other forever.
+#[test]
+fn ranks_that_built_different_worlds_refuse_to_deal() {
+    let _one = alone();
+    let mut c = mpirun_of(2, &std::env::current_exe().expect("the test binary"));
+    c.args(["--ignored", "--exact", "different_worlds_on_ranks", "--nocapture", "--test-threads", "1"]);
+    let out = ok(c.output().expect("mpirun starts"), "two ranks with different worlds");
+    assert_eq!(out.matches("REFUSED rank").count(), 2, "{out}");
+    assert!(out.contains("the ranks built different worlds"), "{out}");
 }

@@ -6,8 +6,6 @@
 pub enum Reduce {
     /// The largest value.
     Max,
-    /// The smallest value.
-    Min,
     /// The sum (of integers carried exactly in f64, below 2⁵³; never of physics: a
     /// sum's order would depend on the rank count).
     Sum,

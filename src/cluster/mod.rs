@@ -32,13 +32,21 @@ pub fn join() {
     }
 }
 
-/// The rank and rank count the launcher (OpenMPI's `mpirun`, or a PMI one such as
-/// MPICH's) gave this process in its environment, before MPI is started; none when it was
-/// started alone.
-pub fn launched_as() -> Option<(usize, usize)> {
+/// A process's place among the ranks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Place {
+    /// Its rank, 0..ranks.
+    pub rank: usize,
+    /// How many ranks there are.
+    pub ranks: usize,
+}
+
+/// The place the launcher (OpenMPI's `mpirun`, or a PMI one such as MPICH's) gave this
+/// process in its environment, before MPI is started; none when it was started alone.
+pub fn launched_as() -> Option<Place> {
     let var = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<usize>().ok());
-    let pair = |r: &str, s: &str| Some((var(r)?, var(s)?));
-    pair("OMPI_COMM_WORLD_RANK", "OMPI_COMM_WORLD_SIZE").or_else(|| pair("PMI_RANK", "PMI_SIZE"))
+    let place = |r: &str, s: &str| Some(Place { rank: var(r)?, ranks: var(s)? });
+    place("OMPI_COMM_WORLD_RANK", "OMPI_COMM_WORLD_SIZE").or_else(|| place("PMI_RANK", "PMI_SIZE"))
 }
 
 /// Leaves the ranks (MPI's finalize, after every rank has come here); this thread then
@@ -55,7 +63,7 @@ pub fn with<R>(f: impl FnOnce(&dyn Comm) -> R) -> R {
     })
 }
 
-/// This process's rank and the number of ranks.
-pub fn rank_and_size() -> (usize, usize) {
-    with(|c| (c.rank(), c.size()))
+/// This process's place among the ranks it joined (rank 0 of 1 alone).
+pub fn place() -> Place {
+    with(|c| Place { rank: c.rank(), ranks: c.size() })
 }

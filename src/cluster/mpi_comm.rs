@@ -58,7 +58,6 @@ impl Comm for MpiComm {
         let mut out = vec![0.0; v.len()];
         let op = match op {
             Reduce::Max => SystemOperation::max(),
-            Reduce::Min => SystemOperation::min(),
             Reduce::Sum => SystemOperation::sum(),
         };
         self.world.all_reduce_into(v, &mut out[..], op);

@@ -8,31 +8,62 @@ use crate::math::DVec3;
 /// Rows per run: one box per run of this many rows.
 pub const RUN: usize = 64;
 
+/// An axis-aligned box, m (an empty one has lo above hi).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Aabb {
+    /// The least corner.
+    pub lo: DVec3,
+    /// The greatest corner.
+    pub hi: DVec3,
+}
+
+impl Aabb {
+    /// The box around `x` (empty when x is).
+    pub fn around(x: &[DVec3]) -> Aabb {
+        x.iter().fold(Aabb { lo: DVec3::INFINITY, hi: DVec3::NEG_INFINITY }, |b, p| Aabb { lo: b.lo.min(*p), hi: b.hi.max(*p) })
+    }
+
+    /// The box around both.
+    pub fn union(self, o: Aabb) -> Aabb {
+        Aabb { lo: self.lo.min(o.lo), hi: self.hi.max(o.hi) }
+    }
+
+    /// The squared distance to the nearest point of `o` (0 when they meet), m².
+    pub fn gap2(self, o: Aabb) -> f64 {
+        (self.lo - o.hi).max(o.lo - self.hi).max(DVec3::ZERO).length_squared()
+    }
+
+    /// The box as six doubles: lo, then hi.
+    pub fn to_array(self) -> [f64; 6] {
+        let (l, h) = (self.lo, self.hi);
+        [l.x, l.y, l.z, h.x, h.y, h.z]
+    }
+
+    /// The box of six doubles (lo, then hi).
+    pub fn from_slice(b: &[f64]) -> Aabb {
+        Aabb { lo: DVec3::new(b[0], b[1], b[2]), hi: DVec3::new(b[3], b[4], b[5]) }
+    }
+}
+
 /// The boxes (min x, y, z, max x, y, z; m) around each run of [`RUN`] of `x`, in order.
 pub fn run_boxes(x: &[DVec3]) -> Vec<f64> {
-    let mut out = Vec::with_capacity(6 * x.len().div_ceil(RUN));
-    for run in x.chunks(RUN) {
-        let (lo, hi) = run.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
-        out.extend(lo.to_array().into_iter().chain(hi.to_array()));
-    }
-    out
+    x.chunks(RUN).flat_map(|run| Aabb::around(run).to_array()).collect()
 }
 
 /// A binary tree over run boxes, to ask whether a point lies within reach of any of them.
 pub struct Near {
     /// Boxes by level: the runs' first, then each level's pairs merged, up to one.
-    levels: Vec<Vec<(DVec3, DVec3)>>,
+    levels: Vec<Vec<Aabb>>,
+    /// The reach squared, m².
     reach2: f64,
 }
 
 impl Near {
     /// The tree over `boxes` ([`run_boxes`]' layout) for points within `reach` (m).
     pub fn new(boxes: &[f64], reach: f64) -> Self {
-        let leaves: Vec<(DVec3, DVec3)> =
-            boxes.chunks_exact(6).map(|b| (DVec3::new(b[0], b[1], b[2]), DVec3::new(b[3], b[4], b[5]))).collect();
-        let mut levels = vec![leaves];
+        let mut levels = vec![boxes.chunks_exact(6).map(Aabb::from_slice).collect::<Vec<_>>()];
         while levels.last().is_some_and(|l| l.len() > 1) {
-            let up = levels.last().expect("a level").chunks(2).map(|p| p.iter().fold(p[0], |a, b| (a.0.min(b.0), a.1.max(b.1)))).collect();
+            let up = levels.last().expect("a level").chunks(2).map(|p| p.iter().fold(p[0], |a, &b| a.union(b))).collect();
             levels.push(up);
         }
         Near { levels, reach2: reach * reach }
@@ -40,7 +71,8 @@ impl Near {
 
     /// True when `x` lies within reach of some run's box.
     pub fn holds(&self, x: DVec3) -> bool {
-        let close = |(lo, hi): (DVec3, DVec3)| (lo - x).max(x - hi).max(DVec3::ZERO).length_squared() <= self.reach2;
+        let point = Aabb { lo: x, hi: x };
+        let close = |b: Aabb| b.gap2(point) <= self.reach2;
         let Some(top) = self.levels.len().checked_sub(1) else { return false };
         let mut stack = vec![(top, 0usize)];
         while let Some((level, i)) = stack.pop() {

@@ -38,6 +38,10 @@ pub struct VerletList {
     rounding: f64,
     /// Steps the skins were grown to last at the build.
     lasts: f64,
+    /// The fastest speed of all ranks' particles at the coming build, m/s (0 in one
+    /// process): each rank then grows a particle's skin as its owner does, so the owner's
+    /// check of its drift is the check every rank's list needs.
+    pub fastest_of_all: f64,
     grid: CellGrid,
     /// Particles 0..in_grid are in the grid (those of the build still present).
     in_grid: usize,
@@ -153,7 +157,7 @@ impl VerletList {
     /// ghost rows, which are partners only) are left empty.
     pub fn build(&mut self, first: usize, pos: &[DVec3], radius: &[f64], velocity: &[DVec3], clump: &[u32], dt: f64) {
         let (skin, n) = (self.skin, pos.len());
-        let fastest = velocity.iter().fold(0.0, |m: f64, v| m.max(v.length()));
+        let fastest = velocity.iter().fold(self.fastest_of_all, |m: f64, v| m.max(v.length()));
         self.lasts = (0.5 * SKIN_GROWTH * skin / (fastest * dt)).min(SKIN_STEPS);
         let mut half_skin = std::mem::take(&mut self.half_skin);
         half_skin.clear();

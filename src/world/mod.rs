@@ -19,7 +19,7 @@ pub use checkpoint::{Checkpoint, CHECKPOINT_VERSION, MAGIC};
 pub use energy::Energy;
 pub use flow::{MassBalance, Removals, Sink, SinkKind, Tally};
 pub use guards::Instability;
-pub use ranks::{Share, Traffic};
+pub use ranks::Traffic;
 pub use stats::ContactStats;
 
 use crate::contact::{PairTable, Velocities};
@@ -116,7 +116,7 @@ pub struct World {
     /// The last step's final half kick is still to be applied (see [`World::advance`]).
     kick_pending: bool,
     /// This rank's share when the world is cut among ranks (`ranks.rs`; none in one process).
-    share: Option<Share>,
+    share: Option<ranks::Share>,
     /// What this rank's per-step exchanges carried (`ranks.rs`).
     traffic: Traffic,
 }

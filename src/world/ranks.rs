@@ -15,7 +15,8 @@ use super::ordering::SORT_MIN_PARTICLES;
 use super::pair_stage::Cross;
 use super::surface_stage::SurfaceHistories;
 use super::World;
-use crate::cluster::{self, reach, Reduce};
+use crate::cluster::reach::{self, Aabb};
+use crate::cluster::{self, Reduce};
 use crate::contact::SurfaceHistory;
 use crate::math::DVec3;
 use crate::neighbours::{PairEntry, SKIN_GROWTH};
@@ -25,13 +26,13 @@ use serde::{Deserialize, Serialize};
 
 /// This rank's share of a world cut among ranks.
 #[derive(Clone, Debug, Default)]
-pub struct Share {
+pub(super) struct Share {
     /// This rank.
     rank: usize,
     /// Each rank's first global row, then the global row count.
     cuts: Vec<u32>,
     /// How many ghost rows come before the own ones.
-    pub ghosts: usize,
+    pub(super) ghosts: usize,
     /// The global row of each ghost row, ascending.
     ghost_global: Vec<u32>,
     /// The first ghost row copied from each rank, then the ghost count.
@@ -39,12 +40,12 @@ pub struct Share {
     /// Per rank, the own rows (local) it keeps ghost copies of.
     send: Vec<Vec<u32>>,
     /// This rank's busy time in contact passes since it was dealt its block, s.
-    pub busy: f64,
+    pub(super) busy: f64,
 }
 
 /// What a rank's per-step exchanges (ghost state up, cross entries down) carried, and
 /// the time spent in them (waiting for slower ranks included).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Traffic {
     /// Exchanges (two per step: up and down).
     pub exchanges: u64,
@@ -105,12 +106,18 @@ impl Share {
 /// histories and their lasting pair contacts (by global row), and the clock.
 #[derive(Default, Serialize, Deserialize)]
 struct Block {
+    /// The rows, in global order.
     particles: Particles,
+    /// Their surface-contact histories.
     surface: Vec<Vec<SurfaceHistory>>,
+    /// Their lasting pair contacts, by global row (`i` the row holding the entry).
     pairs: Vec<PairEntry>,
+    /// Each rank's first global row, then the count (dealt blocks only).
     cuts: Vec<u32>,
+    /// The clock: simulated time (s) and steps.
     time: f64,
     step: u64,
+    /// The rows' forces are those of the current state.
     forces_ready: bool,
     /// The sender's busy time since it was dealt its block, s.
     busy: f64,
@@ -119,7 +126,9 @@ struct Block {
 /// Ghost copies as they are sent up at a list rebuild: global rows and particles.
 #[derive(Default, Serialize, Deserialize)]
 struct GhostRows {
+    /// Their global rows, ascending.
     global: Vec<u32>,
+    /// The particles.
     particles: Particles,
 }
 
@@ -129,10 +138,12 @@ const FORWARD: usize = 10;
 /// particle (N; its partner takes minus it), the torque on the partner (N·m), the load.
 const RETURN: usize = 8;
 
+/// A message's bytes (bincode: f64 bit patterns kept).
 fn encode<T: Serialize>(v: &T) -> Vec<u8> {
     bincode::serialize(v).expect("a block encodes")
 }
 
+/// A message from another rank; one that does not decode stops every rank.
 fn decode<T: for<'a> Deserialize<'a>>(b: &[u8]) -> T {
     bincode::deserialize(b).unwrap_or_else(|e| {
         cluster::with(|c| {
@@ -184,9 +195,16 @@ impl World {
     /// `cost` (per row, s; equal numbers of rows when none), each rank gets its block and
     /// then its ghost rows. Refuses (on every rank) what cannot be cut yet.
     pub fn deal(&mut self, cost: Option<&[f64]>) -> Result<(), String> {
-        let (rank, size) = cluster::rank_and_size();
+        let cluster::Place { rank, ranks: size } = cluster::place();
         if size == 1 {
             return Ok(());
+        }
+        if self.share.is_some() {
+            return Err("the world is cut among the ranks already (gather it first)".into());
+        }
+        let settings = self.settings_digest();
+        if cluster::with(|c| c.all_gather(&[settings])).iter().any(|&d| d.to_bits() != settings.to_bits()) {
+            return Err("the ranks built different worlds (time step, gravity, materials, pair laws or surfaces differ): every rank must build the same one".into());
         }
         if !(self.factories.is_empty() && self.sinks.is_empty() && self.sensors.is_empty() && self.domain.is_none()) {
             return Err("a world with factories, sinks, sensors or domain bounds does not run on several ranks yet".into());
@@ -266,6 +284,7 @@ impl World {
         self.particles = particles;
         self.surface_stage.history = SurfaceHistories::from_lists(surface);
         self.pair_history.set_entries(&mut self.neighbours, n, pairs);
+        self.neighbours.fastest_of_all = 0.0;
         cost
     }
 
@@ -284,8 +303,11 @@ impl World {
             self.deal(cost).expect("a world that was dealt deals again");
             return;
         }
+        // Each rank looks at its own rows: every rank grows a particle's skin as its owner
+        // does (`VerletList::fastest_of_all`), so the owner's look covers every copy.
+        let own = self.own_rows();
+        let stale = !own.is_empty() && self.neighbours.stale(&self.particles.position, &[(own.start, own.end)]);
         let n = self.particles.len();
-        let stale = n > 0 && self.neighbours.stale(&self.particles.position, &[(0, n)]);
         if self.across_ranks(stale as u8 as f64, Reduce::Max) > 0.0 {
             let share = self.share.as_ref().expect("cut");
             let global: Vec<u32> = (0..n).map(|k| share.global(k)).collect();
@@ -307,25 +329,24 @@ impl World {
         let (rank, size) = (share.rank, share.cuts.len() - 1);
         let (g0, n) = (share.ghosts, self.particles.len());
         let p = &self.particles;
-        let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
-        for x in &p.position[g0..] {
-            (lo, hi) = (lo.min(*x), hi.max(*x));
-        }
+        let mine = Aabb::around(&p.position[g0..]);
         let r_max = p.radius[g0..].iter().fold(0.0f64, |a, &b| a.max(b));
         let r_min = p.radius[g0..].iter().fold(f64::INFINITY, |a, &b| a.min(b));
-        let radii = cluster::with(|c| c.reduce(&[r_max, -r_min], Reduce::Max));
+        let fastest = p.velocity[g0..].iter().fold(0.0f64, |a, v| a.max(v.length()));
+        let radii = cluster::with(|c| c.reduce(&[r_max, -r_min, fastest], Reduce::Max));
+        // The list's rebuild follows in this step's pass, with these velocities.
+        self.neighbours.fastest_of_all = radii[2];
         if self.neighbours.skin <= 0.0 {
             // The default one process takes (`PairHistories::refresh`), from all ranks' radii.
             self.neighbours.skin = 0.4 * -radii[1];
         }
         let reach = (2.0 * radii[0] + SKIN_GROWTH * self.neighbours.skin) * (1.0 + 1e-9);
-        let boxes = cluster::with(|c| c.all_gather(&[lo.x, lo.y, lo.z, hi.x, hi.y, hi.z]));
-        let block = |r: usize| (DVec3::from_slice(&boxes[6 * r..]), DVec3::from_slice(&boxes[6 * r + 3..]));
-        let apart = |a: (DVec3, DVec3), b: (DVec3, DVec3)| (a.0 - b.1).max(b.0 - a.1).max(DVec3::ZERO).length_squared() > reach * reach;
+        let boxes = cluster::with(|c| c.all_gather(&mine.to_array()));
+        let block = |r: usize| Aabb::from_slice(&boxes[6 * r..]);
         // This rank's run boxes to the lower ranks within reach (empty blocks have none).
         let runs = reach::run_boxes(&p.position[g0..]);
-        let to_lower =
-            (0..size).map(|a| if a < rank && g0 < n && !apart(block(a), block(rank)) { runs.clone() } else { Vec::new() }).collect();
+        let within = |a: usize| g0 < n && block(a).gap2(mine) <= reach * reach;
+        let to_lower = (0..size).map(|a| if a < rank && within(a) { runs.clone() } else { Vec::new() }).collect();
         let runs_above = cluster::with(|c| c.exchange(to_lower));
         let mut send = vec![Vec::new(); size];
         let mut out = vec![Vec::new(); size];
@@ -333,8 +354,8 @@ impl World {
             if runs_above[b].is_empty() {
                 continue;
             }
-            let (near, (blo, bhi)) = (reach::Near::new(&runs_above[b], reach), block(b));
-            let close = |x: DVec3| (blo - x).max(x - bhi).max(DVec3::ZERO).length_squared() <= reach * reach && near.holds(x);
+            let (near, theirs) = (reach::Near::new(&runs_above[b], reach), block(b));
+            let close = |x: DVec3| theirs.gap2(Aabb { lo: x, hi: x }) <= reach * reach && near.holds(x);
             let rows: Vec<u32> = (g0..n).filter(|&k| close(p.position[k])).map(|k| k as u32).collect();
             if !rows.is_empty() {
                 out[b] = encode(&GhostRows { global: rows.iter().map(|&k| share.global(k as usize)).collect(), particles: p.pick(&rows) });
@@ -368,6 +389,7 @@ impl World {
         (share.ghosts, share.ghost_global, share.ghost_from, share.send) = (g, ghost_global, ghost_from, send);
         let local = |r: u32| share.local(r).map_or(u32::MAX, |k| k as u32);
         let pairs = pairs.into_iter().map(|e| PairEntry { i: local(e.i), j: local(e.j), history: e.history }).collect();
+        // Owners check their own rows' drift (`ranks_before_pass`); a ghost's skin is its owner's.
         let n = self.particles.len();
         self.pair_history.set_entries(&mut self.neighbours, n, pairs);
     }
@@ -427,6 +449,34 @@ impl World {
                 p.contact_load[k] += d[7];
             }
         }
+    }
+}
+
+impl World {
+    /// A digest of what every rank must have built alike: the time step, gravity, the
+    /// re-sort interval, the materials, the pair laws and the surfaces (names and poses
+    /// now), as a double (for an all-gather).
+    fn settings_digest(&self) -> f64 {
+        let mut h = 0xcbf2_9ce4_8422_2325u64;
+        let mut eat = |b: &[u8]| {
+            for &byte in b {
+                h = (h ^ byte as u64).wrapping_mul(0x100_0000_01b3);
+            }
+        };
+        eat(&self.dt.to_le_bytes());
+        self.gravity.to_array().iter().for_each(|g| eat(&g.to_le_bytes()));
+        eat(&self.sort_interval.to_le_bytes());
+        for m in &self.materials {
+            eat(m.name.as_bytes());
+            [m.density, m.youngs_modulus, m.poisson_ratio].iter().for_each(|x| eat(&x.to_le_bytes()));
+        }
+        eat(format!("{:?}", self.pairs).as_bytes());
+        for s in &self.surfaces.surfaces {
+            eat(s.name.as_bytes());
+            eat(format!("{:?}", s.pose).as_bytes());
+        }
+        // The top 12 bits cleared: a finite double whatever the hash.
+        f64::from_bits(h >> 12)
     }
 }
 
