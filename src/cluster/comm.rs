@@ -11,6 +11,15 @@ pub enum Reduce {
     Sum,
 }
 
+/// Doubles for one rank, or from one.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Message {
+    /// The rank it goes to, or came from.
+    pub rank: usize,
+    /// Its doubles.
+    pub data: Vec<f64>,
+}
+
 /// The ranks' communicator.
 pub trait Comm {
     /// This process's rank, 0..size.
@@ -24,6 +33,10 @@ pub trait Comm {
     /// Sends `out[r]` to rank r (one vector per rank, empty for none) and returns what each
     /// rank sent this one, by rank.
     fn exchange(&self, out: Vec<Vec<f64>>) -> Vec<Vec<f64>>;
+    /// Sends each of `out` to its rank and receives one message from each rank of `from`,
+    /// in that order: point to point between neighbours, no rank count involved (both
+    /// sides must agree who sends to whom).
+    fn exchange_with(&self, out: Vec<Message>, from: &[usize]) -> Vec<Message>;
     /// [`Comm::exchange`] of bytes.
     fn exchange_bytes(&self, out: Vec<Vec<u8>>) -> Vec<Vec<u8>>;
     /// Stops every rank at once (MPI_Abort) after a failure this rank cannot share.
@@ -50,6 +63,10 @@ impl Comm for Solo {
         out
     }
     fn exchange_bytes(&self, out: Vec<Vec<u8>>) -> Vec<Vec<u8>> {
+        out
+    }
+    fn exchange_with(&self, out: Vec<Message>, from: &[usize]) -> Vec<Message> {
+        assert!(out.iter().all(|m| m.rank == 0) && from.iter().all(|&r| r == 0), "one process has no other rank");
         out
     }
     fn abort(&self, code: i32) -> ! {

@@ -11,7 +11,7 @@ mod comm;
 mod mpi_comm;
 pub mod reach;
 
-pub use comm::{Comm, Reduce, Solo};
+pub use comm::{Comm, Message, Reduce, Solo};
 
 use std::cell::RefCell;
 

@@ -1,7 +1,7 @@
 //! The communicator over MPI (the `mpi` crate on the system's OpenMPI), used from the
 //! thread that started it (funnelled threading).
 
-use super::comm::{Comm, Reduce};
+use super::comm::{Comm, Message, Reduce};
 use mpi::collective::SystemOperation;
 use mpi::datatype::{Partition, PartitionMut};
 use mpi::traits::*;
@@ -70,6 +70,16 @@ impl Comm for MpiComm {
     }
     fn exchange(&self, out: Vec<Vec<f64>>) -> Vec<Vec<f64>> {
         self.all_to_all(out)
+    }
+    fn exchange_with(&self, out: Vec<Message>, from: &[usize]) -> Vec<Message> {
+        mpi::request::scope(|scope| {
+            // Sends posted first, so that two ranks sending each other do not wait on each other.
+            let _sent: Vec<_> = out
+                .iter()
+                .map(|m| mpi::request::WaitGuard::from(self.world.process_at_rank(m.rank as i32).immediate_send(scope, &m.data[..])))
+                .collect();
+            from.iter().map(|&r| Message { rank: r, data: self.world.process_at_rank(r as i32).receive_vec::<f64>().0 }).collect()
+        })
     }
     fn exchange_bytes(&self, out: Vec<Vec<u8>>) -> Vec<Vec<u8>> {
         // As 64-bit words, the length first: byte messages (MPI_UINT8_T) came truncated

@@ -16,7 +16,7 @@ use super::pair_stage::Cross;
 use super::surface_stage::SurfaceHistories;
 use super::World;
 use crate::cluster::reach::{self, Aabb};
-use crate::cluster::{self, Reduce};
+use crate::cluster::{self, Message, Reduce};
 use crate::contact::SurfaceHistory;
 use crate::math::DVec3;
 use crate::neighbours::{PairEntry, SKIN_GROWTH};
@@ -57,19 +57,24 @@ pub struct Traffic {
     pub seconds: f64,
 }
 
-/// Exchanges `out` (one vector per rank) and counts it in `traffic` (what goes to this
-/// rank itself left out).
-fn exchange_counted(out: Vec<Vec<f64>>, rank: usize, traffic: &mut Traffic) -> Vec<Vec<f64>> {
-    let sent = out.iter().enumerate().filter(|(r, v)| *r != rank && !v.is_empty()).map(|(_, v)| v.len() as u64);
-    let (messages, doubles) = sent.fold((0, 0), |(m, d), k| (m + 1, d + k));
+/// Sends `out[r]` to each rank r of `to` and receives from each rank of `from`
+/// (neighbours only, point to point), counted in `traffic`; returns one vector per rank,
+/// empty from those not in `from`.
+fn exchange_counted(mut out: Vec<Vec<f64>>, to: &[usize], from: &[usize], traffic: &mut Traffic) -> Vec<Vec<f64>> {
+    let messages: Vec<Message> = to.iter().map(|&r| Message { rank: r, data: std::mem::take(&mut out[r]) }).collect();
+    let doubles: usize = messages.iter().map(|m| m.data.len()).sum();
     let clock = std::time::Instant::now();
-    let incoming = cluster::with(|c| c.exchange(out));
+    let got = cluster::with(|c| c.exchange_with(messages, from));
     *traffic = Traffic {
         exchanges: traffic.exchanges + 1,
-        messages: traffic.messages + messages,
-        bytes: traffic.bytes + 8 * doubles,
+        messages: traffic.messages + to.len() as u64,
+        bytes: traffic.bytes + 8 * doubles as u64,
         seconds: traffic.seconds + clock.elapsed().as_secs_f64(),
     };
+    let mut incoming = vec![Vec::new(); out.len()];
+    for m in got {
+        incoming[m.rank] = m.data;
+    }
     incoming
 }
 
@@ -94,6 +99,17 @@ impl Share {
             return Some(self.ghosts + (g - self.lo()) as usize);
         }
         self.ghost_global.binary_search(&g).ok()
+    }
+
+    /// The higher ranks that keep ghosts of this rank's particles (they get the ghosts'
+    /// state and send back the cross entries).
+    fn above(&self) -> Vec<usize> {
+        (self.rank + 1..self.send.len()).filter(|&b| !self.send[b].is_empty()).collect()
+    }
+
+    /// The lower ranks whose particles this rank keeps ghosts of.
+    fn below(&self) -> Vec<usize> {
+        (0..self.rank).filter(|&a| self.ghost_from[a] < self.ghost_from[a + 1]).collect()
     }
 
     /// The rank whose particle ghost row k copies.
@@ -412,7 +428,7 @@ impl World {
                 v
             })
             .collect();
-        let incoming = exchange_counted(out, share.rank, &mut self.traffic);
+        let incoming = exchange_counted(out, &share.above(), &share.below(), &mut self.traffic);
         let p = &mut self.particles;
         for (a, got) in incoming.iter().enumerate().take(share.rank) {
             for (k, d) in (share.ghost_from[a]..share.ghost_from[a + 1]).zip(got.chunks_exact(FORWARD)) {
@@ -439,7 +455,7 @@ impl World {
             v.extend(c.c[0].to_array().into_iter().chain(c.c[2].to_array()));
             v.push(c.l[1]);
         }
-        let incoming = exchange_counted(out, share.rank, &mut self.traffic);
+        let incoming = exchange_counted(out, &share.below(), &share.above(), &mut self.traffic);
         let p = &mut self.particles;
         for got in incoming.iter().skip(share.rank + 1) {
             for d in got.chunks_exact(RETURN) {
