@@ -22,6 +22,7 @@ p.add_argument("--thread-efficiency", type=float, default=0.9, help="assumed: 2 
 p.add_argument("--density", type=float, default=2.2e6, help="particles per m^3 of the settled bed (10k in 0.2 x 0.2 x 0.113 m)")
 p.add_argument("--bytes-per-row", type=float, default=400.0, help="a row as gathered: 172 B measured without histories, ~400 with them")
 p.add_argument("--sort-interval", type=int, default=1000)
+p.add_argument("--rebuild-interval", type=int, default=50, help="assumed steps between list rebuilds (the 10k bed: about 100)")
 a = p.parse_args()
 
 N_PER_RANK = 1e6
@@ -35,7 +36,7 @@ print(f"inputs: {a.bytes_per_m2:.3g} B/m^2 per cut per step, {a.rate:.3g} partic
       f"{a.threads} threads x {a.thread_efficiency}, block side {side:.2f} m, {BANDWIDTH / 1e9} GB/s, "
       f"{LATENCY * 1e6} us latency, {a.bytes_per_row} B per gathered row")
 print(f"compute per step: {compute * 1e3:.2f} ms")
-print("| ranks | particles | compute ms | halo MB sent per rank | halo ms | counts all-to-all ms | reduction ms | re-sort on rank 0 ms/step | step ms (as built) | efficiency (as built) | step ms (distributed re-sort, neighbour counts) | efficiency |")
+print("| ranks | particles | compute ms | halo MB sent per rank | halo ms | rebuild all-to-all ms/step | reduction ms | re-sort on rank 0 ms/step | step ms (as built) | efficiency (as built) | step ms (distributed re-sort) | efficiency |")
 print("|---|---|---|---|---|---|---|---|---|---|---|---|")
 for ranks in (8, 64, 1024):
     total = ranks * N_PER_RANK
@@ -47,9 +48,9 @@ for ranks in (8, 64, 1024):
     neighbours = min(26, ranks - 1)
     # Two exchanges a step (up, down), each a message per neighbour.
     halo = 2 * neighbours * LATENCY + halo_bytes / BANDWIDTH
-    # As built: each exchange first swaps counts with every rank (MPI_Alltoall): an upper
-    # bound of P messages one after another (pairwise), twice a step.
-    counts = 2 * ranks * LATENCY
+    # At each list rebuild the ranks all-gather their boxes and swap run boxes with an
+    # all-to-all (P messages one after another at worst, twice), spread over the steps.
+    counts = 2 * ranks * LATENCY / a.rebuild_interval
     reduction = 2 * math.log2(ranks) * LATENCY
     # As built: every sort_interval steps all rows go to rank 0 and back (2 x the bytes at
     # its link's bandwidth) and rank 0 sorts them alone (bisection: ~ n log2 n x 5 ns).
@@ -57,7 +58,7 @@ for ranks in (8, 64, 1024):
     resort = (2 * gathered / BANDWIDTH + total * math.log2(total) * 5e-9) / a.sort_interval
     fits = gathered < 256e9  # assumed: 256 GB on rank 0's node
     step_built = compute + halo + counts + reduction + resort
-    step_dist = compute + halo + reduction
+    step_dist = compute + halo + counts + reduction
     built = f"{step_built * 1e3:.1f}" if fits else f"(rank 0 would hold {gathered / 1e9:.0f} GB)"
     eff_built = f"{compute / step_built:.2f}" if fits else "-"
     print(f"| {ranks} | {total:.3g} | {compute * 1e3:.1f} | {halo_bytes / 1e6:.1f} | {halo * 1e3:.2f} | {counts * 1e3:.2f} | {reduction * 1e3:.3f} | "
