@@ -338,19 +338,14 @@ pub fn time_steps(w: &mut World, steps: u64) -> Result<BenchResult, crate::world
 
 /// FNV-1a over every sphere's id and the bits of x, v and ω, in row order.
 pub fn state_digest(p: &crate::particles::Particles) -> u64 {
-    let mut h = 0xcbf2_9ce4_8422_2325u64;
-    let mut eat = |b: u64| {
-        for byte in b.to_le_bytes() {
-            h = (h ^ byte as u64).wrapping_mul(0x100_0000_01b3);
-        }
-    };
+    let mut h = crate::digest::Fnv1a::default();
     for i in 0..p.len() {
-        eat(p.id[i] as u64);
+        h.write(&(p.id[i] as u64).to_le_bytes());
         for v in [p.position[i], p.velocity[i], p.angular_velocity[i]] {
-            v.to_array().into_iter().for_each(|x| eat(x.to_bits()));
+            v.to_array().into_iter().for_each(|x| h.write(&x.to_bits().to_le_bytes()));
         }
     }
-    h
+    h.finish()
 }
 
 /// A settled bed of `n` clumps of the shipped template `shape` (`assets/templates.ron`),

@@ -54,6 +54,7 @@ pub mod bench;
 pub mod clump;
 pub mod cluster;
 pub mod contact;
+pub mod digest;
 pub mod error;
 pub mod files;
 pub mod insertion;

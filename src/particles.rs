@@ -13,29 +13,28 @@ pub fn sphere_mass(rho: f64, r: f64) -> f64 {
     rho * 4.0 / 3.0 * std::f64::consts::PI * r * r * r
 }
 
+/// Calls `$m!($args; field, field, …)` with every per-particle array of a [`Particles`]:
+/// the one list of its fields.
+macro_rules! with_arrays {
+    ($m:ident!($($args:tt)*)) => {
+        $m!($($args)*; position, velocity, angular_velocity, radius, mass, inertia, material, id, force, torque, contact_load, clump, member)
+    };
+}
+
 /// Calls `$f(&mut array, $arg)` (or, with `len`, `$f(array.len())`) for every per-particle
-/// array of a [`Particles`]: the one list of its fields.
+/// array of a [`Particles`].
 macro_rules! each_array {
     (len $p:ident, $f:ident) => {
-        each_array!(@names [&] $p, |v| $f(v.len()))
+        with_arrays!(each_array!(@ref $p, |v| $f(v.len())))
     };
     ($p:ident, $f:ident, $arg:expr) => {
-        each_array!(@names [&mut] $p, |v| $f(v, $arg))
+        with_arrays!(each_array!(@mut $p, |v| $f(v, $arg)))
     };
-    (@names [$($b:tt)*] $p:ident, |$v:ident| $e:expr) => {{
-        { let $v = $($b)* $p.position; $e; }
-        { let $v = $($b)* $p.velocity; $e; }
-        { let $v = $($b)* $p.angular_velocity; $e; }
-        { let $v = $($b)* $p.radius; $e; }
-        { let $v = $($b)* $p.mass; $e; }
-        { let $v = $($b)* $p.inertia; $e; }
-        { let $v = $($b)* $p.material; $e; }
-        { let $v = $($b)* $p.id; $e; }
-        { let $v = $($b)* $p.force; $e; }
-        { let $v = $($b)* $p.torque; $e; }
-        { let $v = $($b)* $p.contact_load; $e; }
-        { let $v = $($b)* $p.clump; $e; }
-        { let $v = $($b)* $p.member; $e; }
+    (@ref $p:ident, |$v:ident| $e:expr; $($field:ident),*) => {{
+        $( { let $v = &$p.$field; $e; } )*
+    }};
+    (@mut $p:ident, |$v:ident| $e:expr; $($field:ident),*) => {{
+        $( { let $v = &mut $p.$field; $e; } )*
     }};
 }
 
@@ -172,19 +171,21 @@ impl Particles {
     pub fn pick(&self, rows: &[u32]) -> Particles {
         let mut out = Particles { next_id: self.next_id, ..Particles::default() };
         macro_rules! pick {
-            ($($f:ident),*) => { $( out.$f = rows.iter().map(|&i| self.$f[i as usize]).collect(); )* };
+            ($out:ident, $from:ident; $($f:ident),*) => { $( $out.$f = rows.iter().map(|&i| $from.$f[i as usize]).collect(); )* };
         }
-        pick!(position, velocity, angular_velocity, radius, mass, inertia, material, id, force, torque, contact_load, clump, member);
+        let from = self;
+        with_arrays!(pick!(out, from));
         out
     }
 
     /// Appends `other`'s particles after these (`next_id` the larger of the two).
     pub fn append(&mut self, other: Particles) {
         macro_rules! append {
-            ($($f:ident),*) => { $( self.$f.extend(other.$f); )* };
+            ($to:ident, $from:ident; $($f:ident),*) => { $( $to.$f.extend($from.$f); )* };
         }
-        append!(position, velocity, angular_velocity, radius, mass, inertia, material, id, force, torque, contact_load, clump, member);
         self.next_id = self.next_id.max(other.next_id);
+        let (to, from) = (&mut *self, other);
+        with_arrays!(append!(to, from));
     }
 
     /// True when every per-particle array has the same length.

@@ -213,11 +213,6 @@ impl Table {
     }
 }
 
-/// FNV-1a (64 bit) of `bytes`: the scenario's source in a finished variant's marker.
-fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ u64::from(*b)).wrapping_mul(0x0100_0000_01b3))
-}
-
 /// Sends signal `sig` to a running variant so that it closes its files and stops (through
 /// the `kill` utility: the crate's only `unsafe` code is its threading); where `kill`
 /// cannot be run, the variant is killed outright (it is rerun next time).
@@ -241,7 +236,9 @@ pub fn run_sweep(exe: &Path, s: &Sweep, interrupt: &AtomicUsize, mut log: impl F
     let all = variants(&s.vary);
     let file = |v: &Variant, ext: &str| s.out.join(format!("variant_{:02}.{ext}", v.index));
     let args = |v: &Variant| -> Vec<String> { s.sets.iter().cloned().chain(v.set_args()).collect() };
-    let marker = |v: &Variant| format!("scenario {}\nsource fnv1a {:016x}\n{}\n", s.scenario.display(), fnv1a(&source), args(v).join("\n"));
+    let marker = |v: &Variant| {
+        format!("scenario {}\nsource fnv1a {:016x}\n{}\n", s.scenario.display(), crate::digest::fnv1a(&source), args(v).join("\n"))
+    };
     let finished = |v: &Variant| file(v, "mcap").is_file() && std::fs::read_to_string(file(v, "done")).is_ok_and(|m| m == marker(v));
     let mut pending: Vec<&Variant> = all.iter().filter(|v| !finished(v)).collect();
     pending.reverse();

@@ -4,7 +4,7 @@
 
 use super::pair_stage::{Cross, EntrySlots, Sums, View};
 use super::stats::PairStats;
-use super::surface_stage::{HistoryPart, SurfaceScratch};
+use super::surface_stage::{HistoryPart, SurfaceForce, SurfaceScratch};
 use super::World;
 use crate::math::DVec3;
 use crate::parallel::{on_threads, wait_for};
@@ -80,15 +80,21 @@ impl Pass<'_> {
             }
         }
         if !self.defer_surface {
-            for s in &scratch.forces {
-                let k = s.particle as usize - range.0;
-                f[k] += s.force;
-                t[k] += s.torque;
-                ld[k] += s.load;
-            }
+            add_surface_forces(&scratch.forces, range.0, Sums { force: f, torque: t, load: ld });
         }
         busy += clock.elapsed().as_secs_f64();
         RangeDone { stats: first.and(second), busy }
+    }
+}
+
+/// Adds each particle's surface force, torque and load to `sums`, which start at
+/// particle `o`: the last terms of its sums.
+fn add_surface_forces(forces: &[SurfaceForce], o: usize, sums: Sums) {
+    for s in forces {
+        let k = s.particle as usize - o;
+        sums.force[k] += s.force;
+        sums.torque[k] += s.torque;
+        sums.load[k] += s.load;
     }
 }
 
@@ -180,11 +186,8 @@ impl World {
             self.return_cross(&cross);
             self.pair_stage.cross = cross;
             let p = &mut self.particles;
-            for s in self.surface_stage.scratch.iter().flat_map(|s| &s.forces) {
-                let k = s.particle as usize;
-                p.force[k] += s.force;
-                p.torque[k] += s.torque;
-                p.contact_load[k] += s.load;
+            for sc in &self.surface_stage.scratch {
+                add_surface_forces(&sc.forces, 0, Sums { force: &mut p.force, torque: &mut p.torque, load: &mut p.contact_load });
             }
         }
         let busy: Vec<f64> = done.iter().map(|d| d.busy).collect();

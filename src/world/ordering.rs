@@ -5,9 +5,15 @@ use super::World;
 use crate::math::DVec3;
 
 /// Worlds smaller than this are not re-sorted (see [`World::sort_interval`]).
-pub(super) const SORT_MIN_PARTICLES: usize = 2048;
+const SORT_MIN_PARTICLES: usize = 2048;
 
 impl World {
+    /// True when this step's force evaluation starts with a re-sort: every `sort_interval`
+    /// steps, in worlds of at least [`SORT_MIN_PARTICLES`] rows (over all ranks).
+    pub(super) fn sort_due(&self) -> bool {
+        self.sort_interval > 0 && self.step.is_multiple_of(self.sort_interval) && self.global_rows() >= SORT_MIN_PARTICLES
+    }
+
     /// Re-sorts the particles in the leaf order of a k-d tree (see [`bisection_order`]), so
     /// that particles close in space are close in memory and the threads' ranges meet along
     /// near-planar surfaces. Histories follow their particles; ids do not change. The order

@@ -11,7 +11,6 @@
 //! world on rank 0, sorts it there as one process does, and deals it out again, cut by
 //! the ranks' measured cost.
 
-use super::ordering::SORT_MIN_PARTICLES;
 use super::pair_stage::Cross;
 use super::surface_stage::SurfaceHistories;
 use super::World;
@@ -47,8 +46,6 @@ pub(super) struct Share {
 /// the time spent in them (waiting for slower ranks included).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Traffic {
-    /// Exchanges (two per step: up and down).
-    pub exchanges: u64,
     /// Messages sent to other ranks (non-empty ones).
     pub messages: u64,
     /// Bytes sent to other ranks.
@@ -57,25 +54,18 @@ pub struct Traffic {
     pub seconds: f64,
 }
 
-/// Sends `out[r]` to each rank r of `to` and receives from each rank of `from`
-/// (neighbours only, point to point), counted in `traffic`; returns one vector per rank,
-/// empty from those not in `from`.
-fn exchange_counted(mut out: Vec<Vec<f64>>, to: &[usize], from: &[usize], traffic: &mut Traffic) -> Vec<Vec<f64>> {
-    let messages: Vec<Message> = to.iter().map(|&r| Message { rank: r, data: std::mem::take(&mut out[r]) }).collect();
-    let doubles: usize = messages.iter().map(|m| m.data.len()).sum();
+/// Sends `out` (point to point, to neighbours only) and receives one message from each
+/// rank of `from`, in that order, counted in `traffic`.
+fn exchange_counted(out: Vec<Message>, from: &[usize], traffic: &mut Traffic) -> Vec<Message> {
+    let (messages, doubles) = (out.len() as u64, out.iter().map(|m| m.data.len() as u64).sum::<u64>());
     let clock = std::time::Instant::now();
-    let got = cluster::with(|c| c.exchange_with(messages, from));
+    let got = cluster::with(|c| c.exchange_with(out, from));
     *traffic = Traffic {
-        exchanges: traffic.exchanges + 1,
-        messages: traffic.messages + to.len() as u64,
-        bytes: traffic.bytes + 8 * doubles as u64,
+        messages: traffic.messages + messages,
+        bytes: traffic.bytes + 8 * doubles,
         seconds: traffic.seconds + clock.elapsed().as_secs_f64(),
     };
-    let mut incoming = vec![Vec::new(); out.len()];
-    for m in got {
-        incoming[m.rank] = m.data;
-    }
-    incoming
+    got
 }
 
 impl Share {
@@ -91,6 +81,11 @@ impl Share {
         } else {
             self.lo() + (k - self.ghosts) as u32
         }
+    }
+
+    /// The global row of each of local rows 0..n.
+    fn globals(&self, n: usize) -> Vec<u32> {
+        (0..n).map(|k| self.global(k)).collect()
     }
 
     /// The local row of global row `g`: an own row, a ghost row, or none.
@@ -189,6 +184,11 @@ impl World {
         std::mem::take(&mut self.traffic)
     }
 
+    /// How many rows the world has over all ranks (its particles' in one process).
+    pub(super) fn global_rows(&self) -> usize {
+        self.share.as_ref().map_or(self.particles.len(), |s| *s.cuts.last().expect("cuts") as usize)
+    }
+
     /// How many spheres this rank owns (its ghost rows left out).
     pub fn own_sphere_count(&self) -> usize {
         self.particles.len() - self.first_own()
@@ -270,7 +270,7 @@ impl World {
     pub fn gather(&mut self) -> Vec<f64> {
         let Some(share) = self.share.take() else { return Vec::new() };
         let (n, g) = (self.particles.len(), share.ghosts);
-        let global: Vec<u32> = (0..n).map(|k| share.global(k)).collect();
+        let global = share.globals(n);
         let own: Vec<u32> = (g as u32..n as u32).collect();
         let mut surface = self.surface_stage.history.to_lists();
         surface.resize(n, Vec::new());
@@ -304,13 +304,11 @@ impl World {
         cost
     }
 
-    /// Before a contact pass of a world cut among ranks (collective): every
-    /// `sort_interval` steps the re-sort (gathered, sorted on rank 0, dealt again by the
-    /// measured cost), else new ghost rows when any rank's Verlet list is stale, else the
-    /// ghosts' moving state sent up.
-    pub(super) fn ranks_before_pass(&mut self) {
-        let Some(total) = self.share.as_ref().map(|s| *s.cuts.last().expect("cuts") as usize) else { return };
-        if self.sort_interval > 0 && self.step.is_multiple_of(self.sort_interval) && total >= SORT_MIN_PARTICLES {
+    /// Before a contact pass of a world cut among ranks (collective): the re-sort when
+    /// `sort` (gathered, sorted on rank 0, dealt again by the measured cost), else new
+    /// ghost rows when any rank's Verlet list is stale, else the ghosts' moving state sent up.
+    pub(super) fn ranks_before_pass(&mut self, sort: bool) {
+        if sort {
             let mut cost = self.gather();
             if let Some(order) = self.sort_particles() {
                 crate::particles::permute_by(&mut cost, &order);
@@ -326,7 +324,7 @@ impl World {
         let n = self.particles.len();
         if self.across_ranks(stale as u8 as f64, Reduce::Max) > 0.0 {
             let share = self.share.as_ref().expect("cut");
-            let global: Vec<u32> = (0..n).map(|k| share.global(k)).collect();
+            let global = share.globals(n);
             let pairs = self.pair_history.entries_by_id(&self.neighbours, &global);
             self.exchange_ghosts(pairs);
         } else {
@@ -416,22 +414,25 @@ impl World {
         let share = self.share.as_ref().expect("a world cut among ranks");
         let p = &self.particles;
         let out = share
-            .send
-            .iter()
-            .map(|rows| {
-                let mut v = Vec::with_capacity(FORWARD * rows.len());
-                for &k in rows {
+            .above()
+            .into_iter()
+            .map(|b| {
+                let mut data = Vec::with_capacity(FORWARD * share.send[b].len());
+                for &k in &share.send[b] {
                     let k = k as usize;
-                    v.extend(p.position[k].to_array().into_iter().chain(p.velocity[k].to_array()).chain(p.angular_velocity[k].to_array()));
-                    v.push(p.contact_load[k]);
+                    data.extend(
+                        p.position[k].to_array().into_iter().chain(p.velocity[k].to_array()).chain(p.angular_velocity[k].to_array()),
+                    );
+                    data.push(p.contact_load[k]);
                 }
-                v
+                Message { rank: b, data }
             })
             .collect();
-        let incoming = exchange_counted(out, &share.above(), &share.below(), &mut self.traffic);
+        let incoming = exchange_counted(out, &share.below(), &mut self.traffic);
         let p = &mut self.particles;
-        for (a, got) in incoming.iter().enumerate().take(share.rank) {
-            for (k, d) in (share.ghost_from[a]..share.ghost_from[a + 1]).zip(got.chunks_exact(FORWARD)) {
+        for got in incoming {
+            let a = got.rank;
+            for (k, d) in (share.ghost_from[a]..share.ghost_from[a + 1]).zip(got.data.chunks_exact(FORWARD)) {
                 p.position[k] = DVec3::new(d[0], d[1], d[2]);
                 p.velocity[k] = DVec3::new(d[3], d[4], d[5]);
                 p.angular_velocity[k] = DVec3::new(d[6], d[7], d[8]);
@@ -448,17 +449,21 @@ impl World {
     pub(super) fn return_cross(&mut self, published: &[Vec<Cross>]) {
         let Some(share) = &self.share else { return };
         let g = share.ghosts;
-        let mut out = vec![Vec::new(); share.cuts.len() - 1];
+        // One message to each rank this one keeps ghosts of, empty ones too (it waits for it).
+        let below = share.below();
+        let mut out: Vec<Message> = below.iter().map(|&rank| Message { rank, data: Vec::new() }).collect();
         for c in published.iter().flatten().filter(|c| (c.j as usize) < g) {
-            let v: &mut Vec<f64> = &mut out[share.owner_of_ghost(c.j as usize)];
+            let to = below.binary_search(&share.owner_of_ghost(c.j as usize)).expect("a ghost's owner is a lower rank");
+            let v = &mut out[to].data;
             v.push(share.global(c.j as usize) as f64);
             v.extend(c.c[0].to_array().into_iter().chain(c.c[2].to_array()));
             v.push(c.l[1]);
         }
-        let incoming = exchange_counted(out, &share.below(), &share.above(), &mut self.traffic);
+        // From the higher ranks, ascending (`above`'s order).
+        let incoming = exchange_counted(out, &share.above(), &mut self.traffic);
         let p = &mut self.particles;
-        for got in incoming.iter().skip(share.rank + 1) {
-            for d in got.chunks_exact(RETURN) {
+        for got in incoming {
+            for d in got.data.chunks_exact(RETURN) {
                 let k = g + (d[0] as u32 - share.lo()) as usize;
                 p.force[k] -= DVec3::new(d[1], d[2], d[3]);
                 p.torque[k] += DVec3::new(d[4], d[5], d[6]);
@@ -473,12 +478,8 @@ impl World {
     /// re-sort interval, the materials, the pair laws and the surfaces (names and poses
     /// now), as a double (for an all-gather).
     fn settings_digest(&self) -> f64 {
-        let mut h = 0xcbf2_9ce4_8422_2325u64;
-        let mut eat = |b: &[u8]| {
-            for &byte in b {
-                h = (h ^ byte as u64).wrapping_mul(0x100_0000_01b3);
-            }
-        };
+        let mut h = crate::digest::Fnv1a::default();
+        let mut eat = |b: &[u8]| h.write(b);
         eat(&self.dt.to_le_bytes());
         self.gravity.to_array().iter().for_each(|g| eat(&g.to_le_bytes()));
         eat(&self.sort_interval.to_le_bytes());
@@ -492,7 +493,7 @@ impl World {
             eat(format!("{:?}", s.pose).as_bytes());
         }
         // The top 12 bits cleared: a finite double whatever the hash.
-        f64::from_bits(h >> 12)
+        f64::from_bits(h.finish() >> 12)
     }
 }
 

@@ -15,7 +15,6 @@
 //! | guards | [`World::guards`] | a non-finite state, a runaway speed or an overlap beyond the limit stops the run |
 
 use super::guards::Instability;
-use super::ordering::SORT_MIN_PARTICLES;
 use super::stats::ContactStats;
 use super::World;
 use crate::contact::Velocities;
@@ -81,9 +80,10 @@ impl World {
     pub fn compute_forces(&mut self) {
         // One surface-history list per particle, also for those inserted since the last call.
         self.surface_stage.history.resize(self.particles.len());
+        let sort = self.sort_due();
         if self.share.is_some() {
-            self.ranks_before_pass();
-        } else if self.sort_interval > 0 && self.step.is_multiple_of(self.sort_interval) && self.particles.len() >= SORT_MIN_PARTICLES {
+            self.ranks_before_pass(sort);
+        } else if sort {
             self.sort_particles();
         }
         self.stats = ContactStats::default();

@@ -162,5 +162,5 @@ fn fingerprint(s: &Scenario) -> u64 {
     s.output.file = None;
     s.output.checkpoint_every = None;
     let json = serde_json::to_vec(&s).unwrap_or_default();
-    json.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3))
+    crate::digest::fnv1a(&json)
 }
