@@ -5,13 +5,26 @@
 /// Fewest rows per thread worth a parallel pass.
 pub const MIN_ROWS_PER_THREAD: usize = 1024;
 
-/// Range boundaries are multiples of this many particles (but the last): the surface
-/// stage's chunks then each lie in one range.
+/// Rows per surface chunk after a regrouping (`world/chunks.rs`): range boundaries fall on
+/// chunk bounds, so that each chunk lies in one range.
 pub const RANGE_ALIGN: usize = 256;
 
-/// The nearest multiple of [`RANGE_ALIGN`] to `row`, at most n.
-fn round_chunk(row: usize, n: usize) -> usize {
-    ((row + RANGE_ALIGN / 2) / RANGE_ALIGN * RANGE_ALIGN).min(n)
+/// The bound in `bounds` (ascending, the first range's start first and its end last)
+/// nearest to `row`.
+fn round_chunk(row: usize, bounds: &[usize]) -> usize {
+    let k = bounds.partition_point(|&b| b < row);
+    match (k.checked_sub(1).map(|j| bounds[j]), bounds.get(k)) {
+        (Some(lo), Some(&hi)) => {
+            if row - lo <= hi - row {
+                lo
+            } else {
+                hi
+            }
+        }
+        (Some(lo), None) => lo,
+        (None, Some(&hi)) => hi,
+        (None, None) => row,
+    }
 }
 
 /// The boundaries of contiguous ranges: each start, then the last end.
@@ -40,8 +53,8 @@ pub fn threads_for(n: usize) -> usize {
 }
 
 /// The split of the rows `first..n` (a rank's own rows; its ghost rows come before
-/// `first`) into one range per thread: boundaries, first `first`, last n; boundaries
-/// are `first` plus multiples of [`RANGE_ALIGN`].
+/// `first`) into one range per thread: boundaries, first `first`, last n; every boundary
+/// a surface chunk's bound.
 #[derive(Clone, Debug, Default)]
 pub struct ThreadRanges {
     split: Vec<usize>,
@@ -54,11 +67,12 @@ impl ThreadRanges {
     }
 
     /// The ranges of the coming contact pass over rows first..n with list row starts
-    /// `start`: last step's, or equal numbers of entries when the thread count or the
-    /// rows changed.
-    pub fn for_pass(&mut self, first: usize, n: usize, start: &[u32]) -> Vec<(usize, usize)> {
+    /// `start` and surface chunk bounds `bounds` (first `first`, last n): last step's, or
+    /// equal numbers of entries when the thread count, the rows or the chunks changed.
+    pub fn for_pass(&mut self, first: usize, n: usize, start: &[u32], bounds: &[usize]) -> Vec<(usize, usize)> {
         let threads = threads_for(n - first);
-        if !self.fits(threads, first, n) {
+        let on_bounds = self.split.iter().all(|b| bounds.binary_search(b).is_ok());
+        if !self.fits(threads, first, n) || !on_bounds {
             let (base, total) = (start[first] as u64, start.last().map_or(0, |&s| s as u64) - start[first] as u64);
             self.split = (0..=threads)
                 .map(|t| match t {
@@ -66,7 +80,7 @@ impl ThreadRanges {
                     t if t == threads => n,
                     t => {
                         let row = start.partition_point(|&s| (s as u64 - base.min(s as u64)) * (threads as u64) < total * t as u64);
-                        first + round_chunk(row.max(first) - first, n - first)
+                        round_chunk(row.max(first), bounds)
                     }
                 })
                 .collect();
@@ -91,8 +105,9 @@ impl ThreadRanges {
     }
 
     /// Moves the split halfway towards equal busy times (`busy[r]` s for range r, assumed
-    /// spread evenly over its list entries; `start` the list's row starts).
-    pub fn rebalance(&mut self, start: &[u32], ranges: &[(usize, usize)], busy: &[f64]) {
+    /// spread evenly over its list entries; `start` the list's row starts), boundaries on
+    /// the chunk bounds `bounds`.
+    pub fn rebalance(&mut self, start: &[u32], ranges: &[(usize, usize)], busy: &[f64], bounds: &[usize]) {
         let split = &mut self.split;
         let total: f64 = busy.iter().sum();
         if ranges.len() < 2 || total <= 0.0 {
@@ -112,7 +127,7 @@ impl ThreadRanges {
             let share = if busy[r] > 0.0 { ((target - before) / busy[r]).clamp(0.0, 1.0) } else { 0.0 };
             let entry = start[lo] as f64 + share * (start[hi] - start[lo]) as f64;
             let row = start.partition_point(|&s| (s as f64) < entry).clamp(first, n);
-            split[t] = first + round_chunk((split[t] + row) / 2 - first, n - first);
+            split[t] = round_chunk((split[t] + row) / 2, bounds);
         }
         let mut floor = first;
         for b in split.iter_mut() {

@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// The format version written into every checkpoint.
-pub const CHECKPOINT_VERSION: u32 = 8;
+pub const CHECKPOINT_VERSION: u32 = 9;
 
 /// Everything that changes during a run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -43,6 +43,8 @@ pub struct Checkpoint {
     pub pair_contacts: Vec<PairEntry>,
     /// Surface-contact histories per particle.
     pub surface_history: Vec<Vec<SurfaceHistory>>,
+    /// The rows' surface chunks (their sums' order).
+    pub chunks: super::chunks::Chunks,
     /// Surface loads (last step's forces and the accumulated energies).
     pub surface_loads: Vec<SurfaceLoad>,
     /// What each triangle of the mesh surfaces has taken.
@@ -163,6 +165,7 @@ impl World {
             clumps: self.clumps.clone(),
             pair_contacts: self.pair_history.entries_by_id(&self.neighbours, &self.particles.id),
             surface_history: self.surface_stage.history.to_lists(),
+            chunks: self.chunks.clone(),
             surface_loads: self.surface_loads.clone(),
             surface_wear: self.surface_wear.clone(),
             factories: self.factories.iter().map(|f| f.state.clone()).collect(),
@@ -214,6 +217,10 @@ impl World {
             return Err("the checkpoint names materials the scenario does not have".into());
         }
         self.check_clumps(&c.particles, &c.clumps)?;
+        if !c.chunks.well_formed() || c.chunks.rows() != n {
+            return Err("the checkpoint is inconsistent: its surface chunks do not cover its particles".into());
+        }
+        self.chunks = c.chunks;
         self.particles = c.particles;
         self.clumps = c.clumps;
         self.index_clump_rows();

@@ -45,6 +45,8 @@ struct Pass<'a> {
     ghost_range: usize,
     /// The surface forces wait for the other ranks' cross entries ([`World::return_cross`]).
     defer_surface: bool,
+    /// The surface chunks' bounds, absolute rows.
+    bounds: Vec<usize>,
 }
 
 impl Pass<'_> {
@@ -62,7 +64,7 @@ impl Pass<'_> {
         }
         let first = view.cross_rows_best::<LAW>(list, range, EntrySlots { state: &mut *s, active: &mut *a }, &mut buf, self.dt);
         let _ = published[r].set(buf);
-        self.world.surface_range::<LAW>(surface, scratch);
+        self.world.surface_range::<LAW>(surface, &self.bounds, scratch);
         let own = published[r].get().map_or(&[][..], |v| &v[..]);
         let sums = Sums { force: &mut *f, torque: &mut *t, load: &mut *ld };
         let second = view.own_rows_best::<LAW>(list, range, sums, EntrySlots { state: s, active: a }, own, self.dt, self.g);
@@ -122,7 +124,8 @@ impl World {
         let (dt, g) = (self.dt, self.gravity);
         self.fill_reach();
         let first = self.first_own();
-        let ranges = self.ranges.for_pass(first, self.particles.len(), &self.neighbours.start);
+        let bounds = self.chunks.bounds_from(first);
+        let ranges = self.ranges.for_pass(first, self.particles.len(), &self.neighbours.start, &bounds);
         let ghost_range = (first > 0) as usize;
         if ranges.len() > 1 || first > 0 {
             let (l, p) = (&self.neighbours, &self.particles);
@@ -170,9 +173,9 @@ impl World {
         }
         let defer_surface = self.share.is_some();
         let published = ranges.iter().map(|_| OnceLock::new()).collect();
-        let pass = Pass { world: self, view, published, dt, g, ghost_range, defer_surface };
+        let pass = Pass { world: self, view, published, dt, g, ghost_range, defer_surface, bounds };
         let done: Vec<RangeDone> = on_threads(parts, |r, work| pass.range::<LAW>(r, work));
-        let published = pass.published;
+        let (published, pass_bounds) = (pass.published, pass.bounds);
         self.pair_stage.cross = published.into_iter().map(|p| p.into_inner().unwrap_or_default()).collect();
         self.particles.force = force;
         self.particles.torque = torque;
@@ -194,7 +197,8 @@ impl World {
         if let Some(share) = &mut self.share {
             share.busy += busy.iter().sum::<f64>();
         }
-        self.ranges.rebalance(&self.neighbours.start, &ranges, &busy);
+        let bounds = pass_bounds;
+        self.ranges.rebalance(&self.neighbours.start, &ranges, &busy, &bounds);
         done.iter().fold(PairStats::default(), |s, d| s.and(d.stats))
     }
 }

@@ -125,6 +125,7 @@ impl World {
             }
         }
         self.flow.leaving.clear();
+        self.chunks.retain(&keep[self.first_own()..]);
         self.particles.retain(&keep);
         self.surface_stage.history.retain(&keep);
         let new_index = crate::particles::kept_indices(&keep);

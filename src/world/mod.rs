@@ -2,6 +2,7 @@
 //! step (`step.rs`, [`World::step`]) and the stages the step runs, one file each.
 
 mod checkpoint;
+mod chunks;
 mod clump_stage;
 mod contact_pass;
 mod energy;
@@ -16,6 +17,7 @@ mod step;
 mod surface_stage;
 
 pub use checkpoint::{Checkpoint, CHECKPOINT_VERSION, MAGIC};
+pub use chunks::Chunks;
 pub use energy::Energy;
 pub use flow::{MassBalance, Removals, Sink, SinkKind, Tally};
 pub use guards::Instability;
@@ -109,6 +111,8 @@ pub struct World {
     pair_stage: PairStage,
     /// The surface stage's candidates, histories and buffers.
     surface_stage: SurfaceStage,
+    /// The own rows' surface chunks (`chunks.rs`).
+    chunks: chunks::Chunks,
     /// The forces of the current state are known.
     forces_ready: bool,
     /// When the velocities the force evaluation under way reads were taken.
@@ -205,6 +209,7 @@ impl World {
             ranges: ThreadRanges::default(),
             pair_stage: PairStage::default(),
             surface_stage: SurfaceStage::default(),
+            chunks: chunks::Chunks::default(),
             forces_ready: false,
             kick_pending: false,
             velocities: Velocities::AtState,

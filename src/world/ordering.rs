@@ -1,6 +1,7 @@
 //! The particles' order in memory: every `sort_interval` steps a re-sort by recursive
 //! bisection (a k-d tree's leaf order), histories following their particles.
 
+use super::chunks::REGROUP_STEPS;
 use super::World;
 use crate::math::DVec3;
 
@@ -12,6 +13,12 @@ impl World {
     /// steps, in worlds of at least [`SORT_MIN_PARTICLES`] rows (over all ranks).
     pub(super) fn sort_due(&self) -> bool {
         self.sort_interval > 0 && self.step.is_multiple_of(self.sort_interval) && self.global_rows() >= SORT_MIN_PARTICLES
+    }
+
+    /// True when this step's force evaluation regroups the surface chunks (`chunks.rs`):
+    /// every `sort_interval` steps, or every [`REGROUP_STEPS`] in a world never re-sorted.
+    pub(super) fn regroup_due(&self) -> bool {
+        self.step.is_multiple_of(if self.sort_interval > 0 { self.sort_interval } else { REGROUP_STEPS })
     }
 
     /// Re-sorts the particles in the leaf order of a k-d tree (see [`bisection_order`]), so

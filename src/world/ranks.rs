@@ -11,6 +11,7 @@
 //! world on rank 0, sorts it there as one process does, and deals it out again, cut by
 //! the ranks' measured cost.
 
+use super::chunks::Chunks;
 use super::pair_stage::Cross;
 use super::surface_stage::SurfaceHistories;
 use super::World;
@@ -19,7 +20,6 @@ use crate::cluster::{self, Message, Reduce};
 use crate::contact::SurfaceHistory;
 use crate::math::DVec3;
 use crate::neighbours::{PairEntry, SKIN_GROWTH};
-use crate::parallel::ranges::RANGE_ALIGN;
 use crate::particles::Particles;
 use serde::{Deserialize, Serialize};
 
@@ -123,6 +123,8 @@ struct Block {
     surface: Vec<Vec<SurfaceHistory>>,
     /// Their lasting pair contacts, by global row (`i` the row holding the entry).
     pairs: Vec<PairEntry>,
+    /// Their surface chunks.
+    chunks: Chunks,
     /// Each rank's first global row, then the count (dealt blocks only).
     cuts: Vec<u32>,
     /// The clock: simulated time (s) and steps.
@@ -207,7 +209,7 @@ impl World {
 
     /// Cuts the world among the ranks (collective; nothing in one process): rank 0 holds
     /// it whole, the others hold no particles but the same surfaces, materials and
-    /// settings. The rows are cut into one block per rank at multiples of 256 rows, by
+    /// settings. The rows are cut into one block per rank at surface-chunk bounds, by
     /// `cost` (per row, s; equal numbers of rows when none), each rank gets its block and
     /// then its ghost rows. Refuses (on every rank) what cannot be cut yet.
     pub fn deal(&mut self, cost: Option<&[f64]>) -> Result<(), String> {
@@ -231,7 +233,8 @@ impl World {
         let mut out = vec![Vec::new(); size];
         if rank == 0 {
             let n = self.particles.len();
-            let cuts = cut(n, size, cost);
+            self.chunks.fit(n);
+            let cuts = cut(&self.chunks, size, cost);
             let identity: Vec<u32> = (0..n as u32).collect();
             let mut pairs = self.pair_history.entries_by_id(&self.neighbours, &identity);
             pairs.sort_unstable_by_key(|e| e.i);
@@ -245,6 +248,7 @@ impl World {
                     particles: self.particles.pick(&rows),
                     surface: surface[lo as usize..hi as usize].to_vec(),
                     pairs: pairs[a..b].to_vec(),
+                    chunks: self.chunks.slice(lo, hi),
                     cuts: cuts.clone(),
                     time: self.time,
                     step: self.step,
@@ -257,6 +261,7 @@ impl World {
         let block: Block = decode(&incoming[0]);
         self.particles = block.particles;
         self.surface_stage.history = SurfaceHistories::from_lists(block.surface);
+        self.chunks = block.chunks;
         (self.time, self.step, self.forces_ready) = (block.time, block.step, block.forces_ready);
         self.share =
             Some(Share { rank, cuts: block.cuts, ghost_from: vec![0; size + 1], send: vec![Vec::new(); size], ..Share::default() });
@@ -279,6 +284,7 @@ impl World {
             particles: self.particles.pick(&own),
             surface: surface.split_off(g),
             pairs: pairs.into_iter().filter(|e| e.i >= share.lo()).collect(),
+            chunks: std::mem::take(&mut self.chunks),
             busy: share.busy,
             ..Block::default()
         };
@@ -286,33 +292,40 @@ impl World {
         out[0] = encode(&block);
         let incoming = cluster::with(|c| c.exchange_bytes(out));
         let (mut particles, mut surface, mut pairs, mut cost) = (Particles::default(), Vec::new(), Vec::new(), Vec::new());
+        let mut chunks = Chunks::default();
         particles.next_id = self.particles.next_id;
         if share.rank == 0 {
             for b in incoming.iter().map(|b| decode::<Block>(b)) {
                 let rows = b.particles.len();
                 cost.extend(std::iter::repeat_n(b.busy / rows.max(1) as f64, rows));
                 particles.append(b.particles);
+                chunks.join(&b.chunks);
                 surface.extend(b.surface);
                 pairs.extend(b.pairs);
             }
         }
         let n = particles.len();
         self.particles = particles;
+        self.chunks = chunks;
         self.surface_stage.history = SurfaceHistories::from_lists(surface);
         self.pair_history.set_entries(&mut self.neighbours, n, pairs);
         self.neighbours.fastest_of_all = 0.0;
         cost
     }
 
-    /// Before a contact pass of a world cut among ranks (collective): the re-sort when
-    /// `sort` (gathered, sorted on rank 0, dealt again by the measured cost), else new
-    /// ghost rows when any rank's Verlet list is stale, else the ghosts' moving state sent up.
-    pub(super) fn ranks_before_pass(&mut self, sort: bool) {
-        if sort {
+    /// Before a contact pass of a world cut among ranks (collective): when `regroup`, the
+    /// world gathered on rank 0, re-sorted there when `sort`, its chunks regrouped, and
+    /// dealt again by the measured cost; else new ghost rows when any rank's Verlet list is
+    /// stale, else the ghosts' moving state sent up.
+    pub(super) fn ranks_before_pass(&mut self, sort: bool, regroup: bool) {
+        if regroup {
             let mut cost = self.gather();
-            if let Some(order) = self.sort_particles() {
-                crate::particles::permute_by(&mut cost, &order);
+            if sort {
+                if let Some(order) = self.sort_particles() {
+                    crate::particles::permute_by(&mut cost, &order);
+                }
             }
+            self.chunks = Chunks::even(self.particles.len());
             let cost = cost.iter().any(|&c| c > 0.0).then_some(&cost[..]);
             self.deal(cost).expect("a world that was dealt deals again");
             return;
@@ -497,10 +510,11 @@ impl World {
     }
 }
 
-/// Block boundaries of n rows among `ranks`: equal shares of the cost (per row; equal
-/// numbers of rows without it), each boundary at a multiple of [`RANGE_ALIGN`] rows (the
-/// surface stage's chunks then lie in one rank), ascending, first 0, last n.
-fn cut(n: usize, ranks: usize, cost: Option<&[f64]>) -> Vec<u32> {
+/// Block boundaries of the rows of `chunks` among `ranks`: equal shares of the cost (per
+/// row; equal numbers of rows without it), each boundary a chunk bound (a chunk then lies
+/// in one rank), ascending, first 0, last n.
+fn cut(chunks: &Chunks, ranks: usize, cost: Option<&[f64]>) -> Vec<u32> {
+    let n = chunks.rows();
     let mut cuts = vec![0u32];
     let mut rows_before = Vec::with_capacity(n + 1);
     let mut s = 0.0;
@@ -512,7 +526,7 @@ fn cut(n: usize, ranks: usize, cost: Option<&[f64]>) -> Vec<u32> {
     for t in 1..ranks {
         let target = s * t as f64 / ranks as f64;
         let row = rows_before.partition_point(|&c| c < target).min(n);
-        let aligned = ((row + RANGE_ALIGN / 2) / RANGE_ALIGN * RANGE_ALIGN).min(n) as u32;
+        let aligned = chunks.nearest_bound(row) as u32;
         cuts.push(aligned.max(*cuts.last().expect("one")));
     }
     cuts.push(n as u32);

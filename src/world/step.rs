@@ -8,7 +8,7 @@
 //! | sensors | [`World::record_crossings`] | the mass that crossed each flow sensor in the drift |
 //! | removal | [`World::remove_particles`] | particles in a sink or out of the domain: counted, dropped from the Verlet list |
 //! | insertion | [`World::insert_particles`] | factories place what their rate asks for, appended to the Verlet list |
-//! | order | [`World::sort_particles`] | every `sort_interval` steps a re-sort by recursive bisection |
+//! | order | [`World::sort_particles`] | every `sort_interval` steps a re-sort by recursive bisection, and the surface chunks regrouped (`chunks.rs`) |
 //! | forces | [`World::contacts`] | the Verlet list refreshed; the pair stage (gravity is the first term of each particle's sum) and the surface stage on the thread ranges |
 //! | clumps | [`World::sum_clump_forces`] | each clump's force and moment about its centre from its members' (the kick passes move clumps rigidly: `clump_stage.rs`) |
 //! | final kick | [`World::kick`] | v += F/m Δt/2, ω += T/I Δt/2, deferred in a run into the next step's first pass ([`World::advance`]) |
@@ -75,16 +75,22 @@ impl World {
     }
 
     /// Evaluates all forces and torques at the current state (gravity and contacts); every
-    /// `sort_interval` steps the particles are first re-sorted. A world cut among ranks
+    /// `sort_interval` steps the particles are first re-sorted and the surface chunks
+    /// regrouped. A world cut among ranks
     /// first exchanges what its ghost rows need (`ranks.rs`).
     pub fn compute_forces(&mut self) {
         // One surface-history list per particle, also for those inserted since the last call.
         self.surface_stage.history.resize(self.particles.len());
-        let sort = self.sort_due();
+        let (sort, regroup) = (self.sort_due(), self.regroup_due());
         if self.share.is_some() {
-            self.ranks_before_pass(sort);
-        } else if sort {
-            self.sort_particles();
+            self.ranks_before_pass(sort, regroup);
+        } else {
+            if sort {
+                self.sort_particles();
+            }
+            if regroup {
+                self.chunks = super::chunks::Chunks::even(self.particles.len());
+            }
         }
         self.stats = ContactStats::default();
         self.contacts();

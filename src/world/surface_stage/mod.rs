@@ -33,6 +33,7 @@ pub struct SurfaceStage {
 impl World {
     /// Readies the surface stage for this step: load and wear slots, candidate lists.
     pub(in crate::world) fn prepare_surfaces(&mut self) {
+        self.chunks.fit(self.particles.len() - self.first_own());
         let ns = self.surfaces.len();
         self.surface_loads.resize(ns, SurfaceLoad::default());
         let (list, p) = (&self.neighbours, &self.particles);
@@ -47,22 +48,28 @@ impl World {
         }
     }
 
-    /// The surface contacts of the particles of `part` (from `part.first`), in fixed chunks
-    /// of [`SURFACE_CHUNK`] counted from particle 0 (`first` starts one), so that loads sum
-    /// alike for any split: each chunk's loads and statistics into `scratch.chunks`, and
-    /// the force and torque of every particle that has contacts into `scratch.forces`.
-    pub(in crate::world) fn surface_range<const LAW: usize>(&self, part: HistoryPart, scratch: &mut SurfaceScratch) {
+    /// The surface contacts of the particles of `part` (from `part.first`), chunk by chunk
+    /// (`bounds`: the world's chunk bounds, absolute rows; the range holds whole chunks), so
+    /// that loads sum alike for any split: each chunk's loads and statistics into
+    /// `scratch.chunks`, and the force and torque of every particle that has contacts into
+    /// `scratch.forces`.
+    pub(in crate::world) fn surface_range<const LAW: usize>(&self, part: HistoryPart, bounds: &[usize], scratch: &mut SurfaceScratch) {
         let ns = self.surfaces.len();
-        let HistoryPart { first, runs, done, new, buf } = part;
+        let HistoryPart { first, mut runs, done, new, buf } = part;
         new.clear();
-        let chunks = if ns == 0 { 0 } else { runs.len().div_ceil(SURFACE_CHUNK) };
+        let (a, b) = (bounds.partition_point(|&x| x < first), bounds.partition_point(|&x| x <= first + runs.len()));
+        let spans = &bounds[a..b];
+        debug_assert!(runs.is_empty() || (spans.first() == Some(&first) && spans.last() == Some(&(first + runs.len()))));
+        let chunks = if ns == 0 { 0 } else { spans.len().saturating_sub(1) };
         scratch.chunks.resize_with(chunks, SurfaceChunk::default);
         scratch.forces.clear();
         let margin = self.surface_margin();
-        for (c, (runs, out)) in runs.chunks_mut(SURFACE_CHUNK).zip(&mut scratch.chunks).enumerate() {
+        for (w, out) in spans.windows(2).zip(&mut scratch.chunks) {
             out.clear(ns);
-            for (k, run) in runs.iter_mut().enumerate() {
-                let i = first + c * SURFACE_CHUNK + k;
+            let (these, rest) = std::mem::take(&mut runs).split_at_mut(w[1] - w[0]);
+            runs = rest;
+            for (k, run) in these.iter_mut().enumerate() {
+                let i = w[0] + k;
                 if run.len == 0 && self.surface_stage.candidates.surely_clear(self.neighbours.version, self.particles.len(), i) {
                     continue;
                 }
@@ -237,8 +244,7 @@ pub struct ContactScratch {
     continues: Vec<Option<usize>>,
 }
 
-/// Particles per chunk of the surface-contact stage (fixed, so that sums do not depend on
-/// the number of threads).
+/// Particles per block of the surface candidates' parallel refresh.
 pub const SURFACE_CHUNK: usize = crate::parallel::ranges::RANGE_ALIGN;
 
 #[derive(Clone, Debug, Default)]

@@ -1,0 +1,136 @@
+//! The surface stage's chunks: runs of consecutive rows whose surface loads and wear are
+//! summed apart and then added in chunk order, so that the sums do not depend on how the
+//! rows are split among threads or ranks (a range or a rank holds whole chunks). A
+//! regrouping makes chunks of [`CHUNK_ROWS`] rows; removals shrink them where they stand
+//! (a chunk emptied is gone) and each insertion's new rows form chunks of their own, so a
+//! chunk's rows stay together whatever is removed before it: a rank's first row stays a
+//! chunk's first row between regroupings.
+
+use serde::{Deserialize, Serialize};
+
+/// Rows per chunk after a regrouping.
+pub const CHUNK_ROWS: usize = crate::parallel::ranges::RANGE_ALIGN;
+
+/// Steps between regroupings when the world is never re-sorted (a regrouping keeps the
+/// chunks full after many insertions and removals).
+pub const REGROUP_STEPS: u64 = 1000;
+
+/// The chunks of a run of rows: each chunk's first row (counted from the run's first), then
+/// the row count.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Chunks {
+    bounds: Vec<u32>,
+}
+
+impl Default for Chunks {
+    fn default() -> Self {
+        Chunks { bounds: vec![0] }
+    }
+}
+
+impl Chunks {
+    /// `n` rows regrouped: chunks of [`CHUNK_ROWS`] rows, the last one shorter.
+    pub fn even(n: usize) -> Self {
+        let mut bounds: Vec<u32> = (0..n).step_by(CHUNK_ROWS).map(|k| k as u32).collect();
+        bounds.push(n as u32);
+        Chunks { bounds }
+    }
+
+    /// The rows the chunks cover.
+    pub fn rows(&self) -> usize {
+        *self.bounds.last().expect("one bound") as usize
+    }
+
+    /// The chunks' bounds from row `first`: each chunk's first row, then the end.
+    pub fn bounds_from(&self, first: usize) -> Vec<usize> {
+        self.bounds.iter().map(|&b| first + b as usize).collect()
+    }
+
+    /// The rows with `keep[k]` stay (`keep` over the covered rows), each in its chunk.
+    pub fn retain(&mut self, keep: &[bool]) {
+        if keep.len() < self.rows() {
+            *self = Chunks::even(keep.iter().filter(|&&k| k).count());
+            return;
+        }
+        let mut bounds = vec![0u32];
+        let mut kept = 0u32;
+        for w in self.bounds.windows(2) {
+            kept += keep[w[0] as usize..w[1] as usize].iter().filter(|&&k| k).count() as u32;
+            if kept > *bounds.last().expect("one bound") {
+                bounds.push(kept);
+            }
+        }
+        self.bounds = bounds;
+    }
+
+    /// `rows` more rows at the end (one insertion's), in chunks of their own.
+    pub fn append(&mut self, rows: usize) {
+        let n = self.rows();
+        self.bounds.pop();
+        self.bounds.extend((n..n + rows).step_by(CHUNK_ROWS).map(|k| k as u32));
+        self.bounds.push((n + rows) as u32);
+    }
+
+    /// Covers exactly `n` rows: rows added since (placed by hand) as an insertion's; if rows
+    /// went without a word, regrouped.
+    pub fn fit(&mut self, n: usize) {
+        match self.rows().cmp(&n) {
+            std::cmp::Ordering::Less => self.append(n - self.rows()),
+            std::cmp::Ordering::Greater => *self = Chunks::even(n),
+            std::cmp::Ordering::Equal => {}
+        }
+    }
+
+    /// Rows `lo..hi` (both chunk bounds) as chunks of their own.
+    pub fn slice(&self, lo: u32, hi: u32) -> Chunks {
+        let (a, b) = (self.bounds.partition_point(|&x| x < lo), self.bounds.partition_point(|&x| x <= hi));
+        Chunks { bounds: self.bounds[a..b].iter().map(|&x| x - lo).collect() }
+    }
+
+    /// `other`'s rows after these, its chunks after these ones.
+    pub fn join(&mut self, other: &Chunks) {
+        let n = self.bounds.pop().expect("one bound");
+        self.bounds.extend(other.bounds.iter().map(|&x| x + n));
+    }
+
+    /// The chunk bound nearest to `row`.
+    pub fn nearest_bound(&self, row: usize) -> usize {
+        let k = self.bounds.partition_point(|&b| (b as usize) < row);
+        let above = self.bounds.get(k).map_or(usize::MAX, |&b| b as usize);
+        let below = if k > 0 { self.bounds[k - 1] as usize } else { usize::MAX };
+        if below != usize::MAX && row - below <= above.saturating_sub(row) {
+            below
+        } else {
+            above.min(self.rows())
+        }
+    }
+
+    /// True when the bounds ascend from 0 (what a checkpoint must hold).
+    pub fn well_formed(&self) -> bool {
+        self.bounds.first() == Some(&0) && self.bounds.windows(2).all(|w| w[0] < w[1])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn removals_shrink_chunks_in_place_and_insertions_make_their_own() {
+        let mut c = Chunks::even(600);
+        assert_eq!(c.bounds, [0, 256, 512, 600]);
+        let mut keep = vec![true; 600];
+        keep[0..10].iter_mut().for_each(|k| *k = false);
+        keep[256..512].iter_mut().for_each(|k| *k = false);
+        c.retain(&keep);
+        assert_eq!(c.bounds, [0, 246, 334]);
+        c.append(3);
+        c.append(300);
+        assert_eq!(c.bounds, [0, 246, 334, 337, 593, 637]);
+        assert_eq!(c.slice(246, 593).bounds, [0, 88, 91, 347]);
+        let mut a = c.slice(0, 334);
+        a.join(&c.slice(334, 637));
+        assert_eq!(a, c);
+        assert_eq!((c.nearest_bound(300), c.nearest_bound(290), c.nearest_bound(700)), (334, 246, 637));
+    }
+}
