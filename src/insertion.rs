@@ -3,7 +3,6 @@
 //! generate/place split, LIGGGHTS' `insert/rate/region` with `particledistribution`.
 
 use crate::math::{in_box, DVec3};
-use crate::particles::Particles;
 use crate::rng::Rng;
 use serde::{Deserialize, Serialize};
 
@@ -274,8 +273,8 @@ impl Factory {
         }
     }
 
-    /// The mass (kg) or count the factory should have inserted by `t`.
-    fn behind(&self, t: f64) -> bool {
+    /// True when the factory has less in than its rate asks for by `t`.
+    pub fn behind(&self, t: f64) -> bool {
         if t < self.start || self.state.inserted_mass >= self.total_mass {
             return false;
         }
@@ -301,19 +300,19 @@ impl Factory {
         (due.min(self.total_mass) - self.state.inserted_mass).max(0.0)
     }
 
-    /// Places what is due at time `t` among the particles `p` (material density
-    /// `self.density`) into `out`, never overlapping an existing sphere or one placed
+    /// Places what is due at time `t` among the spheres at `x` of radii `r` (m; the
+    /// largest radius of all the world's spheres is `largest`, m) with material density
+    /// `self.density` into `out`, never overlapping an existing sphere or one placed
     /// before (a clump by its bounding sphere). Returns true when the region was too
     /// crowded. A sphere factory draws the same random numbers as before clumps came.
-    pub fn insert(&mut self, t: f64, p: &Particles, out: &mut Vec<Inserted>) -> bool {
+    pub fn insert(&mut self, t: f64, x: &[DVec3], r: &[f64], largest: f64, out: &mut Vec<Inserted>) -> bool {
         if !self.behind(t) {
             return false;
         }
         let (lo, hi) = self.region.aabb();
-        let largest = p.radius.iter().cloned().fold(0.0, f64::max);
         let reach = DVec3::splat(self.radius.max() + largest);
         let mut near: Vec<(DVec3, f64)> =
-            (0..p.len()).filter(|&i| in_box(p.position[i], lo - reach, hi + reach)).map(|i| (p.position[i], p.radius[i])).collect();
+            x.iter().zip(r).filter(|(&x, _)| in_box(x, lo - reach, hi + reach)).map(|(&x, &r)| (x, r)).collect();
         let mut crowded = false;
         while self.behind(t) {
             let r = match self.state.pending {

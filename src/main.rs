@@ -7,15 +7,22 @@
 macro_rules! say {
     ($($t:tt)*) => {{
         use std::io::Write;
-        let _ = writeln!(std::io::stdout(), $($t)*);
+        if !crate::SILENT.load(std::sync::atomic::Ordering::Relaxed) {
+            let _ = writeln!(std::io::stdout(), $($t)*);
+        }
     }};
 }
+
+/// Set on the ranks other than 0: one rank speaks for all (a message once, not N times).
+static SILENT: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
 /// `eprintln!` that never panics on a closed stderr.
 macro_rules! tell {
     ($($t:tt)*) => {{
         use std::io::Write;
-        let _ = writeln!(std::io::stderr(), $($t)*);
+        if !crate::SILENT.load(std::sync::atomic::Ordering::Relaxed) {
+            let _ = writeln!(std::io::stderr(), $($t)*);
+        }
     }};
 }
 
@@ -23,7 +30,9 @@ macro_rules! tell {
 macro_rules! tell_part {
     ($($t:tt)*) => {{
         use std::io::Write;
-        let _ = write!(std::io::stderr(), $($t)*);
+        if !crate::SILENT.load(std::sync::atomic::Ordering::Relaxed) {
+            let _ = write!(std::io::stderr(), $($t)*);
+        }
     }};
 }
 
@@ -44,20 +53,19 @@ use cli::{Cli, Command};
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    // Only the bench is cut among ranks so far: another command started on several ranks
+    // `run` and `bench` are cut among ranks; another command started on several ranks
     // would run once per rank, into the same files.
     if let Some(sypka::cluster::Place { rank, ranks }) = sypka::cluster::launched_as().filter(|p| p.ranks > 1) {
-        if !matches!(cli.command, Command::Bench { .. }) {
-            if rank == 0 {
-                tell!("error: mpirun started {ranks} ranks: only `sypka bench` runs on several ranks so far (`docs/cluster.md`); run the other commands in one process");
-            }
+        SILENT.store(rank > 0, std::sync::atomic::Ordering::Relaxed);
+        if !matches!(cli.command, Command::Bench { .. } | Command::Run { .. }) {
+            tell!("error: mpirun started {ranks} ranks: only `sypka run` and `sypka bench` run on several ranks (`docs/cluster.md`); run the other commands in one process");
             return ExitCode::from(2);
         }
     }
     let code = match cli.command {
         Command::Run { scenario, output, quiet, sets, threads, resume, force, live } => {
             with_threads(threads.unwrap_or_else(default_threads), || {
-                cmd_run(&scenario, output, quiet, &sets, resume.as_deref(), force, live.as_deref())
+                on_ranks(|| cmd_run(&scenario, output, quiet, &sets, resume.as_deref(), force, live.as_deref()))
             })
         }
         Command::Check { scenario, sets, force } => cmd_check(&scenario, &sets, force),
@@ -406,6 +414,51 @@ impl sypka::simulation::RunHooks for Hooks {
     }
 }
 
+/// Rank 0's part of starting a run: the output file cleared and opened, the scenario as run
+/// written into it (for `sypka report` and anyone reading the file later). Returns the
+/// recorder, or the exit code it failed with.
+fn open_output(
+    out: &std::path::Path,
+    built: &scenario::Built,
+    path: &std::path::Path,
+    spec: &scenario::Scenario,
+    sets: &[String],
+    resume: Option<&std::path::Path>,
+    live: Option<&str>,
+) -> (Option<McapRecorder>, Option<i32>) {
+    if let Err(e) = sypka::files::outputs_clear(out, &built.inputs, resume) {
+        tell!("error: {e}");
+        return (None, Some(2));
+    }
+    let mut rec = match McapRecorder::create(out, built.style.clone(), live) {
+        Ok(r) => r,
+        Err(e) => {
+            tell!("error: {e}");
+            return (None, Some(2));
+        }
+    };
+    // The scenario as run, for `sypka report` and anyone reading the file later.
+    let r = &built.report;
+    let contacts: Vec<serde_json::Value> = r
+        .contacts
+        .iter()
+        .map(|c| serde_json::json!({ "materials": [c.materials.0, c.materials.1], "contact_time": c.contact_time, "steps_per_contact": c.steps_per_contact }))
+        .collect();
+    let info = serde_json::json!({
+        "file": path.display().to_string(), "scenario": spec, "sets": sets, "time_step": r.dt,
+        "rayleigh_step": r.rayleigh, "steps": r.steps, "contacts": contacts
+    });
+    let schema = sypka::record::topics::SCENARIO_JSON;
+    let info = serde_json::to_vec(&info).expect("the scenario serialises");
+    if let Err(e) =
+        sypka::record::Recorder::sample(&mut rec, sypka::record::topics::SCENARIO, schema.name, schema.schema, built.world.time, info)
+    {
+        tell!("error: {e}");
+        return (None, Some(3));
+    }
+    (Some(rec), None)
+}
+
 fn cmd_run(
     path: &std::path::Path,
     output: Option<std::path::PathBuf>,
@@ -464,35 +517,15 @@ fn cmd_run(
             built.output.clone()
         }
     });
-    if let Err(e) = sypka::files::outputs_clear(&out, &built.inputs, resume) {
+    // Rank 0 writes the output; the ranks go on together or stop together.
+    let rank0 = sypka::cluster::place().rank == 0;
+    let (mut rec, failed) = if rank0 { open_output(&out, &built, path, &spec, sets, resume, live) } else { (None, None) };
+    if !sypka::cluster::agree(failed.is_none()) {
+        return failed.unwrap_or(2);
+    }
+    if let Err(e) = built.world.deal(None) {
         tell!("error: {e}");
         return 2;
-    }
-    let mut rec = match McapRecorder::create(&out, built.style.clone(), live) {
-        Ok(r) => r,
-        Err(e) => {
-            tell!("error: {e}");
-            return 2;
-        }
-    };
-    // The scenario as run, for `sypka report` and anyone reading the file later.
-    let r = &built.report;
-    let contacts: Vec<serde_json::Value> = r
-        .contacts
-        .iter()
-        .map(|c| serde_json::json!({ "materials": [c.materials.0, c.materials.1], "contact_time": c.contact_time, "steps_per_contact": c.steps_per_contact }))
-        .collect();
-    let info = serde_json::json!({
-        "file": path.display().to_string(), "scenario": spec, "sets": sets, "time_step": r.dt,
-        "rayleigh_step": r.rayleigh, "steps": r.steps, "contacts": contacts
-    });
-    let schema = sypka::record::topics::SCENARIO_JSON;
-    let info = serde_json::to_vec(&info).expect("the scenario serialises");
-    if let Err(e) =
-        sypka::record::Recorder::sample(&mut rec, sypka::record::topics::SCENARIO, schema.name, schema.schema, built.world.time, info)
-    {
-        tell!("error: {e}");
-        return 3;
     }
     let layout_path = out.with_extension("layout.json");
     let w = &built.world;
@@ -511,7 +544,9 @@ fn cmd_run(
             tell!("warning: cannot write the Foxglove layout {}: {e}", layout_path.display());
         }
     };
-    write_layout(sypka::record::scene_bounds(w).view());
+    if rank0 {
+        write_layout(sypka::record::scene_bounds(w).view());
+    }
     let interrupt = Arc::new(AtomicUsize::new(0));
     // A closed terminal or a dropped SSH session (SIGHUP) and SIGQUIT end the run as SIGTERM
     // does: the file closed, a checkpoint written.
@@ -536,13 +571,18 @@ fn cmd_run(
     }
     let tty = !quiet && std::io::stderr().is_terminal();
     let mut hooks = Hooks { tty, scenario: built.name.clone(), fingerprint: built.fingerprint, checkpoint: out.with_extension("ckpt") };
-    let result = run(&mut built.world, &built.plan, &mut rec, &interrupt, &mut hooks);
+    let result = match rec.as_mut() {
+        Some(rec) => run(&mut built.world, &built.plan, rec, &interrupt, &mut hooks),
+        None => run(&mut built.world, &built.plan, &mut (), &interrupt, &mut ()),
+    };
     if tty {
         tell!();
     }
     match result {
         Ok(s) => {
-            write_layout(s.seen.view().or_else(|| sypka::record::scene_bounds(&built.world).view()));
+            if rank0 {
+                write_layout(s.seen.view().or_else(|| sypka::record::scene_bounds(&built.world).view()));
+            }
             let m = s.mass;
             say!(
                 "mass: inserted {:.6} kg ({} particles) = in the domain {:.6} kg ({}) + removed {:.6} kg ({})",

@@ -174,6 +174,7 @@ pub fn run(
     let mut last_frame_step: Option<u64> = None;
     let mut particle_steps = 0u64;
     let mut sampler = Sampler { removal: Removal::of(world), work: Vec::new() };
+    let several = crate::cluster::place().ranks > 1;
     let result = (|| -> Result<(), Error> {
         out(rec.setup(world.time, &SurfaceGeometry::of(world), &SurfacePose::all(world)))?;
         world.prepare();
@@ -182,54 +183,65 @@ pub fn run(
         checkpoints.due(world.time);
         if !resumed {
             // A resumed run's first frame was the last frame of the run it continues.
-            out(rec.frame(frame(world, plan.contacts)))?;
-            n_frames += 1;
-            seen.include_particles(world);
-            out(rec.stats(&Stats::of(world)))?;
-            sampler.write(world, plan, rec, hooks)?;
+            whole_on_rank0(world, |world| {
+                out(rec.frame(frame(world, plan.contacts)))?;
+                n_frames += 1;
+                seen.include_particles(world);
+                out(rec.stats(&Stats::of(world)))?;
+                sampler.write(world, plan, rec, hooks)
+            })?;
         }
         let mut last_report = std::time::Instant::now();
         for k in 0..steps {
-            let sig = interrupt.load(Ordering::Relaxed) as i32;
+            let mut sig = interrupt.load(Ordering::Relaxed) as i32;
+            if several {
+                // Every rank stops at the same step: the signal's number, looked at together.
+                sig =
+                    if k % 16 == 0 { crate::cluster::with(|c| c.reduce(&[sig as f64], crate::cluster::Reduce::Max))[0] as i32 } else { 0 };
+            }
             if sig != 0 {
                 return Err(Error::Interrupted(sig));
             }
             // The step's final half kick waits for the next step's first pass unless
             // something reads the state now.
             world.advance().map_err(Error::Unstable)?;
-            particle_steps += world.particles.len() as u64;
+            particle_steps += world.global_rows() as u64;
             let last = k + 1 == steps;
             let frame_due = frames.due(world.time) || last;
             let stats_due = stats.due(world.time) || last;
             let checkpoint_due = plan.checkpoint_every.is_some() && checkpoints.due(world.time) && !last;
             if frame_due || stats_due || checkpoint_due {
                 world.sync().map_err(Error::Unstable)?;
-            }
-            if frame_due {
-                out(rec.frame(frame(world, plan.contacts)))?;
-                n_frames += 1;
-                seen.include_particles(world);
-                last_frame_step = Some(world.step);
-            }
-            if stats_due {
-                out(rec.stats(&Stats::of(world)))?;
-                sampler.write(world, plan, rec, hooks)?;
+                whole_on_rank0(world, |world| {
+                    if frame_due {
+                        out(rec.frame(frame(world, plan.contacts)))?;
+                        n_frames += 1;
+                        seen.include_particles(world);
+                        last_frame_step = Some(world.step);
+                    }
+                    if stats_due {
+                        out(rec.stats(&Stats::of(world)))?;
+                        sampler.write(world, plan, rec, hooks)?;
+                    }
+                    if checkpoint_due {
+                        // The log first: on disk up to now before the checkpoint says
+                        // "resume from now" (else a kill -9 between the two loses the span
+                        // in between for good).
+                        out(rec.sync())?;
+                        hooks.checkpoint(world).map_err(|e| Error::Output(crate::record::RecordError(e)))?;
+                    }
+                    Ok(())
+                })?;
             }
             for line in world.log.drain(..) {
                 hooks.log(&line);
-            }
-            if checkpoint_due {
-                // The log first: on disk up to now before the checkpoint says "resume from
-                // now" (else a kill -9 between the two loses the span in between for good).
-                out(rec.sync())?;
-                hooks.checkpoint(world).map_err(|e| Error::Output(crate::record::RecordError(e)))?;
             }
             if k % 64 == 0 && last_report.elapsed().as_secs_f64() > 0.5 {
                 last_report = std::time::Instant::now();
                 hooks.progress(Progress {
                     time: world.time,
                     end: t_end,
-                    particles: world.body_count(),
+                    particles: world.bodies_everywhere(),
                     wall: start.elapsed().as_secs_f64(),
                 });
             }
@@ -237,6 +249,10 @@ pub fn run(
         Ok(())
     })();
     let wall = start.elapsed().as_secs_f64();
+    // The world whole on rank 0 for what follows (an output error on rank 0 left it so).
+    if !matches!(result, Err(Error::Output(_))) {
+        world.gather();
+    }
     match result {
         Ok(()) => {
             // A finished run leaves its final state too, so `--resume` with a longer
@@ -290,6 +306,24 @@ pub fn run(
             Err(e)
         }
     }
+}
+
+/// Runs `write` with the world whole: on a world cut among ranks, gathered on rank 0 first
+/// (the other ranks run `write` on no particles, into no output) and cut again after, by
+/// the ranks' measured cost; when `write` fails on rank 0 every rank stops. Alone, just
+/// `write`.
+fn whole_on_rank0(world: &mut World, write: impl FnOnce(&mut World) -> Result<(), Error>) -> Result<(), Error> {
+    let cost = world.gather();
+    let r = write(world);
+    if crate::cluster::place().ranks == 1 {
+        return r;
+    }
+    if !crate::cluster::agree(r.is_ok()) {
+        return r.and(Err(Error::Output(crate::record::RecordError("rank 0 could not write the output".into()))));
+    }
+    let cost = cost.iter().any(|&c| c > 0.0).then_some(&cost[..]);
+    world.deal(cost).expect("a world that was dealt deals again");
+    Ok(())
 }
 
 /// What the sinks and the domain bounds had removed at the last sample: the rates on

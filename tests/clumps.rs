@@ -459,7 +459,7 @@ fn a_factory_mixture_counts_by_mass_or_by_number() {
         let (text, path) = (src(basis), std::path::Path::new("mix.ron"));
         let mut built = sypka::scenario::build(&sypka::scenario::parse(&text, path).unwrap(), &text, path).unwrap();
         let mut out = Vec::new();
-        built.world.factories[0].insert(1.0, &Default::default(), &mut out);
+        built.world.factories[0].insert(1.0, &[], &[], 0.0, &mut out);
         assert_eq!(out.len(), 2000);
         // Templates in name order: grain2 is 0, lump8 is 1.
         let lump = |by: fn(&sypka::insertion::Inserted) -> f64| {

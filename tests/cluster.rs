@@ -1,10 +1,15 @@
-//! Sypka over MPI (`--features mpi`, OpenMPI's `mpirun`): the bench bed cut among 1, 2 and
-//! 3 ranks (and with two threads in each of two ranks) ends in the same bits as one
-//! process, and so does a hot gas whose spheres cross every cut between 4 ranks' blocks;
-//! a rank that dies stops the others within seconds, naming it; commands not
-//! cut among ranks yet refuse to start on several, with one message.
+//! Sypka over MPI (`--features mpi`, OpenMPI's `mpirun`): the main job on 2 and 3 ranks
+//! writes the MCAP one process writes, message for message; a silo discharge written to a
+//! checkpoint on 3 ranks and resumed on 2 ends in the checkpoint of one uninterrupted
+//! process, byte for byte; SIGTERM stops every rank with the output closed; the bench bed
+//! cut among 1, 2 and 3 ranks (and with two threads in each of two ranks) ends in the same
+//! bits as one process, and so does a hot gas whose spheres cross every cut between 4
+//! ranks' blocks; a rank that dies stops the others within seconds, naming it; commands
+//! not cut among ranks refuse to start on several, with one message.
 #![cfg(feature = "mpi")]
 
+mod common;
+use common::{sypka, tmp};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
@@ -119,7 +124,93 @@ fn a_rank_that_dies_stops_the_others() {
     assert!(err.contains("rank 1"), "the message does not name rank 1:\n{err}");
 }
 
-/// A command not cut among ranks yet, started on 2: exit 2 and one message (rank 0's).
+/// Every message of an MCAP file in the order written: topic, log and publish times, payload.
+fn messages(path: &std::path::Path) -> Vec<(String, u64, u64, Vec<u8>)> {
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    mcap::MessageStream::new(&bytes)
+        .expect("an MCAP file")
+        .map(|m| m.expect("a readable message"))
+        .map(|m| (m.channel.topic.clone(), m.log_time, m.publish_time, m.data.to_vec()))
+        .collect()
+}
+
+/// The main job to 1.3 s (1,230 particles in, the first on the hood from 1.18 s: its load
+/// and wear, the flow sensors, the hold-up region), run by one process on two threads and
+/// by 2 and 3 ranks of one thread: every message of the three MCAP files is the same, in
+/// the same order (chunk boundaries follow the wall clock and do not count).
+#[test]
+fn the_main_job_writes_the_same_mcap_on_2_and_3_ranks() {
+    let _one = alone();
+    let run = |mut c: Command, name: &str, threads: &str| {
+        let out = tmp(name);
+        c.args(["run", "scenarios/transfer_chute.ron", "--set", "duration=1.3", "--quiet", "--threads", threads, "-o"]).arg(&out);
+        ok(c.output().expect("sypka starts"), name);
+        messages(&out)
+    };
+    let one = run(sypka(), "one.mcap", "2");
+    let hood = one.iter().filter(|m| m.0 == "/surfaces/hood/load").any(|m| !String::from_utf8_lossy(&m.3).contains("\"normal_force\":0.0"));
+    assert!(hood, "nothing reached the hood by 1.3 s: the run does not test the surface loads");
+    for np in [2, 3] {
+        let got = run(mpirun(np), &format!("ranks{np}.mcap"), "1");
+        assert_eq!(got.len(), one.len(), "{np} ranks wrote another number of messages");
+        for (a, b) in one.iter().zip(&got) {
+            assert!(a == b, "{np} ranks: message on {} at {} ns differs from one process's", a.0, a.1);
+        }
+    }
+}
+
+/// The silo discharge with its plug pulled at 0.3 s (5,400 spheres filled by a factory,
+/// 137 of them out through the orifice and the domain bounds by 0.6 s, the flow sensor
+/// counting them): a checkpoint written at 0.45 s on 3 ranks, resumed on 2 ranks to 0.6 s,
+/// ends in the final checkpoint of one process run to 0.6 s without a break, byte for byte.
+#[test]
+fn a_checkpoint_written_on_3_ranks_resumes_on_2_into_the_uninterrupted_state() {
+    let _one = alone();
+    let run = |mut c: Command, name: &str, duration: &str, resume: Option<&std::path::Path>| {
+        let out = tmp(name);
+        c.args(["run", "scenarios/hopper_discharge.ron", "--quiet", "--threads", "1", "--set", "surfaces[2].active.until=0.3"]);
+        c.args(["--set", "output.checkpoint_every=0.25", "--set", &format!("duration={duration}"), "-o"]).arg(&out);
+        if let Some(r) = resume {
+            c.arg("--resume").arg(r);
+        }
+        let said = ok(c.output().expect("sypka starts"), name);
+        (out.with_extension("ckpt"), said)
+    };
+    let (whole, said) = run(sypka(), "whole.mcap", "0.6", None);
+    assert!(said.contains("left the domain bounds: 0.179333 kg (137 particles)"), "the discharge changed: {said}");
+    let (cut, _) = run(mpirun(3), "first.mcap", "0.45", None);
+    let (resumed, said) = run(mpirun(2), "second.mcap", "0.6", Some(&cut));
+    assert!(said.contains("left the domain bounds: 0.179333 kg (137 particles)"), "{said}");
+    assert!(std::fs::read(&whole).unwrap() == std::fs::read(&resumed).unwrap(), "the resumed run's final checkpoint differs");
+}
+
+/// SIGTERM to `mpirun` during the main job on 2 ranks: OpenMPI passes it to every rank,
+/// which stop at the same step; rank 0 closes the MCAP with the last frame (`inspect`
+/// finds it complete) and says where it stopped.
+#[test]
+fn sigterm_stops_every_rank_with_the_output_closed() {
+    let _one = alone();
+    let out = tmp("stopped.mcap");
+    let _ = std::fs::remove_file(&out);
+    let mut c = mpirun(2);
+    c.args(["run", "scenarios/transfer_chute.ron", "--threads", "1", "-o"]).arg(&out).stdout(Stdio::null()).stderr(Stdio::piped());
+    let mut run = c.spawn().expect("mpirun starts");
+    let started = Instant::now();
+    while !out.exists() && started.elapsed() < Duration::from_secs(60) {
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    std::thread::sleep(Duration::from_secs(3));
+    let _ = Command::new("kill").args(["-TERM", &run.id().to_string()]).status();
+    let status = run.wait().expect("mpirun ends");
+    let mut err = String::new();
+    std::io::Read::read_to_string(run.stderr.as_mut().expect("stderr"), &mut err).unwrap();
+    assert!(!status.success(), "mpirun exited 0 after SIGTERM");
+    assert_eq!(err.matches("interrupted by signal 15").count(), 1, "{err}");
+    let inspect = sypka().arg("inspect").arg(&out).output().expect("inspect starts");
+    assert!(inspect.status.success(), "the stopped run's MCAP is not complete:\n{}", String::from_utf8_lossy(&inspect.stdout));
+}
+
+/// A command not cut among ranks, started on 2: exit 2 and one message (rank 0's).
 #[test]
 fn other_commands_refuse_several_ranks() {
     let _one = alone();
@@ -128,7 +219,7 @@ fn other_commands_refuse_several_ranks() {
     let out = c.output().expect("mpirun starts");
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(err.matches("only `sypka bench` runs on several ranks").count(), 1, "{err}");
+    assert_eq!(err.matches("only `sypka run` and `sypka bench` run on several ranks").count(), 1, "{err}");
 }
 
 /// A hot gas of 2,100 spheres in a 0.2 × 0.2 m box (floor and four walls, gravity),

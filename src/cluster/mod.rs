@@ -67,3 +67,9 @@ pub fn with<R>(f: impl FnOnce(&dyn Comm) -> R) -> R {
 pub fn place() -> Place {
     with(|c| Place { rank: c.rank(), ranks: c.size() })
 }
+
+/// True when every rank says `ok` (collective; `ok` itself alone): what lets the ranks
+/// stop together when one of them (rank 0, writing the output) fails.
+pub fn agree(ok: bool) -> bool {
+    with(|c| c.reduce(&[(!ok) as u8 as f64], Reduce::Max)[0] == 0.0)
+}

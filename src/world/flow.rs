@@ -88,15 +88,23 @@ pub(super) struct FlowScratch {
     pub leaving: Vec<(u32, u16)>,
     /// The positions before the last drift (with flow sensors only).
     pub previous_position: Vec<DVec3>,
+    /// On a world cut among ranks, every rank's news of the last drift (`ranks_flow.rs`).
+    pub gathered: Option<super::ranks_flow::DriftNews>,
 }
 
 impl World {
     /// Adds the flow sensors' crossings found by the last drift ([`World::kick`]), each
     /// sensor's in particle order (the same bits for any number of threads).
     pub(super) fn record_crossings(&mut self) {
+        // On a world cut among ranks, every rank's crossings, in global row order (none
+        // gathered: no rank's drift crossed a sensor).
+        let (crossed, p) = match &self.flow.gathered {
+            Some(g) => (&g.crossed, &g.crossing),
+            None => (&self.flow.crossed, &self.particles),
+        };
         for (k, s) in self.sensors.iter_mut().enumerate() {
-            let of_k = self.flow.crossed.iter().filter(|e| e.1 as usize == k).map(|&(i, _, c)| (i as usize, c));
-            s.record(of_k, &self.particles, self.time);
+            let of_k = crossed.iter().filter(|e| e.1 as usize == k).map(|&(i, _, c)| (i as usize, c));
+            s.record(of_k, p, self.time);
         }
         self.flow.crossed.clear();
     }
@@ -105,6 +113,13 @@ impl World {
     /// (found by each thread range in [`World::kick`]), counting them in particle order and
     /// keeping the order of the rest.
     pub(super) fn remove_particles(&mut self) {
+        if self.share.is_some() {
+            if let Some(news) = self.flow.gathered.take() {
+                self.remove_across_ranks(&news);
+                self.flow.gathered = Some(news);
+            }
+            return;
+        }
         if self.flow.leaving.is_empty() {
             return;
         }
@@ -125,13 +140,18 @@ impl World {
             }
         }
         self.flow.leaving.clear();
-        self.chunks.retain(&keep[self.first_own()..]);
-        self.particles.retain(&keep);
-        self.surface_stage.history.retain(&keep);
-        let new_index = crate::particles::kept_indices(&keep);
+        self.chunks.retain(&keep);
+        self.drop_rows(&keep);
+    }
+
+    /// Drops the rows without `keep[k]` from the particles, their histories and the lists.
+    pub(super) fn drop_rows(&mut self, keep: &[bool]) {
+        self.particles.retain(keep);
+        self.surface_stage.history.retain(keep);
+        let new_index = crate::particles::kept_indices(keep);
         let n = self.particles.len();
-        self.pair_history.retain(&mut self.neighbours, &keep, &new_index, n);
-        self.surface_stage.candidates.retain(self.neighbours.version, &keep);
+        self.pair_history.retain(&mut self.neighbours, keep, &new_index, n);
+        self.surface_stage.candidates.retain(self.neighbours.version, keep);
     }
 
     /// Lets each factory insert what its rate asks for, appends the new particles to the
@@ -139,11 +159,27 @@ impl World {
     /// rate (at the first crowded step and every 1000th).
     pub(super) fn insert_particles(&mut self) {
         let before = self.particles.len();
+        if self.share.is_some() {
+            if let Some(news) = self.flow.gathered.take() {
+                self.insert_across_ranks(news);
+            }
+        } else {
+            self.insert_here();
+        }
+        if self.particles.len() != before && self.pair_history.extend(&mut self.neighbours, before, &self.particles, self.dt) {
+            let (list, p) = (&self.neighbours, &self.particles);
+            self.surface_stage.candidates.append(list.version, before, list.half_skins(), &self.surfaces, p);
+        }
+    }
+
+    /// The factories' turn in one process, against all particles.
+    fn insert_here(&mut self) {
         let (mut factories, mut new) = (std::mem::take(&mut self.factories), Vec::new());
         for f in &mut factories {
-            let first = f.state.crowded_steps == 0;
             new.clear();
-            let crowded = f.insert(self.time, &self.particles, &mut new);
+            let behind = f.behind(self.time);
+            let largest = if behind { self.particles.radius.iter().cloned().fold(0.0, f64::max) } else { 0.0 };
+            let crowded = f.insert(self.time, &self.particles.position, &self.particles.radius, largest, &mut new);
             for n in &new {
                 match n.template {
                     None => _ = self.particles.push(f.material, n.radius, f.density, n.position, n.velocity, n.angular_velocity),
@@ -155,21 +191,22 @@ impl World {
                     }
                 }
             }
-            if crowded && (first || f.state.crowded_steps % 1000 == 0) {
-                self.log.push(format!(
-                    "factory '{}' at t = {:.4} s: the inlet region is too crowded to keep the rate; {:.3} kg behind \
-                     ({} crowded steps so far); enlarge the region or lower the rate",
-                    f.name,
-                    self.time,
-                    f.backlog(self.time),
-                    f.state.crowded_steps
-                ));
-            }
+            self.note_crowded(f, crowded);
         }
         self.factories = factories;
-        if self.particles.len() != before && self.pair_history.extend(&mut self.neighbours, before, &self.particles, self.dt) {
-            let (list, p) = (&self.neighbours, &self.particles);
-            self.surface_stage.candidates.append(list.version, before, list.half_skins(), &self.surfaces, p);
+    }
+
+    /// Logs an inlet too crowded to keep its rate: at the first crowded step and every 1000th.
+    pub(super) fn note_crowded(&mut self, f: &crate::insertion::Factory, crowded: bool) {
+        if crowded && (f.state.crowded_steps == 1 || f.state.crowded_steps.is_multiple_of(1000)) {
+            self.log.push(format!(
+                "factory '{}' at t = {:.4} s: the inlet region is too crowded to keep the rate; {:.3} kg behind \
+                 ({} crowded steps so far); enlarge the region or lower the rate",
+                f.name,
+                self.time,
+                f.backlog(self.time),
+                f.state.crowded_steps
+            ));
         }
     }
 

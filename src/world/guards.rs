@@ -40,11 +40,38 @@ impl World {
         self.stats.max_overlap_ratio > self.max_overlap_ratio
     }
 
+    /// True when the last force evaluation found an overlap beyond `max_overlap_ratio` on
+    /// any rank (collective on a world cut among ranks).
+    pub(super) fn overlap_beyond_limit_anywhere(&self) -> bool {
+        self.across_ranks(self.overlap_beyond_limit() as u8 as f64, crate::cluster::Reduce::Max) > 0.0
+    }
+
+    /// [`World::guards_here`] on every rank alike (collective on a world cut among ranks):
+    /// when any rank's guards stop the run, the world is gathered on rank 0, which names
+    /// the particle one process would name (the first bad row in global order; the
+    /// statistics gathered), and every rank stops.
+    pub(super) fn guards(&mut self, first_bad: (usize, usize), kicked_on: f64) -> Result<(), Instability> {
+        let Some(share) = &self.share else { return self.guards_here(first_bad, kicked_on) };
+        let n = self.particles.len();
+        let row = |k: usize| if k < n { -(share.global(k) as f64) } else { f64::NEG_INFINITY };
+        let local = [self.overlap_beyond_limit() as u8 as f64, row(first_bad.0), row(first_bad.1)];
+        let [overlap, bad, fast] = self.across_ranks_each(local, crate::cluster::Reduce::Max);
+        if overlap == 0.0 && bad == f64::NEG_INFINITY && fast == f64::NEG_INFINITY {
+            return Ok(());
+        }
+        self.gather();
+        let at = |r: f64| if r.is_finite() { -r as usize } else { usize::MAX };
+        match crate::cluster::place().rank {
+            0 => self.guards_here((at(bad), at(fast)), kicked_on),
+            r => Err(Instability { particle: 0, time: self.time, message: format!("rank {r} stopped with rank 0") }),
+        }
+    }
+
     /// Stops the run on the first non-finite particle, the first runaway one (`first_bad`,
     /// from the final kick) or an overlap beyond the limit. `kicked_on` (s): the half kick
     /// the velocities have had since the final kick (Δt/2 after the fused pass, else 0),
     /// taken off again for the speed reported.
-    pub(super) fn guards(&self, first_bad: (usize, usize), kicked_on: f64) -> Result<(), Instability> {
+    fn guards_here(&self, first_bad: (usize, usize), kicked_on: f64) -> Result<(), Instability> {
         let p = &self.particles;
         if first_bad.0 < p.len() {
             let i = first_bad.0;

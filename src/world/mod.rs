@@ -12,6 +12,7 @@ mod kick;
 mod ordering;
 mod pair_stage;
 mod ranks;
+mod ranks_flow;
 mod stats;
 mod step;
 mod surface_stage;

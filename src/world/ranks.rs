@@ -27,17 +27,19 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Debug, Default)]
 pub(super) struct Share {
     /// This rank.
-    rank: usize,
+    pub(super) rank: usize,
     /// Each rank's first global row, then the global row count.
-    cuts: Vec<u32>,
+    pub(super) cuts: Vec<u32>,
     /// How many ghost rows come before the own ones.
     pub(super) ghosts: usize,
     /// The global row of each ghost row, ascending.
-    ghost_global: Vec<u32>,
+    pub(super) ghost_global: Vec<u32>,
     /// The first ghost row copied from each rank, then the ghost count.
-    ghost_from: Vec<usize>,
+    pub(super) ghost_from: Vec<usize>,
     /// Per rank, the own rows (local) it keeps ghost copies of.
-    send: Vec<Vec<u32>>,
+    pub(super) send: Vec<Vec<u32>>,
+    /// The largest radius of all ranks' particles at the last ghost exchange, m.
+    pub(super) r_max: f64,
     /// This rank's busy time in contact passes since it was dealt its block, s.
     pub(super) busy: f64,
 }
@@ -75,7 +77,7 @@ impl Share {
     }
 
     /// The global row of local row k.
-    fn global(&self, k: usize) -> u32 {
+    pub(super) fn global(&self, k: usize) -> u32 {
         if k < self.ghosts {
             self.ghost_global[k]
         } else {
@@ -134,6 +136,11 @@ struct Block {
     forces_ready: bool,
     /// The sender's busy time since it was dealt its block, s.
     busy: f64,
+    /// The sender's last contact statistics: pair and surface contacts, the largest
+    /// overlap ratio and its particle's global row.
+    contacts: [u64; 2],
+    worst: f64,
+    worst_row: u32,
 }
 
 /// Ghost copies as they are sent up at a list rebuild: global rows and particles.
@@ -152,12 +159,12 @@ const FORWARD: usize = 10;
 const RETURN: usize = 8;
 
 /// A message's bytes (bincode: f64 bit patterns kept).
-fn encode<T: Serialize>(v: &T) -> Vec<u8> {
+pub(super) fn encode<T: Serialize>(v: &T) -> Vec<u8> {
     bincode::serialize(v).expect("a block encodes")
 }
 
 /// A message from another rank; one that does not decode stops every rank.
-fn decode<T: for<'a> Deserialize<'a>>(b: &[u8]) -> T {
+pub(super) fn decode<T: for<'a> Deserialize<'a>>(b: &[u8]) -> T {
     bincode::deserialize(b).unwrap_or_else(|e| {
         cluster::with(|c| {
             eprintln!("error: rank {}: a message from another rank does not decode ({e})", c.rank());
@@ -174,10 +181,15 @@ impl World {
 
     /// `v` reduced over the ranks (itself in one process).
     pub fn across_ranks(&self, v: f64, op: Reduce) -> f64 {
+        self.across_ranks_each([v], op)[0]
+    }
+
+    /// Each of `v` reduced over the ranks, in one reduction (itself in one process).
+    pub fn across_ranks_each<const N: usize>(&self, v: [f64; N], op: Reduce) -> [f64; N] {
         if self.share.is_none() {
             return v;
         }
-        cluster::with(|c| c.reduce(&[v], op)[0])
+        cluster::with(|c| c.reduce(&v, op)).try_into().expect("one value each")
     }
 
     /// What this rank's per-step exchanges carried since the last call (zero in one
@@ -186,8 +198,19 @@ impl World {
         std::mem::take(&mut self.traffic)
     }
 
-    /// How many rows the world has over all ranks (its particles' in one process).
-    pub(super) fn global_rows(&self) -> usize {
+    /// How many particles (free spheres and clumps) the world holds over all ranks (a world
+    /// cut among ranks holds spheres only).
+    pub fn bodies_everywhere(&self) -> usize {
+        if self.share.is_some() {
+            self.global_rows()
+        } else {
+            self.body_count()
+        }
+    }
+
+    /// How many rows (spheres, clump members among them) the world has over all ranks (its
+    /// particles' in one process).
+    pub fn global_rows(&self) -> usize {
         self.share.as_ref().map_or(self.particles.len(), |s| *s.cuts.last().expect("cuts") as usize)
     }
 
@@ -224,9 +247,6 @@ impl World {
         if cluster::with(|c| c.all_gather(&[settings])).iter().any(|&d| d.to_bits() != settings.to_bits()) {
             return Err("the ranks built different worlds (time step, gravity, materials, pair laws or surfaces differ): every rank must build the same one".into());
         }
-        if !(self.factories.is_empty() && self.sinks.is_empty() && self.sensors.is_empty() && self.domain.is_none()) {
-            return Err("a world with factories, sinks, sensors or domain bounds does not run on several ranks yet".into());
-        }
         if !self.clumps.is_empty() || !self.templates.is_empty() {
             return Err("a world with clumps does not run on several ranks yet".into());
         }
@@ -253,7 +273,7 @@ impl World {
                     time: self.time,
                     step: self.step,
                     forces_ready: self.forces_ready,
-                    busy: 0.0,
+                    ..Block::default()
                 });
             }
         }
@@ -286,6 +306,9 @@ impl World {
             pairs: pairs.into_iter().filter(|e| e.i >= share.lo()).collect(),
             chunks: std::mem::take(&mut self.chunks),
             busy: share.busy,
+            contacts: [self.stats.particle_contacts as u64, self.stats.surface_contacts as u64],
+            worst: self.stats.max_overlap_ratio,
+            worst_row: share.global(self.stats.worst_particle.min(n.saturating_sub(1))),
             ..Block::default()
         };
         let mut out = vec![Vec::new(); share.cuts.len() - 1];
@@ -293,6 +316,7 @@ impl World {
         let incoming = cluster::with(|c| c.exchange_bytes(out));
         let (mut particles, mut surface, mut pairs, mut cost) = (Particles::default(), Vec::new(), Vec::new(), Vec::new());
         let mut chunks = Chunks::default();
+        let mut stats = super::ContactStats::default();
         particles.next_id = self.particles.next_id;
         if share.rank == 0 {
             for b in incoming.iter().map(|b| decode::<Block>(b)) {
@@ -300,6 +324,11 @@ impl World {
                 cost.extend(std::iter::repeat_n(b.busy / rows.max(1) as f64, rows));
                 particles.append(b.particles);
                 chunks.join(&b.chunks);
+                stats.particle_contacts += b.contacts[0] as usize;
+                stats.surface_contacts += b.contacts[1] as usize;
+                if b.worst > stats.max_overlap_ratio {
+                    (stats.max_overlap_ratio, stats.worst_particle) = (b.worst, b.worst_row as usize);
+                }
                 surface.extend(b.surface);
                 pairs.extend(b.pairs);
             }
@@ -307,6 +336,7 @@ impl World {
         let n = particles.len();
         self.particles = particles;
         self.chunks = chunks;
+        self.stats = stats;
         self.surface_stage.history = SurfaceHistories::from_lists(surface);
         self.pair_history.set_entries(&mut self.neighbours, n, pairs);
         self.neighbours.fastest_of_all = 0.0;
@@ -335,13 +365,12 @@ impl World {
         let own = self.own_rows();
         let stale = !own.is_empty() && self.neighbours.stale(&self.particles.position, &[(own.start, own.end)]);
         let n = self.particles.len();
+        // Otherwise the ghosts are current: their state went up after the drift (`share_flow`).
         if self.across_ranks(stale as u8 as f64, Reduce::Max) > 0.0 {
             let share = self.share.as_ref().expect("cut");
             let global = share.globals(n);
             let pairs = self.pair_history.entries_by_id(&self.neighbours, &global);
             self.exchange_ghosts(pairs);
-        } else {
-            self.forward_ghosts();
         }
     }
 
@@ -356,23 +385,31 @@ impl World {
         let (rank, size) = (share.rank, share.cuts.len() - 1);
         let (g0, n) = (share.ghosts, self.particles.len());
         let p = &self.particles;
-        let mine = Aabb::around(&p.position[g0..]);
-        let r_max = p.radius[g0..].iter().fold(0.0f64, |a, &b| a.max(b));
+        // The last rank takes the factories' new particles: it keeps ghosts near their regions too.
+        let inlets: Vec<Aabb> = if rank + 1 == size { self.factories.iter().map(inlet_box).collect() } else { Vec::new() };
+        let own_box = Aabb::around(&p.position[g0..]);
+        let mine = inlets.iter().fold(own_box, |b, &i| b.union(i));
+        let r_max = p.radius[g0..].iter().copied().chain(self.factories.iter().map(|f| f.radius.max())).fold(0.0f64, f64::max);
         let r_min = p.radius[g0..].iter().fold(f64::INFINITY, |a, &b| a.min(b));
         let fastest = p.velocity[g0..].iter().fold(0.0f64, |a, v| a.max(v.length()));
-        let radii = cluster::with(|c| c.reduce(&[r_max, -r_min, fastest], Reduce::Max));
+        let radii = cluster::with(|c| c.reduce(&[r_max, -r_min, fastest, self.neighbours.skin], Reduce::Max));
         // The list's rebuild follows in this step's pass, with these velocities.
         self.neighbours.fastest_of_all = radii[2];
-        if self.neighbours.skin <= 0.0 {
-            // The default one process takes (`PairHistories::refresh`), from all ranks' radii.
+        share.r_max = radii[0];
+        // One base skin on every rank (a ghost's skin is its owner's): the one set, else the
+        // default one process takes (`PairHistories::refresh`) from all ranks' radii.
+        if radii[3] > 0.0 {
+            self.neighbours.skin = radii[3];
+        } else if radii[1].is_finite() {
             self.neighbours.skin = 0.4 * -radii[1];
         }
         let reach = (2.0 * radii[0] + SKIN_GROWTH * self.neighbours.skin) * (1.0 + 1e-9);
         let boxes = cluster::with(|c| c.all_gather(&mine.to_array()));
         let block = |r: usize| Aabb::from_slice(&boxes[6 * r..]);
         // This rank's run boxes to the lower ranks within reach (empty blocks have none).
-        let runs = reach::run_boxes(&p.position[g0..]);
-        let within = |a: usize| g0 < n && block(a).gap2(mine) <= reach * reach;
+        let mut runs = reach::run_boxes(&p.position[g0..]);
+        inlets.iter().for_each(|b| runs.extend(b.to_array()));
+        let within = |a: usize| (g0 < n || !inlets.is_empty()) && block(a).gap2(mine) <= reach * reach;
         let to_lower = (0..size).map(|a| if a < rank && within(a) { runs.clone() } else { Vec::new() }).collect();
         let runs_above = cluster::with(|c| c.exchange(to_lower));
         let mut send = vec![Vec::new(); size];
@@ -423,7 +460,7 @@ impl World {
 
     /// Sends the ghosts' moving state up (collective): x, v, ω and contact load of every
     /// own row a higher rank keeps a copy of, written into its ghost rows.
-    fn forward_ghosts(&mut self) {
+    pub(super) fn forward_ghosts(&mut self) {
         let share = self.share.as_ref().expect("a world cut among ranks");
         let p = &self.particles;
         let out = share
@@ -452,6 +489,19 @@ impl World {
                 p.contact_load[k] = d[9];
             }
         }
+    }
+
+    /// Sends this rank's non-empty surface chunks (`mine`, as doubles) to rank 0
+    /// (collective, point to point); returns, on rank 0, those of the other ranks,
+    /// ascending (nothing elsewhere).
+    pub(super) fn chunks_to_rank0(&mut self, mine: Vec<f64>) -> Vec<Vec<f64>> {
+        let share = self.share.as_ref().expect("a world cut among ranks");
+        let (out, from): (Vec<Message>, Vec<usize>) = if share.rank == 0 {
+            (Vec::new(), (1..share.cuts.len() - 1).collect())
+        } else {
+            (vec![Message { rank: 0, data: mine }], Vec::new())
+        };
+        exchange_counted(out, &from, &mut self.traffic).into_iter().map(|m| m.data).collect()
     }
 
     /// After a contact pass's pair stage (collective): the cross entries that name ghost
@@ -531,4 +581,11 @@ fn cut(chunks: &Chunks, ranks: usize, cost: Option<&[f64]>) -> Vec<u32> {
     }
     cuts.push(n as u32);
     cuts
+}
+
+/// The box a factory places particles in, grown by its largest radius (m).
+fn inlet_box(f: &crate::insertion::Factory) -> Aabb {
+    let (lo, hi) = f.region.aabb();
+    let r = DVec3::splat(f.radius.max());
+    Aabb { lo: lo - r, hi: hi + r }
 }

@@ -5,6 +5,7 @@
 //! | kick + drift | [`World::kick`] | v += F/m Δt/2, ω += T/I Δt/2, x += v Δt; per thread range also the ghost copies, the flow sensors' crossings and the particles leaving (in a run, fused with the last step's final kick) |
 //! | clock | here | t += Δt |
 //! | surfaces | [`crate::surfaces::SurfaceSet::update`] | moving surfaces to their pose at t, time windows |
+//! | news | [`World::share_flow`] | on a world cut among ranks: the ghosts' new state up, and every rank's crossings, leaving rows and rows near the factories to all ranks (`ranks_flow.rs`) |
 //! | sensors | [`World::record_crossings`] | the mass that crossed each flow sensor in the drift |
 //! | removal | [`World::remove_particles`] | particles in a sink or out of the domain: counted, dropped from the Verlet list |
 //! | insertion | [`World::insert_particles`] | factories place what their rate asks for, appended to the Verlet list |
@@ -39,14 +40,16 @@ impl World {
         self.prepare();
         let h = 0.5 * self.dt;
         let pending = std::mem::take(&mut self.kick_pending);
-        if pending && self.overlap_beyond_limit() {
+        if pending && self.overlap_beyond_limit_anywhere() {
             // Known before the pass: stop where a whole step stops.
             self.kick_pending = true;
             return self.sync();
         }
         let kicked = if pending { self.kick::<true, true>(h) } else { self.kick::<false, true>(h) };
         // Counted before anything can return: the particles have drifted (the ghosts too).
-        let fastest = self.across_ranks(kicked.fastest, crate::cluster::Reduce::Max);
+        // On ranks, in the same reduction: whether any rank's drift has flow news.
+        let news = (!self.flow.crossed.is_empty() || !self.flow.leaving.is_empty()) as u8 as f64;
+        let [fastest, news] = self.across_ranks_each([kicked.fastest, news], crate::cluster::Reduce::Max);
         self.neighbours.drifted(fastest, self.dt);
         if pending {
             self.guards((kicked.bad, kicked.fast), h)?;
@@ -54,6 +57,7 @@ impl World {
         self.time += self.dt;
         self.step += 1;
         self.surfaces.update(self.time);
+        self.share_flow(news > 0.0);
         self.record_crossings();
         self.remove_particles();
         self.insert_particles();

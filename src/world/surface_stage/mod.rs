@@ -83,35 +83,59 @@ impl World {
         }
     }
 
-    /// Adds the ranges' chunks' loads, wear and statistics, in chunk order.
+    /// Adds the ranges' chunks' loads, wear and statistics, in chunk order; on a world cut
+    /// among ranks, rank 0 then adds the other ranks' chunks, ranks ascending (the order
+    /// one process adds them in), and holds the world's loads and wear.
     pub(in crate::world) fn merge_surface_chunks(&mut self) {
-        // The impulse of a force evaluation acts over Δt (two half kicks), that of a run's
-        // first over its first half kick alone: the power's work counts it so.
-        let kicked = if self.velocities == Velocities::AtState { 0.5 * self.dt } else { self.dt };
         for l in &mut self.surface_loads {
             (l.normal_force, l.tangential_force) = (0.0, 0.0);
             (l.force, l.moment, l.power) = (DVec3::ZERO, DVec3::ZERO, 0.0);
         }
-        for ch in self.surface_stage.scratch.iter().flat_map(|s| &s.chunks) {
-            for (l, x) in self.surface_loads.iter_mut().zip(&ch.loads) {
-                l.normal_force += x.normal_force;
-                l.tangential_force += x.tangential_force;
-                l.impact_energy += x.impact_energy;
-                l.shear_work += x.shear_work;
-                l.force += x.force;
-                l.moment += x.moment;
-                l.power += x.power;
-                l.work += x.power * kicked;
-            }
-            for hit in &ch.wear {
-                if let Some(w) = self.surface_wear[hit.surface as usize].get_mut(hit.triangle as usize) {
-                    w.shear_work += hit.shear;
-                    w.impact_energy += hit.impact;
-                    w.normal_impulse += hit.normal_impulse;
-                }
-            }
+        let scratch = std::mem::take(&mut self.surface_stage.scratch);
+        for ch in scratch.iter().flat_map(|s| &s.chunks) {
+            self.add_chunk(ch);
             self.stats.surface_contacts += ch.count;
             self.stats.note_worst(ch.worst);
+        }
+        if self.share.is_some() {
+            let ns = self.surfaces.len();
+            let mut mine = Vec::new();
+            for ch in scratch.iter().flat_map(|s| &s.chunks).filter(|c| !c.is_empty()) {
+                ch.write(&mut mine);
+            }
+            for data in self.chunks_to_rank0(mine) {
+                let mut rest = &data[..];
+                while !rest.is_empty() {
+                    let (ch, used) = SurfaceChunk::read(rest, ns);
+                    self.add_chunk(&ch);
+                    rest = &rest[used..];
+                }
+            }
+        }
+        self.surface_stage.scratch = scratch;
+    }
+
+    /// Adds one chunk's loads and wear.
+    fn add_chunk(&mut self, ch: &SurfaceChunk) {
+        // The impulse of a force evaluation acts over Δt (two half kicks), that of a run's
+        // first over its first half kick alone: the power's work counts it so.
+        let kicked = if self.velocities == Velocities::AtState { 0.5 * self.dt } else { self.dt };
+        for (l, x) in self.surface_loads.iter_mut().zip(&ch.loads) {
+            l.normal_force += x.normal_force;
+            l.tangential_force += x.tangential_force;
+            l.impact_energy += x.impact_energy;
+            l.shear_work += x.shear_work;
+            l.force += x.force;
+            l.moment += x.moment;
+            l.power += x.power;
+            l.work += x.power * kicked;
+        }
+        for hit in &ch.wear {
+            if let Some(w) = self.surface_wear[hit.surface as usize].get_mut(hit.triangle as usize) {
+                w.shear_work += hit.shear;
+                w.impact_energy += hit.impact;
+                w.normal_impulse += hit.normal_impulse;
+            }
         }
     }
 
@@ -272,7 +296,57 @@ struct WearHit {
     normal_impulse: f64,
 }
 
+/// Doubles per surface load in a chunk sent to rank 0: P, F_t, impact, shear, F, M, power.
+const LOAD_DOUBLES: usize = 11;
+/// Doubles per mesh hit sent: surface, triangle, shear, impact, impulse.
+const HIT_DOUBLES: usize = 5;
+
 impl SurfaceChunk {
+    /// True when adding the chunk changes nothing (no contact touched a surface; adding
+    /// +0.0 changes no sum's bits, so such chunks need not travel).
+    fn is_empty(&self) -> bool {
+        self.wear.is_empty() && self.loads.iter().all(|l| *l == SurfaceLoad::default())
+    }
+
+    /// The chunk's loads and wear as doubles, appended to `out` (for rank 0).
+    fn write(&self, out: &mut Vec<f64>) {
+        for l in &self.loads {
+            out.extend([l.normal_force, l.tangential_force, l.impact_energy, l.shear_work]);
+            out.extend(l.force.to_array().into_iter().chain(l.moment.to_array()));
+            out.push(l.power);
+        }
+        out.push(self.wear.len() as f64);
+        for h in &self.wear {
+            out.extend([h.surface as f64, h.triangle as f64, h.shear, h.impact, h.normal_impulse]);
+        }
+    }
+
+    /// A chunk of `ns` surfaces from the front of `d` ([`SurfaceChunk::write`]'s form) and
+    /// the doubles it took.
+    fn read(d: &[f64], ns: usize) -> (SurfaceChunk, usize) {
+        let v3 = |d: &[f64]| DVec3::new(d[0], d[1], d[2]);
+        let loads = d[..ns * LOAD_DOUBLES]
+            .chunks_exact(LOAD_DOUBLES)
+            .map(|l| SurfaceLoad {
+                normal_force: l[0],
+                tangential_force: l[1],
+                impact_energy: l[2],
+                shear_work: l[3],
+                force: v3(&l[4..]),
+                moment: v3(&l[7..]),
+                power: l[10],
+                work: 0.0,
+            })
+            .collect();
+        let at = ns * LOAD_DOUBLES;
+        let hits = d[at] as usize;
+        let wear = d[at + 1..at + 1 + hits * HIT_DOUBLES]
+            .chunks_exact(HIT_DOUBLES)
+            .map(|h| WearHit { surface: h[0] as u16, triangle: h[1] as u32, shear: h[2], impact: h[3], normal_impulse: h[4] })
+            .collect();
+        (SurfaceChunk { loads, wear, count: 0, worst: Overlap::default() }, at + 1 + hits * HIT_DOUBLES)
+    }
+
     /// Empties the chunk for `ns` surfaces, keeping its buffers.
     fn clear(&mut self, ns: usize) {
         self.loads.clear();
