@@ -479,7 +479,12 @@ fn cmd_run(
     for w in &built.warnings {
         tell!("warning: {w}");
     }
-    if !ready(&built, force, |w| tell!("{w}")) {
+    // The ranks stop together (a rank's memory or files may differ from another's).
+    let here = ready(&built, force, |w| tell!("{w}"));
+    if !sypka::cluster::agree(here) {
+        if here {
+            tell!("error: another rank refuses the run (its memory estimate; run `sypka check` there)");
+        }
         return 2;
     }
     if let Some(ck) = resume {
@@ -504,8 +509,13 @@ fn cmd_run(
             }
             built.world.restore(c)
         });
-        if let Err(e) = restored {
+        if let Err(e) = &restored {
             tell!("error: {e}");
+        }
+        if !sypka::cluster::agree(restored.is_ok()) {
+            if restored.is_ok() {
+                tell!("error: another rank cannot resume from {} (every rank reads it: is it on a shared folder?)", ck.display());
+            }
             return 2;
         }
     }
