@@ -468,13 +468,20 @@ fn cmd_run(
     force: bool,
     live: Option<&str>,
 ) -> i32 {
+    // On several ranks, every way out before the run is agreed by all ranks (the first
+    // `agree` below): a rank that stopped alone would leave the others waiting.
+    let refused = |e: &Error| {
+        let code = fail(e);
+        sypka::cluster::agree(false);
+        code
+    };
     let (spec, src) = match scenario::load_with(path, sets) {
         Ok(x) => x,
-        Err(e) => return fail(&e),
+        Err(e) => return refused(&e),
     };
     let mut built = match scenario::build(&spec, &src, path) {
         Ok(b) => b,
-        Err(e) => return fail(&e),
+        Err(e) => return refused(&e),
     };
     for w in &built.warnings {
         tell!("warning: {w}");
@@ -483,7 +490,7 @@ fn cmd_run(
     let here = ready(&built, force, |w| tell!("{w}"));
     if !sypka::cluster::agree(here) {
         if here {
-            tell!("error: another rank refuses the run (its memory estimate; run `sypka check` there)");
+            tell!("error: another rank refuses the run (its scenario, its files or its memory: run `sypka check` there)");
         }
         return 2;
     }
@@ -527,15 +534,16 @@ fn cmd_run(
             built.output.clone()
         }
     });
-    // Rank 0 writes the output; the ranks go on together or stop together.
+    // Cut among the ranks (refused alike on every rank: clumps), then rank 0 writes the
+    // output; the ranks go on together or stop together.
+    if let Err(e) = built.world.deal(None) {
+        tell!("error: {e}");
+        return 2;
+    }
     let rank0 = sypka::cluster::place().rank == 0;
     let (mut rec, failed) = if rank0 { open_output(&out, &built, path, &spec, sets, resume, live) } else { (None, None) };
     if !sypka::cluster::agree(failed.is_none()) {
         return failed.unwrap_or(2);
-    }
-    if let Err(e) = built.world.deal(None) {
-        tell!("error: {e}");
-        return 2;
     }
     let layout_path = out.with_extension("layout.json");
     let w = &built.world;
@@ -573,7 +581,7 @@ fn cmd_run(
         tell!(
             "running {}: {} particles, {} surfaces, dt = {:.3e} s, {} steps",
             built.name,
-            built.world.body_count(),
+            built.world.bodies_everywhere(),
             built.world.surfaces.len(),
             built.world.dt,
             built.report.steps

@@ -176,7 +176,11 @@ pub fn run(
     let mut sampler = Sampler { removal: Removal::of(world), work: Vec::new() };
     let several = crate::cluster::place().ranks > 1;
     let result = (|| -> Result<(), Error> {
-        out(rec.setup(world.time, &SurfaceGeometry::of(world), &SurfacePose::all(world)))?;
+        let setup = out(rec.setup(world.time, &SurfaceGeometry::of(world), &SurfacePose::all(world)));
+        if several && !crate::cluster::agree(setup.is_ok()) {
+            return setup.and(Err(Error::Output(crate::record::RecordError("rank 0 could not write the output".into()))));
+        }
+        setup?;
         world.prepare();
         frames.due(world.time);
         stats.due(world.time);

@@ -40,6 +40,9 @@ pub(super) struct Share {
     pub(super) send: Vec<Vec<u32>>,
     /// The largest radius of all ranks' particles at the last ghost exchange, m.
     pub(super) r_max: f64,
+    /// The contact statistics this rank holds are the world's, gathered (rank 0 after a
+    /// deal, until the next force evaluation): their worst particle is a global row.
+    pub(super) stats_gathered: bool,
     /// This rank's busy time in contact passes since it was dealt its block, s.
     pub(super) busy: f64,
 }
@@ -283,8 +286,18 @@ impl World {
         self.surface_stage.history = SurfaceHistories::from_lists(block.surface);
         self.chunks = block.chunks;
         (self.time, self.step, self.forces_ready) = (block.time, block.step, block.forces_ready);
-        self.share =
-            Some(Share { rank, cuts: block.cuts, ghost_from: vec![0; size + 1], send: vec![Vec::new(); size], ..Share::default() });
+        if rank > 0 {
+            self.stats = super::ContactStats::default();
+        }
+        let stats_gathered = rank == 0;
+        self.share = Some(Share {
+            rank,
+            cuts: block.cuts,
+            ghost_from: vec![0; size + 1],
+            send: vec![Vec::new(); size],
+            stats_gathered,
+            ..Share::default()
+        });
         self.exchange_ghosts(block.pairs);
         Ok(())
     }
@@ -308,7 +321,11 @@ impl World {
             busy: share.busy,
             contacts: [self.stats.particle_contacts as u64, self.stats.surface_contacts as u64],
             worst: self.stats.max_overlap_ratio,
-            worst_row: share.global(self.stats.worst_particle.min(n.saturating_sub(1))),
+            worst_row: if share.stats_gathered {
+                self.stats.worst_particle as u32
+            } else {
+                share.global(self.stats.worst_particle.min(n.saturating_sub(1)))
+            },
             ..Block::default()
         };
         let mut out = vec![Vec::new(); share.cuts.len() - 1];

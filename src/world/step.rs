@@ -97,6 +97,9 @@ impl World {
             }
         }
         self.stats = ContactStats::default();
+        if let Some(share) = &mut self.share {
+            share.stats_gathered = false;
+        }
         self.contacts();
         self.sum_clump_forces();
     }

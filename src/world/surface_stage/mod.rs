@@ -59,7 +59,7 @@ impl World {
         new.clear();
         let (a, b) = (bounds.partition_point(|&x| x < first), bounds.partition_point(|&x| x <= first + runs.len()));
         let spans = &bounds[a..b];
-        debug_assert!(runs.is_empty() || (spans.first() == Some(&first) && spans.last() == Some(&(first + runs.len()))));
+        assert!(runs.is_empty() || (spans.first() == Some(&first) && spans.last() == Some(&(first + runs.len()))));
         let chunks = if ns == 0 { 0 } else { spans.len().saturating_sub(1) };
         scratch.chunks.resize_with(chunks, SurfaceChunk::default);
         scratch.forces.clear();
