@@ -29,7 +29,7 @@ impl Default for Chunks {
 }
 
 impl Chunks {
-    /// `n` rows regrouped: chunks of [`CHUNK_ROWS`] rows, the last one shorter.
+    /// `n` rows regrouped: chunks of 256 rows (`CHUNK_ROWS`), the last one shorter.
     pub fn even(n: usize) -> Self {
         let mut bounds: Vec<u32> = (0..n).step_by(CHUNK_ROWS).map(|k| k as u32).collect();
         bounds.push(n as u32);
