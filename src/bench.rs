@@ -12,7 +12,7 @@ use crate::contact::{ContactLaw, PairProperties, PairTable};
 use crate::materials::Material;
 use crate::math::{DQuat, DVec3};
 use crate::surfaces::SurfaceShape;
-use crate::world::World;
+use crate::world::{ExchangeRates, World};
 use parry3d_f64::math::Pose;
 use serde::Serialize;
 use std::io::{Read, Write};
@@ -54,17 +54,6 @@ pub struct BenchResult {
     /// FNV-1a of the final state's bits (every sphere's id, x, v, ω in row order): equal
     /// digests, equal runs, whatever the threads and ranks.
     pub state_digest: String,
-}
-
-/// What a rank's per-step exchanges carried, per timed step, the ranks' mean.
-#[derive(Clone, Debug, Serialize)]
-pub struct ExchangeRates {
-    /// Messages sent per step.
-    pub messages: f64,
-    /// Bytes sent per step.
-    pub bytes: f64,
-    /// Seconds per step in the exchanges (waiting for slower ranks included), s.
-    pub seconds: f64,
 }
 
 /// Particle-steps per second.
@@ -313,10 +302,7 @@ pub fn time_steps(w: &mut World, steps: u64) -> Result<BenchResult, crate::world
     let (wall, cpu, rss) = (w.across_ranks(wall, Max), w.across_ranks(cpu, Sum), w.across_ranks(peak_rss_bytes() as f64, Max));
     let ps = particles as f64 * steps as f64;
     let ranks = crate::cluster::place().ranks;
-    let t = w.take_traffic();
-    let per = |x: f64| w.across_ranks(x, Sum) / (ranks as f64 * steps.max(1) as f64);
-    let exchange_per_rank_step =
-        (ranks > 1).then(|| ExchangeRates { messages: per(t.messages as f64), bytes: per(t.bytes as f64), seconds: per(t.seconds) });
+    let exchange_per_rank_step = w.exchange_rates(steps);
     w.gather();
     Ok(BenchResult {
         particles,

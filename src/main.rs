@@ -708,6 +708,14 @@ fn cmd_run(
                 out.display(),
                 layout_path.display()
             );
+            if let Some(x) = s.exchanges {
+                say!(
+                    "exchanges between ranks: {:.1} KB in {:.2} messages a step per rank, {:.0} µs a step in them",
+                    x.bytes / 1e3,
+                    x.messages,
+                    1e6 * x.seconds
+                );
+            }
             0
         }
         Err(Error::Interrupted(sig)) => {

@@ -112,6 +112,8 @@ pub struct RunSummary {
     pub loads: Vec<LoadReading>,
     /// The box the particles of every frame lay in (the view a layout frames).
     pub seen: Bounds,
+    /// On several ranks, what each rank's exchanges carried per step, the ranks' mean.
+    pub exchanges: Option<crate::world::ExchangeRates>,
 }
 
 /// A load sensor's reading at the end of a run.
@@ -253,6 +255,8 @@ pub fn run(
         Ok(())
     })();
     let wall = start.elapsed().as_secs_f64();
+    // Every rank comes here, however the loop ended (they agreed on it).
+    let exchanges = world.exchange_rates(world.step.saturating_sub(total - steps));
     // The world whole on rank 0 for what follows (an output error on rank 0 left it so).
     if !matches!(result, Err(Error::Output(_))) {
         world.gather();
@@ -283,6 +287,7 @@ pub fn run(
                 liners,
                 loads: sampler.readings(world, plan),
                 seen,
+                exchanges,
             })
         }
         Err(Error::Output(e)) => {

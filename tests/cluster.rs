@@ -184,30 +184,46 @@ fn a_checkpoint_written_on_3_ranks_resumes_on_2_into_the_uninterrupted_state() {
     assert!(std::fs::read(&whole).unwrap() == std::fs::read(&resumed).unwrap(), "the resumed run's final checkpoint differs");
 }
 
-/// SIGTERM to `mpirun` during the main job on 2 ranks: OpenMPI passes it to every rank,
-/// which stop at the same step; rank 0 closes the MCAP with the last frame (`inspect`
-/// finds it complete) and says where it stopped.
+/// SIGTERM during the main job on 2 ranks, to the ranks (as a batch system's cancel sends
+/// it) and to `mpirun` (which passes it on): every rank stops at the same step, rank 0
+/// closes the MCAP with the last frame (`inspect` finds it complete) and says where it
+/// stopped, once. Signalled ranks end mpirun with 143, as one process ends; mpirun
+/// signalled itself exits 1 whatever the ranks return (OpenMPI's choice).
 #[test]
 fn sigterm_stops_every_rank_with_the_output_closed() {
     let _one = alone();
-    let out = tmp("stopped.mcap");
-    let _ = std::fs::remove_file(&out);
-    let mut c = mpirun(2);
-    c.args(["run", "scenarios/transfer_chute.ron", "--threads", "1", "-o"]).arg(&out).stdout(Stdio::null()).stderr(Stdio::piped());
-    let mut run = c.spawn().expect("mpirun starts");
-    let started = Instant::now();
-    while !out.exists() && started.elapsed() < Duration::from_secs(60) {
-        std::thread::sleep(Duration::from_millis(100));
+    for to_ranks in [true, false] {
+        let out = tmp(&format!("stopped_{to_ranks}.mcap"));
+        let _ = std::fs::remove_file(&out);
+        let mut c = mpirun(2);
+        c.args(["run", "scenarios/transfer_chute.ron", "--threads", "1", "-o"]).arg(&out).stdout(Stdio::null()).stderr(Stdio::piped());
+        let mut run = c.spawn().expect("mpirun starts");
+        let started = Instant::now();
+        while !out.exists() && started.elapsed() < Duration::from_secs(60) {
+            std::thread::sleep(Duration::from_millis(100));
+        }
+        std::thread::sleep(Duration::from_secs(3));
+        let targets = if to_ranks { children_of(run.id()) } else { vec![run.id()] };
+        assert!(!targets.is_empty(), "no ranks under mpirun");
+        let _ = Command::new("kill").arg("-TERM").args(targets.iter().map(|p| p.to_string())).status();
+        let status = run.wait().expect("mpirun ends");
+        let mut err = String::new();
+        std::io::Read::read_to_string(run.stderr.as_mut().expect("stderr"), &mut err).unwrap();
+        assert_eq!(status.code(), Some(if to_ranks { 143 } else { 1 }), "{err}");
+        assert_eq!(err.matches("interrupted by signal 15").count(), 1, "{err}");
+        let inspect = sypka().arg("inspect").arg(&out).output().expect("inspect starts");
+        assert!(inspect.status.success(), "the stopped run's MCAP is not complete:\n{}", String::from_utf8_lossy(&inspect.stdout));
     }
-    std::thread::sleep(Duration::from_secs(3));
-    let _ = Command::new("kill").args(["-TERM", &run.id().to_string()]).status();
-    let status = run.wait().expect("mpirun ends");
-    let mut err = String::new();
-    std::io::Read::read_to_string(run.stderr.as_mut().expect("stderr"), &mut err).unwrap();
-    assert!(!status.success(), "mpirun exited 0 after SIGTERM");
-    assert_eq!(err.matches("interrupted by signal 15").count(), 1, "{err}");
-    let inspect = sypka().arg("inspect").arg(&out).output().expect("inspect starts");
-    assert!(inspect.status.success(), "the stopped run's MCAP is not complete:\n{}", String::from_utf8_lossy(&inspect.stdout));
+}
+
+/// The processes whose parent is `pid` (mpirun's ranks on one machine), from /proc.
+fn children_of(pid: u32) -> Vec<u32> {
+    let parent = |stat: &str| stat.rsplit(") ").next().and_then(|rest| rest.split(' ').nth(1)).and_then(|p| p.parse::<u32>().ok());
+    std::fs::read_dir("/proc")
+        .expect("/proc")
+        .filter_map(|e| e.ok()?.file_name().to_str()?.parse::<u32>().ok())
+        .filter(|&p| std::fs::read_to_string(format!("/proc/{p}/stat")).ok().and_then(|s| parent(&s)) == Some(pid))
+        .collect()
 }
 
 /// A command not cut among ranks, started on 2: exit 2 and one message (rank 0's).

@@ -22,7 +22,7 @@ pub use chunks::Chunks;
 pub use energy::Energy;
 pub use flow::{MassBalance, Removals, Sink, SinkKind, Tally};
 pub use guards::Instability;
-pub use ranks::Traffic;
+pub use ranks::{ExchangeRates, Traffic};
 pub use stats::ContactStats;
 
 use crate::contact::{PairTable, Velocities};

@@ -59,6 +59,17 @@ pub struct Traffic {
     pub seconds: f64,
 }
 
+/// What a rank's per-step exchanges carried, per step, the ranks' mean.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct ExchangeRates {
+    /// Messages sent per step.
+    pub messages: f64,
+    /// Bytes sent per step.
+    pub bytes: f64,
+    /// Seconds per step in the exchanges (waiting for slower ranks included), s.
+    pub seconds: f64,
+}
+
 /// Sends `out` (point to point, to neighbours only) and receives one message from each
 /// rank of `from`, in that order, counted in `traffic`.
 fn exchange_counted(out: Vec<Message>, from: &[usize], traffic: &mut Traffic) -> Vec<Message> {
@@ -199,6 +210,20 @@ impl World {
     /// process); the count starts again.
     pub fn take_traffic(&mut self) -> Traffic {
         std::mem::take(&mut self.traffic)
+    }
+
+    /// What the ranks' per-step exchanges carried since the last [`World::take_traffic`],
+    /// per rank and step over `steps` steps, the ranks' mean (collective on several ranks,
+    /// cut or gathered; none in one process); the count starts again.
+    pub fn exchange_rates(&mut self, steps: u64) -> Option<ExchangeRates> {
+        let ranks = cluster::place().ranks;
+        let t = self.take_traffic();
+        if ranks == 1 {
+            return None;
+        }
+        let sum = cluster::with(|c| c.reduce(&[t.messages as f64, t.bytes as f64, t.seconds], Reduce::Sum));
+        let per = |x: f64| x / (ranks as f64 * steps.max(1) as f64);
+        Some(ExchangeRates { messages: per(sum[0]), bytes: per(sum[1]), seconds: per(sum[2]) })
     }
 
     /// How many particles (free spheres and clumps) the world holds over all ranks (a world
