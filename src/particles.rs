@@ -7,6 +7,10 @@ use serde::{Deserialize, Serialize};
 /// `Particles::clump` of a sphere that belongs to no clump.
 pub const FREE: u32 = u32::MAX;
 
+/// `Particles::clump` of a ghost row copying another rank's clump member (its clump's
+/// body rides with it: `world/ranks.rs`).
+pub const GHOST: u32 = u32::MAX - 1;
+
 /// Mass of a solid sphere of density `rho` (kg/m³) and radius `r` (m), kg.
 #[inline]
 pub fn sphere_mass(rho: f64, r: f64) -> f64 {

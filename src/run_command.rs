@@ -160,7 +160,7 @@ pub fn cmd_run(
             built.output.clone()
         }
     });
-    // Cut among the ranks (refused alike on every rank: clumps), then rank 0 writes the
+    // Cut among the ranks (refused alike on every rank), then rank 0 writes the
     // output; the ranks go on together or stop together.
     if let Err(e) = built.world.deal(None) {
         tell!("error: {e}");

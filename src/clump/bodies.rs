@@ -32,21 +32,57 @@ impl InverseInertia {
     }
 }
 
+/// What a contact with one of a body's spheres reads of the body: its mass, centre and
+/// world-frame inverse inertia (a ghost member carries its clump's, `world/ranks.rs`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Body {
+    /// Mass, kg.
+    pub mass: f64,
+    /// Centre of mass, m.
+    pub position: DVec3,
+    /// World-frame inverse inertia, 1/(kg·m²).
+    pub inverse_inertia: InverseInertia,
+}
+
+impl Body {
+    /// 1/(1/M + (d × n) · I⁻¹ (d × n)), kg: the effective mass at a point at lever `d` (m,
+    /// from the centre) pushed along the unit `n` — a rigid body's resistance to a normal
+    /// impulse there (Brach, "Mechanical Impact Dynamics", §4).
+    #[inline(always)]
+    pub fn effective_mass(&self, d: DVec3, n: DVec3) -> f64 {
+        1.0 / (1.0 / self.mass + self.inverse_inertia.quadratic(d.cross(n)))
+    }
+}
+
+/// The orientation of a body's principal frame (body → world) for a clump of template `t`
+/// placed at `orientation` (of the frame its spheres were given in): orientation ·
+/// rotation⁻¹.
+pub fn principal_frame(t: &Template, orientation: DQuat) -> DQuat {
+    (orientation.normalize() * t.rotation.inverse()).normalize()
+}
+
+/// Calls `$m!($args; column, column, …)` with every per-clump column of a [`Clumps`]: the
+/// one list of its columns (the row index is derived and left out).
+macro_rules! with_columns {
+    ($m:ident!($($args:tt)*)) => {
+        $m!($($args)*; template, scale, mass, inertia, position, velocity, rotation, inverse_inertia, force, torque, id)
+    };
+}
+
 /// Runs `$e` with `$v` bound to each per-clump column of a [`Clumps`] (borrowed `&` or
-/// `&mut`): the one list of its columns (the row index is derived and left out).
+/// `&mut`).
 macro_rules! each_column {
-    ([$($b:tt)*] $c:ident, |$v:ident| $e:expr) => {{
-        { let $v = $($b)* $c.template; $e; }
-        { let $v = $($b)* $c.scale; $e; }
-        { let $v = $($b)* $c.mass; $e; }
-        { let $v = $($b)* $c.inertia; $e; }
-        { let $v = $($b)* $c.position; $e; }
-        { let $v = $($b)* $c.velocity; $e; }
-        { let $v = $($b)* $c.rotation; $e; }
-        { let $v = $($b)* $c.inverse_inertia; $e; }
-        { let $v = $($b)* $c.force; $e; }
-        { let $v = $($b)* $c.torque; $e; }
-        { let $v = $($b)* $c.id; $e; }
+    ([&] $c:ident, |$v:ident| $e:expr) => {
+        with_columns!(each_column!(@ref $c, |$v| $e))
+    };
+    ([&mut] $c:ident, |$v:ident| $e:expr) => {
+        with_columns!(each_column!(@mut $c, |$v| $e))
+    };
+    (@ref $c:ident, |$v:ident| $e:expr; $($f:ident),*) => {{
+        $( { let $v = &$c.$f; $e; } )*
+    }};
+    (@mut $c:ident, |$v:ident| $e:expr; $($f:ident),*) => {{
+        $( { let $v = &mut $c.$f; $e; } )*
     }};
 }
 
@@ -121,7 +157,7 @@ impl Clumps {
         let s = p.scale;
         let inertia = t.inertia * (density * s.powi(5));
         // The body frame is the principal one: given = rotation⁻¹ · principal.
-        let rotation = Rotation::new((p.orientation.normalize() * t.rotation.inverse()).normalize(), p.angular_velocity, inertia);
+        let rotation = Rotation::new(principal_frame(t, p.orientation), p.angular_velocity, inertia);
         self.template.push(p.template);
         self.scale.push(s);
         self.mass.push(density * t.volume * s.powi(3));
@@ -144,14 +180,46 @@ impl Clumps {
         agree
     }
 
+    /// Reorders the clumps: new index k holds the clump that was at `order[k]`.
+    pub fn permute(&mut self, order: &[u32]) {
+        each_column!([&mut] self, |v| crate::particles::permute_by(v, order));
+    }
+
+    /// Clumps `range`, in their order.
+    pub fn slice(&self, range: std::ops::Range<usize>) -> Clumps {
+        let mut out = Clumps::default();
+        macro_rules! take {
+            ($out:ident, $from:ident; $($f:ident),*) => { $( $out.$f = $from.$f[range.clone()].to_vec(); )* };
+        }
+        let from = self;
+        with_columns!(take!(out, from));
+        out
+    }
+
+    /// Appends `other`'s clumps after these.
+    pub fn append(&mut self, other: Clumps) {
+        macro_rules! append {
+            ($to:ident, $from:ident; $($f:ident),*) => { $( $to.$f.extend($from.$f); )* };
+        }
+        let (to, from) = (&mut *self, other);
+        with_columns!(append!(to, from));
+    }
+
+    /// What a contact with clump c's spheres reads of it.
+    #[inline(always)]
+    pub fn body(&self, c: usize) -> Body {
+        Body { mass: self.mass[c], position: self.position[c], inverse_inertia: self.inverse_inertia[c] }
+    }
+
     /// Keeps the clumps with `keep[c]` true, in their order.
     pub fn retain(&mut self, keep: &[bool]) {
         each_column!([&mut] self, |v| crate::particles::retain_by_mask(v, keep));
     }
 
     /// Finds every clump's member rows from the particle store's `clump` and `member`
-    /// columns, with `members(template)` members per clump of that template.
-    pub fn index_rows(&mut self, clump: &[u32], member: &[u16], members: impl Fn(u16) -> usize) {
+    /// columns from row `first` on (the rows before are ghosts), with `members(template)`
+    /// members per clump of that template.
+    pub fn index_rows(&mut self, first: usize, clump: &[u32], member: &[u16], members: impl Fn(u16) -> usize) {
         self.first.clear();
         self.first.push(0);
         for &t in &self.template {
@@ -160,7 +228,7 @@ impl Clumps {
         }
         self.rows.clear();
         self.rows.resize(*self.first.last().expect("starts at 0") as usize, u32::MAX);
-        for (i, (&c, &k)) in clump.iter().zip(member).enumerate() {
+        for (i, (&c, &k)) in clump.iter().zip(member).enumerate().skip(first) {
             if c != FREE {
                 self.rows[(self.first[c as usize] + k as u32) as usize] = i as u32;
             }
@@ -177,7 +245,7 @@ impl Clumps {
     /// resistance to a normal impulse there (Brach, "Mechanical Impact Dynamics", §4).
     #[inline(always)]
     pub fn effective_mass(&self, c: usize, d: DVec3, n: DVec3) -> f64 {
-        1.0 / (1.0 / self.mass[c] + self.inverse_inertia[c].quadratic(d.cross(n)))
+        self.body(c).effective_mass(d, n)
     }
 
     /// Translational kinetic energy Σ ½ M v², J.

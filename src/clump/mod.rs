@@ -11,8 +11,8 @@ mod rotation;
 mod shipped;
 mod template;
 
-pub use crate::particles::FREE;
-pub use bodies::{Clumps, InverseInertia, Placement};
+pub use crate::particles::{FREE, GHOST};
+pub use bodies::{principal_frame, Body, Clumps, InverseInertia, Placement};
 pub use mesh_fill::{fill, fill_file, Fill, FillQuality, MAX_FILL_TRIANGLES, SMALLEST_DEFAULT};
 pub use rotation::Rotation;
 pub use shipped::shipped;

@@ -14,7 +14,7 @@ use crate::math::{DQuat, DVec3};
 
 /// Orientation and body-frame angular momentum of a rigid body with principal moments
 /// `inertia` (kg·m², body axes).
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Rotation {
     /// Body → world, unit.
     pub q: DQuat,

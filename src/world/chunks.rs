@@ -4,7 +4,8 @@
 //! regrouping makes chunks of [`CHUNK_ROWS`] rows; removals shrink them where they stand
 //! (a chunk emptied is gone) and each insertion's new rows form chunks of their own, so a
 //! chunk's rows stay together whatever is removed before it: a rank's first row stays a
-//! chunk's first row between regroupings.
+//! chunk's first row between regroupings. A bound never falls inside a clump (its members
+//! are consecutive rows, member 0 first: `ordering.rs`), so neither does a rank's cut.
 
 use serde::{Deserialize, Serialize};
 
@@ -29,10 +30,12 @@ impl Default for Chunks {
 }
 
 impl Chunks {
-    /// `n` rows regrouped: chunks of 256 rows (`CHUNK_ROWS`), the last one shorter.
-    pub fn even(n: usize) -> Self {
-        let mut bounds: Vec<u32> = (0..n).step_by(CHUNK_ROWS).map(|k| k as u32).collect();
-        bounds.push(n as u32);
+    /// The rows of members `member` (`Particles::member`: 0 where a body begins) regrouped:
+    /// chunks of 256 rows (`CHUNK_ROWS`), each bound moved on to the next body's first row,
+    /// the last chunk shorter.
+    pub fn even(member: &[u16]) -> Self {
+        let mut bounds = body_bounds(member, 0);
+        bounds.push(member.len() as u32);
         Chunks { bounds }
     }
 
@@ -49,7 +52,7 @@ impl Chunks {
     /// The rows with `keep[k]` stay (`keep` over the covered rows), each in its chunk.
     pub fn retain(&mut self, keep: &[bool]) {
         if keep.len() < self.rows() {
-            *self = Chunks::even(keep.iter().filter(|&&k| k).count());
+            *self = Chunks::even(&vec![0; keep.iter().filter(|&&k| k).count()]);
             return;
         }
         let mut bounds = vec![0u32];
@@ -63,20 +66,21 @@ impl Chunks {
         self.bounds = bounds;
     }
 
-    /// `rows` more rows at the end (one insertion's), in chunks of their own.
-    pub fn append(&mut self, rows: usize) {
+    /// More rows at the end (one insertion's, of members `member`), in chunks of their own.
+    pub fn append(&mut self, member: &[u16]) {
         let n = self.rows();
         self.bounds.pop();
-        self.bounds.extend((n..n + rows).step_by(CHUNK_ROWS).map(|k| k as u32));
-        self.bounds.push((n + rows) as u32);
+        self.bounds.extend(body_bounds(member, n));
+        self.bounds.push((n + member.len()) as u32);
     }
 
-    /// Covers exactly `n` rows: rows added since (placed by hand) as an insertion's; if rows
-    /// went without a word, regrouped.
-    pub fn fit(&mut self, n: usize) {
+    /// Covers exactly the rows of members `member`: rows added since (placed by hand) as an
+    /// insertion's; if rows went without a word, regrouped.
+    pub fn fit(&mut self, member: &[u16]) {
+        let n = member.len();
         match self.rows().cmp(&n) {
-            std::cmp::Ordering::Less => self.append(n - self.rows()),
-            std::cmp::Ordering::Greater => *self = Chunks::even(n),
+            std::cmp::Ordering::Less => self.append(&member[self.rows()..]),
+            std::cmp::Ordering::Greater => *self = Chunks::even(member),
             std::cmp::Ordering::Equal => {}
         }
     }
@@ -111,26 +115,54 @@ impl Chunks {
     }
 }
 
+/// The first rows (plus `offset`) of chunks of about [`CHUNK_ROWS`] rows over the rows of
+/// members `member`: the first row, then every 256th on moved on to the next body's first
+/// row (member 0).
+fn body_bounds(member: &[u16], offset: usize) -> Vec<u32> {
+    let mut bounds = Vec::new();
+    let mut k = 0;
+    while k < member.len() {
+        bounds.push((offset + k) as u32);
+        let from = k + CHUNK_ROWS;
+        match member.get(from..).and_then(|m| m.iter().position(|&m| m == 0)) {
+            Some(s) => k = from + s,
+            None => break,
+        }
+    }
+    bounds
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
     fn removals_shrink_chunks_in_place_and_insertions_make_their_own() {
-        let mut c = Chunks::even(600);
+        let mut c = Chunks::even(&[0; 600]);
         assert_eq!(c.bounds, [0, 256, 512, 600]);
         let mut keep = vec![true; 600];
         keep[0..10].iter_mut().for_each(|k| *k = false);
         keep[256..512].iter_mut().for_each(|k| *k = false);
         c.retain(&keep);
         assert_eq!(c.bounds, [0, 246, 334]);
-        c.append(3);
-        c.append(300);
+        c.append(&[0; 3]);
+        c.append(&[0; 300]);
         assert_eq!(c.bounds, [0, 246, 334, 337, 593, 637]);
         assert_eq!(c.slice(246, 593).bounds, [0, 88, 91, 347]);
         let mut a = c.slice(0, 334);
         a.join(&c.slice(334, 637));
         assert_eq!(a, c);
         assert_eq!((c.nearest_bound(300), c.nearest_bound(290), c.nearest_bound(700)), (334, 246, 637));
+    }
+
+    /// No bound falls inside a body: rows of three-sphere clumps (members 0, 1, 2) give
+    /// chunks of 258 rows, the first multiple of 3 from 256 on.
+    #[test]
+    fn a_chunk_holds_whole_clumps() {
+        let member: Vec<u16> = (0..600).map(|k| (k % 3) as u16).collect();
+        assert_eq!(Chunks::even(&member).bounds, [0, 258, 516, 600]);
+        let mut c = Chunks::even(&member[..300]);
+        c.append(&member[..300]);
+        assert_eq!(c.bounds, [0, 258, 300, 558, 600]);
     }
 }

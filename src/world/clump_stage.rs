@@ -5,8 +5,9 @@
 //! sphere, its orientation by the splitting of [`crate::clump::Rotation`] — and places its
 //! members rigidly, x_k = x_c + q·(s m_k), v_k = v_c + ω × (x_k − x_c), ω_k = ω.
 
+use super::flow::Leaver;
 use super::World;
-use crate::clump::{Placement, Template, FREE};
+use crate::clump::{principal_frame, Placement, Template, FREE};
 use crate::math::DVec3;
 
 /// Where the kick pass puts one member sphere.
@@ -66,8 +67,29 @@ impl World {
     /// Finds each clump's member rows in the particle store: after each contact pass (the
     /// rows are re-sorted, removed and inserted only before it) and after a restore.
     pub(super) fn index_clump_rows(&mut self) {
-        let t = &self.templates;
-        self.clumps.index_rows(&self.particles.clump, &self.particles.member, |k| t[k as usize].members.len());
+        let (t, first) = (&self.templates, self.first_own());
+        self.clumps.index_rows(first, &self.particles.clump, &self.particles.member, |k| t[k as usize].members.len());
+    }
+
+    /// True when each clump's members are consecutive rows in member order and the clumps
+    /// come in the order of their rows (what a re-sort leaves, and insertions and removals
+    /// keep: a cut between rows then never splits a clump).
+    pub(super) fn clumps_whole_in_row_order(&self) -> bool {
+        let (p, mut next, mut k) = (&self.particles, 0u32, 0);
+        while k < p.len() {
+            if p.clump[k] != FREE {
+                let c = p.clump[k];
+                let members = self.templates[self.clumps.template[c as usize] as usize].members.len();
+                let whole = c == next && k + members <= p.len() && (0..members).all(|m| p.clump[k + m] == c && p.member[k + m] as usize == m);
+                if !whole {
+                    return false;
+                }
+                (next, k) = (next + 1, k + members);
+            } else {
+                k += 1;
+            }
+        }
+        next as usize == self.clumps.len()
     }
 
     /// Each clump's force M g + Σ_k (F_k − m_k g) and moment Σ_k ((x_k − x_c) × (F_k −
@@ -140,46 +162,60 @@ impl World {
         fastest
     }
 
-    /// Removes with the rows `keep[i] == false` every other member of their clumps, drops
-    /// those clumps and renumbers the rest; returns the removed clumps' masses by their
-    /// rows (the mass a sink or the domain counts for the row that left: the whole clump's
-    /// for the first member found, 0 for the others).
-    pub(super) fn remove_whole_clumps(&mut self, keep: &mut [bool]) -> Vec<f64> {
-        let mut counted = vec![0.0; keep.len()];
-        if self.clumps.is_empty() {
-            for (i, k) in keep.iter().enumerate() {
-                if !k {
-                    counted[i] = self.particles.mass[i];
-                }
-            }
-            return counted;
-        }
+    /// The rows the last drift takes out ([`FlowScratch::leaving`](super::flow::FlowScratch),
+    /// this rank's), each with the mass its sink or the domain counts: a free sphere's own;
+    /// a clump goes whole, counted once, with its whole mass, by its first member found,
+    /// its other members (also those still inside) following it with mass 0. Ascending.
+    pub(super) fn leavers(&mut self) -> Vec<Leaver> {
+        let leaving = std::mem::take(&mut self.flow.leaving);
         let p = &self.particles;
-        let mut gone = vec![false; self.clumps.len()];
-        for i in 0..keep.len() {
-            match (keep[i], p.clump[i]) {
-                (false, FREE) => counted[i] = p.mass[i],
-                (false, c) if !gone[c as usize] => {
-                    gone[c as usize] = true;
-                    counted[i] = self.clumps.mass[c as usize];
+        let one = |(i, sink): (u32, u16), mass: f64| Leaver { row: i, sink, mass };
+        if self.clumps.is_empty() {
+            return leaving.into_iter().map(|l| one(l, p.mass[l.0 as usize])).collect();
+        }
+        self.index_clump_rows();
+        let (p, c) = (&self.particles, &self.clumps);
+        let mut gone = vec![false; c.len()];
+        let mut out = Vec::with_capacity(leaving.len());
+        for (i, sink) in leaving {
+            match p.clump[i as usize] {
+                FREE => out.push(one((i, sink), p.mass[i as usize])),
+                k if !gone[k as usize] => {
+                    gone[k as usize] = true;
+                    out.extend(c.rows_of(k as usize).iter().map(|&r| one((r, sink), if r == i { c.mass[k as usize] } else { 0.0 })));
                 }
                 _ => {}
             }
         }
-        for (i, k) in keep.iter_mut().enumerate() {
-            if p.clump[i] != FREE && gone[p.clump[i] as usize] {
-                *k = false;
+        out.sort_unstable_by_key(|l| l.row);
+        out
+    }
+
+    /// Drops the clumps whose members' rows go (`keep[row]` false; a clump's go together)
+    /// and renumbers the members of the rest.
+    pub(super) fn drop_clumps(&mut self, keep: &[bool]) {
+        if self.clumps.is_empty() {
+            return;
+        }
+        let first = self.first_own();
+        let p = &mut self.particles;
+        let mut kept = vec![true; self.clumps.len()];
+        for i in first..p.len() {
+            if !keep[i] && p.clump[i] != FREE {
+                kept[p.clump[i] as usize] = false;
             }
         }
-        // The removed clumps' members go too: their rows' numbers do not matter.
-        let kept: Vec<bool> = gone.iter().map(|g| !g).collect();
         let renumber = crate::particles::kept_indices(&kept);
-        for c in &mut self.particles.clump {
-            if *c != FREE {
-                *c = renumber[*c as usize];
-            }
+        for c in p.clump[first..].iter_mut().filter(|c| **c != FREE) {
+            *c = renumber[*c as usize];
         }
         self.clumps.retain(&kept);
-        counted
     }
+}
+
+/// The member spheres (centre m, radius m) of a clump of template `t` placed at `p`, in
+/// member order: where [`World::place_clump`] puts them.
+pub(super) fn member_spheres<'a>(t: &'a Template, p: &'a Placement) -> impl Iterator<Item = (DVec3, f64)> + 'a {
+    let q = principal_frame(t, p.orientation);
+    t.members.iter().map(move |m| (p.position + q * (m.centre * p.scale), m.radius * p.scale))
 }

@@ -77,6 +77,17 @@ pub struct Removals {
     pub domain: Tally,
 }
 
+/// A particle leaving through a sink or the domain bounds.
+#[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
+pub(super) struct Leaver {
+    /// Its row (in the news of a world cut among ranks, its global row).
+    pub row: u32,
+    /// The sink (`u16::MAX`: the domain bounds).
+    pub sink: u16,
+    /// The mass counted, kg (0 for a clump's member that goes with the one counted).
+    pub mass: f64,
+}
+
 /// What the drift found for the flow stages, kept until they run.
 #[derive(Clone, Debug, Default)]
 pub(super) struct FlowScratch {
@@ -123,25 +134,26 @@ impl World {
         if self.flow.leaving.is_empty() {
             return;
         }
+        let leavers = self.leavers();
         let mut keep = vec![true; self.particles.len()];
-        for &(i, _) in &self.flow.leaving {
-            keep[i as usize] = false;
+        for l in &leavers {
+            self.count_leaving(l);
+            keep[l.row as usize] = false;
         }
-        // A clump goes whole, counted once (as a particle of its mass) by its first member found.
-        let counted = self.remove_whole_clumps(&mut keep);
-        for &(i, s) in &self.flow.leaving {
-            let m = counted[i as usize];
-            if m == 0.0 {
-                continue;
-            }
-            match self.sinks.get_mut(s as usize) {
-                Some(s) => (s.removed, s.removed_mass) = (s.removed + 1, s.removed_mass + m),
-                None => self.domain_removed.add(m),
-            }
-        }
-        self.flow.leaving.clear();
+        self.drop_clumps(&keep);
         self.chunks.retain(&keep);
         self.drop_rows(&keep);
+    }
+
+    /// Counts a leaving particle in its sink or the domain's tally.
+    pub(super) fn count_leaving(&mut self, l: &Leaver) {
+        if l.mass == 0.0 {
+            return;
+        }
+        match self.sinks.get_mut(l.sink as usize) {
+            Some(s) => (s.removed, s.removed_mass) = (s.removed + 1, s.removed_mass + l.mass),
+            None => self.domain_removed.add(l.mass),
+        }
     }
 
     /// Drops the rows without `keep[k]` from the particles, their histories and the lists.
@@ -181,19 +193,23 @@ impl World {
             let largest = if behind { self.particles.radius.iter().cloned().fold(0.0, f64::max) } else { 0.0 };
             let crowded = f.insert(self.time, &self.particles.position, &self.particles.radius, largest, &mut new);
             for n in &new {
-                match n.template {
+                match self.clump_placement(n) {
                     None => _ = self.particles.push(f.material, n.radius, f.density, n.position, n.velocity, n.angular_velocity),
-                    Some(template) => {
-                        let scale = n.radius / self.templates[template as usize].bounding_radius;
-                        let (position, orientation, velocity, angular_velocity) =
-                            (n.position, n.orientation, n.velocity, n.angular_velocity);
-                        self.place_clump(f.material, Placement { template, scale, position, orientation, velocity, angular_velocity });
-                    }
+                    Some(p) => _ = self.place_clump(f.material, p),
                 }
             }
             self.note_crowded(f, crowded);
         }
         self.factories = factories;
+    }
+
+    /// Where a factory's new particle `n` goes as a clump (none for a sphere): its template
+    /// scaled to the drawn bounding radius.
+    pub(super) fn clump_placement(&self, n: &crate::insertion::Inserted) -> Option<Placement> {
+        let template = n.template?;
+        let scale = n.radius / self.templates[template as usize].bounding_radius;
+        let (position, orientation, velocity, angular_velocity) = (n.position, n.orientation, n.velocity, n.angular_velocity);
+        Some(Placement { template, scale, position, orientation, velocity, angular_velocity })
     }
 
     /// Logs an inlet too crowded to keep its rate: at the first crowded step and every 1000th.

@@ -1,9 +1,13 @@
 //! The particles' order in memory: every `sort_interval` steps a re-sort by recursive
-//! bisection (a k-d tree's leaf order), histories following their particles.
+//! bisection (a k-d tree's leaf order), histories following their particles. A clump is
+//! sorted as one body, at its centre: its members stay consecutive rows in member order
+//! and the clumps stay in the order of their rows, so a rank's block of rows holds whole
+//! clumps and a contiguous run of the clump table (`ranks.rs`).
 
 use super::chunks::REGROUP_STEPS;
 use super::World;
 use crate::math::DVec3;
+use crate::particles::FREE;
 
 /// Worlds smaller than this are not re-sorted (see [`World::sort_interval`]).
 const SORT_MIN_PARTICLES: usize = 2048;
@@ -28,7 +32,7 @@ impl World {
     /// results stay bit-identical. Returns the order applied (new row k was row
     /// `order[k]`; none when nothing moved).
     pub(super) fn sort_particles(&mut self) -> Option<Vec<u32>> {
-        let order = bisection_order(&self.particles.position);
+        let order = self.body_order();
         if order.iter().enumerate().all(|(k, &o)| o as usize == k) {
             return None;
         }
@@ -40,7 +44,51 @@ impl World {
         self.surface_stage.history.permute(&order);
         let n = self.particles.len();
         self.pair_history.renumber(&mut self.neighbours, &new_index, n);
+        self.clumps_in_row_order();
         Some(order)
+    }
+
+    /// The rows in the bisection order of the bodies: a free sphere at its centre, a clump
+    /// at its centre of mass followed by the rest of its members (ties between bodies go to
+    /// the one whose first row comes first).
+    fn body_order(&mut self) -> Vec<u32> {
+        if self.clumps.is_empty() {
+            return bisection_order(&self.particles.position);
+        }
+        self.index_clump_rows();
+        let (p, c) = (&self.particles, &self.clumps);
+        let firsts: Vec<u32> = (0..p.len() as u32).filter(|&i| p.clump[i as usize] == FREE || p.member[i as usize] == 0).collect();
+        let centre = |i: u32| match p.clump[i as usize] {
+            FREE => p.position[i as usize],
+            k => c.position[k as usize],
+        };
+        let points: Vec<DVec3> = firsts.iter().map(|&i| centre(i)).collect();
+        let mut order = Vec::with_capacity(p.len());
+        for b in bisection_order(&points) {
+            match p.clump[firsts[b as usize] as usize] {
+                FREE => order.push(firsts[b as usize]),
+                k => order.extend_from_slice(c.rows_of(k as usize)),
+            }
+        }
+        order
+    }
+
+    /// Reorders the clump table as its clumps' first rows come, and renumbers the members.
+    fn clumps_in_row_order(&mut self) {
+        if self.clumps.is_empty() {
+            return;
+        }
+        let p = &mut self.particles;
+        let order: Vec<u32> = (0..p.len()).filter(|&i| p.clump[i] != FREE && p.member[i] == 0).map(|i| p.clump[i]).collect();
+        let mut new_index = vec![0u32; order.len()];
+        for (k, &o) in order.iter().enumerate() {
+            new_index[o as usize] = k as u32;
+        }
+        for c in p.clump.iter_mut().filter(|c| **c != FREE) {
+            *c = new_index[*c as usize];
+        }
+        self.clumps.permute(&order);
+        self.index_clump_rows();
     }
 }
 

@@ -16,6 +16,7 @@ use super::pair_stage::Cross;
 use super::surface_stage::SurfaceHistories;
 use super::World;
 use crate::cluster::reach::{self, Aabb};
+use crate::clump::{Body, Clumps, FREE, GHOST};
 use crate::cluster::{self, Message, Reduce};
 use crate::contact::SurfaceHistory;
 use crate::math::DVec3;
@@ -38,6 +39,11 @@ pub(super) struct Share {
     pub(super) ghost_from: Vec<usize>,
     /// Per rank, the own rows (local) it keeps ghost copies of.
     pub(super) send: Vec<Vec<u32>>,
+    /// The body of each ghost row that copies a clump member (by row, its clump's mass,
+    /// centre and inverse inertia, sent up with it; empty when no ghost row does).
+    pub(super) ghost_bodies: Vec<Body>,
+    /// How many particles (free spheres and clumps) all ranks hold.
+    pub(super) bodies: usize,
     /// The largest radius of all ranks' particles at the last ghost exchange, m.
     pub(super) r_max: f64,
     /// The contact statistics this rank holds are the world's, gathered (rank 0 after a
@@ -135,6 +141,10 @@ impl Share {
 struct Block {
     /// The rows, in global order.
     particles: Particles,
+    /// Their clumps, in the order of their rows (the rows' `clump` indexes these).
+    clumps: Clumps,
+    /// How many particles (free spheres and clumps) all ranks hold (dealt blocks only).
+    bodies: u64,
     /// Their surface-contact histories.
     surface: Vec<Vec<SurfaceHistory>>,
     /// Their lasting pair contacts, by global row (`i` the row holding the entry).
@@ -164,10 +174,16 @@ struct GhostRows {
     global: Vec<u32>,
     /// The particles.
     particles: Particles,
+    /// Each row's body: its clump's, a free sphere's default (empty when no row is a
+    /// clump member).
+    bodies: Vec<Body>,
 }
 
 /// Doubles sent up per ghost each step: x, v, ω (m, m/s, rad/s) and the contact load.
 const FORWARD: usize = 10;
+/// Doubles sent up after them for a clump member: its clump's centre (m) and inverse
+/// inertia (1/(kg·m²)), which the pair kernel's effective mass reads.
+const FORWARD_BODY: usize = 9;
 /// Doubles sent down per cross entry: the partner's global row, the force on the row's
 /// particle (N; its partner takes minus it), the torque on the partner (N·m), the load.
 const RETURN: usize = 8;
@@ -226,14 +242,9 @@ impl World {
         Some(ExchangeRates { messages: per(sum[0]), bytes: per(sum[1]), seconds: per(sum[2]) })
     }
 
-    /// How many particles (free spheres and clumps) the world holds over all ranks (a world
-    /// cut among ranks holds spheres only).
+    /// How many particles (free spheres and clumps) the world holds over all ranks.
     pub fn bodies_everywhere(&self) -> usize {
-        if self.share.is_some() {
-            self.global_rows()
-        } else {
-            self.body_count()
-        }
+        self.share.as_ref().map_or_else(|| self.body_count(), |s| s.bodies)
     }
 
     /// How many rows (spheres, clump members among them) the world has over all ranks (its
@@ -275,14 +286,24 @@ impl World {
         if cluster::with(|c| c.all_gather(&[settings])).iter().any(|&d| d.to_bits() != settings.to_bits()) {
             return Err("the ranks built different worlds (time step, gravity, materials, pair laws or surfaces differ): every rank must build the same one".into());
         }
-        if !self.clumps.is_empty() || !self.templates.is_empty() {
-            return Err("a world with clumps does not run on several ranks yet".into());
+        let whole = rank > 0 || self.clumps_whole_in_row_order();
+        if cluster::with(|c| c.reduce(&[!whole as u8 as f64], Reduce::Max))[0] > 0.0 {
+            return Err("the clumps' spheres are not consecutive rows in the clumps' order (a checkpoint written before \
+                        clumps ran on several ranks): resume it in one process past its next re-sort, then on ranks"
+                .into());
         }
         let mut out = vec![Vec::new(); size];
         if rank == 0 {
             let n = self.particles.len();
-            self.chunks.fit(n);
+            self.chunks.fit(&self.particles.member);
             let cuts = cut(&self.chunks, size, cost);
+            // The clumps before each row (a cut falls between clumps: `chunks.rs`).
+            let p = &self.particles;
+            let mut clumps_before = vec![0u32];
+            for i in 0..n {
+                clumps_before.push(clumps_before[i] + (p.clump[i] != FREE && p.member[i] == 0) as u32);
+            }
+            let bodies = self.body_count() as u64;
             let identity: Vec<u32> = (0..n as u32).collect();
             let mut pairs = self.pair_history.entries_by_id(&self.neighbours, &identity);
             pairs.sort_unstable_by_key(|e| e.i);
@@ -292,8 +313,13 @@ impl World {
                 let (lo, hi) = (cuts[r], cuts[r + 1]);
                 let rows: Vec<u32> = (lo..hi).collect();
                 let (a, b) = (pairs.partition_point(|e| e.i < lo), pairs.partition_point(|e| e.i < hi));
+                let (c_lo, c_hi) = (clumps_before[lo as usize], clumps_before[hi as usize]);
+                let mut particles = self.particles.pick(&rows);
+                particles.clump.iter_mut().filter(|c| **c != FREE).for_each(|c| *c -= c_lo);
                 *o = encode(&Block {
-                    particles: self.particles.pick(&rows),
+                    particles,
+                    clumps: self.clumps.slice(c_lo as usize..c_hi as usize),
+                    bodies,
                     surface: surface[lo as usize..hi as usize].to_vec(),
                     pairs: pairs[a..b].to_vec(),
                     chunks: self.chunks.slice(lo, hi),
@@ -308,6 +334,7 @@ impl World {
         let incoming = cluster::with(|c| c.exchange_bytes(out));
         let block: Block = decode(&incoming[0]);
         self.particles = block.particles;
+        self.clumps = block.clumps;
         self.surface_stage.history = SurfaceHistories::from_lists(block.surface);
         self.chunks = block.chunks;
         (self.time, self.step, self.forces_ready) = (block.time, block.step, block.forces_ready);
@@ -321,9 +348,11 @@ impl World {
             ghost_from: vec![0; size + 1],
             send: vec![Vec::new(); size],
             stats_gathered,
+            bodies: block.bodies as usize,
             ..Share::default()
         });
         self.exchange_ghosts(block.pairs);
+        self.index_clump_rows();
         Ok(())
     }
 
@@ -340,6 +369,7 @@ impl World {
         let pairs = self.pair_history.entries_by_id(&self.neighbours, &global);
         let block = Block {
             particles: self.particles.pick(&own),
+            clumps: std::mem::take(&mut self.clumps),
             surface: surface.split_off(g),
             pairs: pairs.into_iter().filter(|e| e.i >= share.lo()).collect(),
             chunks: std::mem::take(&mut self.chunks),
@@ -357,13 +387,16 @@ impl World {
         out[0] = encode(&block);
         let incoming = cluster::with(|c| c.exchange_bytes(out));
         let (mut particles, mut surface, mut pairs, mut cost) = (Particles::default(), Vec::new(), Vec::new(), Vec::new());
-        let mut chunks = Chunks::default();
+        let (mut chunks, mut clumps) = (Chunks::default(), Clumps::default());
         let mut stats = super::ContactStats::default();
         particles.next_id = self.particles.next_id;
         if share.rank == 0 {
-            for b in incoming.iter().map(|b| decode::<Block>(b)) {
+            for mut b in incoming.iter().map(|b| decode::<Block>(b)) {
                 let rows = b.particles.len();
                 cost.extend(std::iter::repeat_n(b.busy / rows.max(1) as f64, rows));
+                let before = clumps.len() as u32;
+                b.particles.clump.iter_mut().filter(|c| **c != FREE).for_each(|c| *c += before);
+                clumps.append(b.clumps);
                 particles.append(b.particles);
                 chunks.join(&b.chunks);
                 stats.particle_contacts += b.contacts[0] as usize;
@@ -377,11 +410,13 @@ impl World {
         }
         let n = particles.len();
         self.particles = particles;
+        self.clumps = clumps;
         self.chunks = chunks;
         self.stats = stats;
         self.surface_stage.history = SurfaceHistories::from_lists(surface);
         self.pair_history.set_entries(&mut self.neighbours, n, pairs);
         self.neighbours.fastest_of_all = 0.0;
+        self.index_clump_rows();
         cost
     }
 
@@ -397,7 +432,7 @@ impl World {
                     crate::particles::permute_by(&mut cost, &order);
                 }
             }
-            self.chunks = Chunks::even(self.particles.len());
+            self.chunks = Chunks::even(&self.particles.member);
             let cost = cost.iter().any(|&c| c > 0.0).then_some(&cost[..]);
             self.deal(cost).expect("a world that was dealt deals again");
             return;
@@ -464,22 +499,38 @@ impl World {
             let close = |x: DVec3| theirs.gap2(Aabb { lo: x, hi: x }) <= reach * reach && near.holds(x);
             let rows: Vec<u32> = (g0..n).filter(|&k| close(p.position[k])).map(|k| k as u32).collect();
             if !rows.is_empty() {
-                out[b] = encode(&GhostRows { global: rows.iter().map(|&k| share.global(k as usize)).collect(), particles: p.pick(&rows) });
+                let members = rows.iter().any(|&k| p.clump[k as usize] != FREE);
+                let body = |k: u32| match p.clump[k as usize] {
+                    FREE => Body::default(),
+                    c => self.clumps.body(c as usize),
+                };
+                out[b] = encode(&GhostRows {
+                    global: rows.iter().map(|&k| share.global(k as usize)).collect(),
+                    particles: p.pick(&rows),
+                    bodies: if members { rows.iter().map(|&k| body(k)).collect() } else { Vec::new() },
+                });
             }
             send[b] = rows;
         }
         let incoming = cluster::with(|c| c.exchange_bytes(out));
         let mut rows = Particles::default();
-        let (mut ghost_global, mut ghost_from) = (Vec::new(), vec![0]);
+        let (mut ghost_global, mut ghost_from, mut bodies) = (Vec::new(), vec![0], Vec::new());
         for (a, bytes) in incoming.iter().enumerate() {
             if a < rank && !bytes.is_empty() {
                 let got: GhostRows = decode(bytes);
                 ghost_global.extend(got.global);
+                bodies.resize(rows.len(), Body::default());
+                bodies.extend(got.bodies);
                 rows.append(got.particles);
             }
             ghost_from.push(ghost_global.len());
         }
         let g = rows.len();
+        // A ghost member's clump is another rank's: its body came with it.
+        rows.clump.iter_mut().filter(|c| **c != FREE).for_each(|c| *c = GHOST);
+        if !bodies.is_empty() {
+            bodies.resize(g, Body::default());
+        }
         let own: Vec<u32> = (g0 as u32..n as u32).collect();
         let own = self.particles.pick(&own);
         rows.next_id = own.next_id;
@@ -492,7 +543,7 @@ impl World {
                 *k = (*k as usize - g0 + g) as u32;
             }
         }
-        (share.ghosts, share.ghost_global, share.ghost_from, share.send) = (g, ghost_global, ghost_from, send);
+        (share.ghosts, share.ghost_global, share.ghost_from, share.send, share.ghost_bodies) = (g, ghost_global, ghost_from, send, bodies);
         let local = |r: u32| share.local(r).map_or(u32::MAX, |k| k as u32);
         let pairs = pairs.into_iter().map(|e| PairEntry { i: local(e.i), j: local(e.j), history: e.history }).collect();
         // Owners check their own rows' drift (`ranks_before_pass`); a ghost's skin is its owner's.
@@ -516,19 +567,31 @@ impl World {
                         p.position[k].to_array().into_iter().chain(p.velocity[k].to_array()).chain(p.angular_velocity[k].to_array()),
                     );
                     data.push(p.contact_load[k]);
+                    if p.clump[k] != FREE {
+                        let c = p.clump[k] as usize;
+                        data.extend(self.clumps.position[c].to_array().into_iter().chain(self.clumps.inverse_inertia[c].0));
+                    }
                 }
                 Message { rank: b, data }
             })
             .collect();
+        let share = self.share.as_mut().expect("a world cut among ranks");
         let incoming = exchange_counted(out, &share.below(), &mut self.traffic);
         let p = &mut self.particles;
         for got in incoming {
-            let a = got.rank;
-            for (k, d) in (share.ghost_from[a]..share.ghost_from[a + 1]).zip(got.data.chunks_exact(FORWARD)) {
+            let (a, mut d) = (got.rank, &got.data[..]);
+            for k in share.ghost_from[a]..share.ghost_from[a + 1] {
                 p.position[k] = DVec3::new(d[0], d[1], d[2]);
                 p.velocity[k] = DVec3::new(d[3], d[4], d[5]);
                 p.angular_velocity[k] = DVec3::new(d[6], d[7], d[8]);
                 p.contact_load[k] = d[9];
+                d = &d[FORWARD..];
+                if p.clump[k] == GHOST {
+                    let b = &mut share.ghost_bodies[k];
+                    b.position = DVec3::new(d[0], d[1], d[2]);
+                    b.inverse_inertia.0.copy_from_slice(&d[3..9]);
+                    d = &d[FORWARD_BODY..];
+                }
             }
         }
     }
@@ -580,8 +643,8 @@ impl World {
 
 impl World {
     /// A digest of what every rank must have built alike: the time step, gravity, the
-    /// re-sort interval, the materials, the pair laws and the surfaces (names and poses
-    /// now), as a double (for an all-gather).
+    /// re-sort interval, the materials, the pair laws, the surfaces (names and poses now)
+    /// and the clump templates, as a double (for an all-gather).
     fn settings_digest(&self) -> f64 {
         let mut h = crate::digest::Fnv1a::default();
         let mut eat = |b: &[u8]| h.write(b);
@@ -597,6 +660,7 @@ impl World {
             eat(s.name.as_bytes());
             eat(format!("{:?}", s.pose).as_bytes());
         }
+        eat(format!("{:?}", self.templates).as_bytes());
         // The top 12 bits cleared: a finite double whatever the hash.
         f64::from_bits(h.finish() >> 12)
     }

@@ -7,23 +7,14 @@
 //! drops the leaving rows from its own rows and its ghost rows and renumbers the rest,
 //! and the rank holding the global end (the last) takes the new particles.
 
+use super::clump_stage::member_spheres;
+use super::flow::Leaver;
 use super::ranks::{decode, encode};
 use super::World;
 use crate::cluster;
 use crate::math::{in_box, DVec3};
 use crate::particles::Particles;
 use serde::{Deserialize, Serialize};
-
-/// A particle leaving through a sink or the domain bounds.
-#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize)]
-pub(super) struct Leaver {
-    /// Its global row.
-    pub row: u32,
-    /// The sink (`u16::MAX`: the domain bounds).
-    pub sink: u16,
-    /// Its mass, kg.
-    pub mass: f64,
-}
 
 /// What one rank's drift found, sent to every rank; gathered, the same for all ranks.
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
@@ -68,19 +59,19 @@ impl World {
         if !news && !behind {
             return;
         }
+        let mut mine = DriftNews::default();
+        mine.leaving = self.leavers();
         let share = self.share.as_ref().expect("cut");
         let p = &self.particles;
-        let mut mine = DriftNews::default();
         let mut rows: Vec<u32> = self.flow.crossed.iter().map(|e| e.0).collect();
         rows.sort_unstable();
         rows.dedup();
         mine.crossed = self.flow.crossed.iter().map(|&(i, s, c)| (rows.binary_search(&i).expect("a crossing row") as u32, s, c)).collect();
         mine.crossing = p.pick(&rows);
-        mine.leaving =
-            self.flow.leaving.iter().map(|&(i, s)| Leaver { row: share.global(i as usize), sink: s, mass: p.mass[i as usize] }).collect();
         let mut staying = vec![true; p.len()];
-        for &(i, _) in &self.flow.leaving {
-            staying[i as usize] = false;
+        for l in &mut mine.leaving {
+            staying[l.row as usize] = false;
+            l.row = share.global(l.row as usize);
         }
         let own = self.own_rows();
         mine.largest = own.clone().filter(|&k| staying[k]).map(|k| p.radius[k]).fold(0.0, f64::max);
@@ -119,12 +110,8 @@ impl World {
     /// rows each rank sends are renumbered.
     pub(super) fn remove_across_ranks(&mut self, news: &DriftNews) {
         for l in &news.leaving {
-            match self.sinks.get_mut(l.sink as usize) {
-                Some(s) => (s.removed, s.removed_mass) = (s.removed + 1, s.removed_mass + l.mass),
-                None => self.domain_removed.add(l.mass),
-            }
+            self.count_leaving(l);
         }
-        self.flow.leaving.clear();
         if news.leaving.is_empty() {
             return;
         }
@@ -145,8 +132,13 @@ impl World {
             list.iter_mut().for_each(|k| *k = new_index[*k as usize]);
         }
         share.cuts.iter_mut().for_each(|c| *c -= below(*c));
+        share.bodies -= news.leaving.iter().filter(|l| l.mass != 0.0).count();
         let g0 = share.ghosts;
+        if !share.ghost_bodies.is_empty() {
+            crate::particles::retain_by_mask(&mut share.ghost_bodies, &keep[..g0]);
+        }
         (share.ghosts, share.ghost_global, share.ghost_from) = (ghost_from.last().copied().unwrap_or(0), ghost_global, ghost_from);
+        self.drop_clumps(&keep);
         self.chunks.retain(&keep[g0..]);
         self.drop_rows(&keep);
     }
@@ -160,24 +152,39 @@ impl World {
         let placed_before = x.len();
         let last = self.share.as_ref().is_some_and(|s| s.rank + 1 == s.cuts.len() - 1);
         let before = self.particles.len();
-        let (mut factories, mut new) = (std::mem::take(&mut self.factories), Vec::new());
+        let (mut factories, mut new, mut bodies) = (std::mem::take(&mut self.factories), Vec::new(), 0);
         for f in &mut factories {
             new.clear();
             let crowded = f.insert(self.time, &x, &r, largest, &mut new);
             for q in &new {
-                if last {
-                    self.particles.push(f.material, q.radius, f.density, q.position, q.velocity, q.angular_velocity);
-                } else {
-                    self.particles.next_id += 1;
+                let rows_before = x.len();
+                match self.clump_placement(q) {
+                    None => {
+                        if last {
+                            self.particles.push(f.material, q.radius, f.density, q.position, q.velocity, q.angular_velocity);
+                        }
+                        (x.push(q.position), r.push(q.radius));
+                    }
+                    Some(p) => {
+                        for (c, radius) in member_spheres(&self.templates[p.template as usize], &p) {
+                            (x.push(c), r.push(radius));
+                        }
+                        if last {
+                            self.place_clump(f.material, p);
+                        }
+                    }
                 }
-                x.push(q.position);
-                r.push(q.radius);
-                largest = largest.max(q.radius);
+                if !last {
+                    self.particles.next_id += (x.len() - rows_before) as u32;
+                }
+                largest = r[rows_before..].iter().fold(largest, |a, &b| a.max(b));
             }
+            bodies += new.len();
             self.note_crowded(f, crowded);
         }
         self.factories = factories;
         let share = self.share.as_mut().expect("cut");
+        share.bodies += bodies;
         // Every rank counts the new rows alike: the factories moved the same everywhere.
         *share.cuts.last_mut().expect("cuts") += (x.len() - placed_before) as u32;
         self.particles.len() - before

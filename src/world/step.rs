@@ -93,7 +93,7 @@ impl World {
                 self.sort_particles();
             }
             if regroup {
-                self.chunks = super::chunks::Chunks::even(self.particles.len());
+                self.chunks = super::chunks::Chunks::even(&self.particles.member);
             }
         }
         self.stats = ContactStats::default();

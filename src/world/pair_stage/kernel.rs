@@ -47,6 +47,9 @@ pub struct View<'a> {
     clump: &'a [u32],
     /// The clumps (their masses, centres and inverse inertias).
     clumps: &'a crate::clump::Clumps,
+    /// On a world cut among ranks, the bodies of the ghost rows that copy clump members
+    /// (by row; empty when none does).
+    ghost_bodies: &'a [crate::clump::Body],
 }
 
 impl<'a> View<'a> {
@@ -54,6 +57,7 @@ impl<'a> View<'a> {
     pub fn of(world: &'a World) -> Self {
         let p = &world.particles;
         let n = p.len();
+        let ghost_bodies = world.share.as_ref().map_or(&[][..], |s| &s.ghost_bodies[..]);
         View {
             x: &p.position[..n],
             v: &p.velocity[..n],
@@ -69,8 +73,9 @@ impl<'a> View<'a> {
             soon: 0.625 * world.dt,
             load: &p.contact_load[..n],
             velocities: world.velocities,
-            clump: if world.clumps.is_empty() { &[] } else { &p.clump[..n] },
+            clump: if world.clumps.is_empty() && ghost_bodies.is_empty() { &[] } else { &p.clump[..n] },
             clumps: &world.clumps,
+            ghost_bodies,
         }
     }
 
@@ -358,6 +363,10 @@ impl<'a> View<'a> {
     fn effective_masses<T: Lanes>(&self, idx: &[usize; 4], (x, at): (&[DVec3], &[usize; 4]), n: V3<T>, mass: T) -> T {
         T::gather(|l| match self.clump[idx[l]] {
             crate::clump::FREE => mass.lane(l),
+            crate::clump::GHOST => {
+                let b = &self.ghost_bodies[idx[l]];
+                b.effective_mass(x[at[l]] - b.position, DVec3::from(n.lane_array(l)))
+            }
             c => {
                 let c = c as usize;
                 self.clumps.effective_mass(c, x[at[l]] - self.clumps.position[c], DVec3::from(n.lane_array(l)))

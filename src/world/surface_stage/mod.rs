@@ -33,7 +33,8 @@ pub struct SurfaceStage {
 impl World {
     /// Readies the surface stage for this step: load and wear slots, candidate lists.
     pub(in crate::world) fn prepare_surfaces(&mut self) {
-        self.chunks.fit(self.particles.len() - self.first_own());
+        let first = self.first_own();
+        self.chunks.fit(&self.particles.member[first..]);
         let ns = self.surfaces.len();
         self.surface_loads.resize(ns, SurfaceLoad::default());
         let (list, p) = (&self.neighbours, &self.particles);
