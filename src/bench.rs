@@ -334,6 +334,24 @@ pub fn state_digest(p: &crate::particles::Particles) -> u64 {
     h.finish()
 }
 
+/// The box, material, pair law, time step and template of [`settled_clump_bed`], without
+/// its clumps (what the ranks other than 0 hold before the bed is dealt).
+pub fn empty_clump_bed(shape: &str, n: usize) -> Result<World, String> {
+    let all = crate::clump::shipped();
+    let members = all
+        .get(shape)
+        .ok_or_else(|| format!("no shipped template '{shape}' (shipped: {})", all.keys().cloned().collect::<Vec<_>>().join(", ")))?;
+    let template = crate::clump::Template::new(members).ok_or_else(|| format!("the shipped template '{shape}' has no volume"))?;
+    let l = 2.5 * base_side(n);
+    let mut w = bed_world_rect(l, l);
+    let m = w.materials[0].clone();
+    w.pairs.set(0, 0, PairProperties::new(&m, &m, 0.5, 0.5, 0.0, ContactLaw::default()));
+    let smallest = 0.004 * template.smallest_radius() / template.bounding_radius;
+    w.dt = 0.2 * w.materials[0].rayleigh_time_step(smallest);
+    w.add_template(template);
+    Ok(w)
+}
+
 /// A settled bed of `n` clumps of the shipped template `shape` (`assets/templates.ron`),
 /// built once and cached (`~/.cache/sypka/bed_<shape>_<n>.ckpt`, a checkpoint): the bed's
 /// material with Sypka's default pair law (e 0.5, μ 0.5), bounding radii 4 / 6 / 8 mm in
@@ -342,19 +360,10 @@ pub fn state_digest(p: &crate::particles::Particles) -> u64 {
 /// sphere bed's), Δt 0.2 of the smallest member's Rayleigh step; settled as the sphere bed
 /// is (16,000 steps).
 pub fn settled_clump_bed(shape: &str, n: usize, log: &mut dyn FnMut(&str)) -> Result<World, String> {
-    let all = crate::clump::shipped();
-    let members = all
-        .get(shape)
-        .ok_or_else(|| format!("no shipped template '{shape}' (shipped: {})", all.keys().cloned().collect::<Vec<_>>().join(", ")))?;
-    let template = crate::clump::Template::new(members).ok_or_else(|| format!("the shipped template '{shape}' has no volume"))?;
     let l = 2.5 * base_side(n);
-    let fresh = || {
-        let mut w = bed_world_rect(l, l);
-        let m = w.materials[0].clone();
-        w.pairs.set(0, 0, PairProperties::new(&m, &m, 0.5, 0.5, 0.0, ContactLaw::default()));
-        let smallest = 0.004 * template.smallest_radius() / template.bounding_radius;
-        w.dt = 0.2 * w.materials[0].rayleigh_time_step(smallest);
-        let t = w.add_template(template.clone());
+    let fresh = || -> Result<World, String> {
+        let mut w = empty_clump_bed(shape, n)?;
+        let template = w.templates[0].clone();
         let (s, per_row) = (0.0168, ((l - 0.002) / 0.0168).floor().max(1.0) as usize);
         let mut rng = crate::rng::Rng::new(3);
         for k in 0..n {
@@ -363,7 +372,7 @@ pub fn settled_clump_bed(shape: &str, n: usize, log: &mut dyn FnMut(&str)) -> Re
             let x = DVec3::new(0.001 + s * (i as f64 + 0.5), 0.001 + s * (j as f64 + 0.5), 0.0085 + s * layer as f64);
             let orientation = rng.orientation();
             let p = crate::clump::Placement {
-                template: t,
+                template: 0,
                 scale: r / template.bounding_radius,
                 position: x,
                 orientation,
@@ -372,17 +381,17 @@ pub fn settled_clump_bed(shape: &str, n: usize, log: &mut dyn FnMut(&str)) -> Re
             };
             w.add_clump(0, p);
         }
-        w
+        Ok(w)
     };
     let home = std::env::var_os("HOME").map(PathBuf::from).unwrap_or_else(|| PathBuf::from("."));
     let path = home.join(".cache").join("sypka").join(format!("bed_{shape}_{n}.ckpt"));
-    let mut w = fresh();
+    let mut w = fresh()?;
     if let Ok(c) = crate::world::Checkpoint::load(&path) {
         if w.restore(c).is_ok() {
             log(&format!("loaded the settled clump bed from {}", path.display()));
             return Ok(w);
         }
-        w = fresh();
+        w = fresh()?;
     }
     log(&format!("settling {n} '{shape}' clumps ({} spheres) for 16000 steps of {:.3e} s…", w.particles.len(), w.dt));
     settle(&mut w, 16_000, log).map_err(|e| format!("the clump bed is unstable: {e}"))?;

@@ -31,23 +31,22 @@ pub fn bench(particles: usize, shape: Option<&str>, steps: u64, force: bool) -> 
     if short {
         return 2;
     }
-    let mut w = match shape {
-        Some(_) if ranks > 1 => {
-            if rank == 0 {
-                tell!("error: --shape: a bed of clumps does not run on several ranks yet; run it in one process");
-            }
+    // Rank 0 builds or loads the bed and deals it out.
+    let built = match shape {
+        None if rank > 0 => Ok(sypka::bench::empty_bed(particles)),
+        None => Ok(sypka::bench::settled_bed(particles, &mut |l| tell!("{l}"))),
+        Some(name) if rank > 0 => sypka::bench::empty_clump_bed(name, particles),
+        Some(name) => sypka::bench::settled_clump_bed(name, particles, &mut |l| tell!("{l}")),
+    };
+    // Rank 0 may fail alone (its bed unstable): the others must not wait for the deal.
+    let everywhere = sypka::cluster::agree(built.is_ok());
+    let mut w = match built {
+        Ok(w) if everywhere => w,
+        Ok(_) => return 2,
+        Err(e) => {
+            tell!("error: {e}");
             return 2;
         }
-        // Rank 0 builds or loads the bed and deals it out.
-        None if rank > 0 => sypka::bench::empty_bed(particles),
-        None => sypka::bench::settled_bed(particles, &mut |l| tell!("{l}")),
-        Some(name) => match sypka::bench::settled_clump_bed(name, particles, &mut |l| tell!("{l}")) {
-            Ok(w) => w,
-            Err(e) => {
-                tell!("error: {e}");
-                return 2;
-            }
-        },
     };
     if let Err(e) = w.deal(None) {
         if rank == 0 {

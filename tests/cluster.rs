@@ -1,7 +1,7 @@
 //! Sypka over MPI (`--features mpi`, OpenMPI's `mpirun`): the main job on 2 and 3 ranks
 //! writes the MCAP one process writes, message for message; a silo discharge written to a
 //! checkpoint on 3 ranks and resumed on 2 ends in the checkpoint of one uninterrupted
-//! process, byte for byte; SIGTERM stops every rank with the output closed; the bench bed
+//! process, byte for byte, and so does the main job with clumps; SIGTERM stops every rank with the output closed; the bench bed
 //! cut among 1, 2 and 3 ranks (and with two threads in each of two ranks) ends in the same
 //! bits as one process, and so does a hot gas whose spheres cross every cut between 4
 //! ranks' blocks; a rank that dies stops the others within seconds, naming it; commands
@@ -182,6 +182,42 @@ fn a_checkpoint_written_on_3_ranks_resumes_on_2_into_the_uninterrupted_state() {
     let (resumed, said) = run(mpirun(2), "second.mcap", "0.6", Some(&cut));
     assert!(said.contains("left the domain bounds: 0.179333 kg (137 particles)"), "{said}");
     assert!(std::fs::read(&whole).unwrap() == std::fs::read(&resumed).unwrap(), "the resumed run's final checkpoint differs");
+}
+
+/// Angular ore on ranks: the main job with clumps (`transfer_chute_angular.ron`: two-,
+/// four- and eight-sphere grains from the feed belt's factory), its domain cut at x =
+/// −1.2 m so that whole clumps leave from 0.45 s on (360 of them by 0.7 s). One process on
+/// 2 threads against 2 ranks: every MCAP message the same; and a checkpoint written at
+/// 0.45 s on 3 ranks, resumed on 2, ends in the one process's final checkpoint, byte for
+/// byte. Clumps cross the ranks' cuts as ghosts (with their clump's body), are re-sorted
+/// as whole bodies, inserted on the last rank and removed whole.
+#[test]
+fn clumps_run_on_ranks_as_in_one_process() {
+    let _one = alone();
+    let run = |mut c: Command, name: &str, threads: &str, duration: &str, resume: Option<&std::path::Path>| {
+        let out = tmp(name);
+        c.args(["run", "scenarios/transfer_chute_angular.ron", "--quiet", "--threads", threads, "--set", "domain.max=(-1.2, 3.9, 3.0)"]);
+        c.args(["--set", "output.checkpoint_every=0.25", "--set", &format!("duration={duration}"), "-o"]).arg(&out);
+        if let Some(r) = resume {
+            c.arg("--resume").arg(r);
+        }
+        let said = ok(c.output().expect("sypka starts"), name);
+        (out, said)
+    };
+    let gone = "left the domain bounds: 25.761725 kg (360 particles)";
+    let (whole, said) = run(sypka(), "clumps_one.mcap", "2", "0.7", None);
+    assert!(said.contains(gone), "the flow changed: {said}");
+    let (two, _) = run(mpirun(2), "clumps_two.mcap", "1", "0.7", None);
+    let (one, two) = (messages(&whole), messages(&two));
+    assert_eq!(one.len(), two.len(), "2 ranks wrote another number of messages");
+    for (a, b) in one.iter().zip(&two) {
+        assert!(a == b, "2 ranks: message on {} at {} ns differs from one process's", a.0, a.1);
+    }
+    let (cut, _) = run(mpirun(3), "clumps_first.mcap", "1", "0.45", None);
+    let (resumed, said) = run(mpirun(2), "clumps_second.mcap", "1", "0.7", Some(&cut.with_extension("ckpt")));
+    assert!(said.contains(gone), "{said}");
+    let ckpt = |p: &std::path::Path| std::fs::read(p.with_extension("ckpt")).unwrap();
+    assert!(ckpt(&whole) == ckpt(&resumed), "the resumed run's final checkpoint differs");
 }
 
 /// SIGTERM during the main job on 2 ranks, to the ranks (as a batch system's cancel sends

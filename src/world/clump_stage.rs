@@ -80,7 +80,8 @@ impl World {
             if p.clump[k] != FREE {
                 let c = p.clump[k];
                 let members = self.templates[self.clumps.template[c as usize] as usize].members.len();
-                let whole = c == next && k + members <= p.len() && (0..members).all(|m| p.clump[k + m] == c && p.member[k + m] as usize == m);
+                let whole =
+                    c == next && k + members <= p.len() && (0..members).all(|m| p.clump[k + m] == c && p.member[k + m] as usize == m);
                 if !whole {
                     return false;
                 }

@@ -117,9 +117,12 @@ impl World {
         }
         let gone: Vec<u32> = news.leaving.iter().map(|l| l.row).collect();
         let below = |g: u32| gone.partition_point(|&x| x < g) as u32;
-        let share = self.share.as_mut().expect("cut");
         let n = self.particles.len();
+        let share = self.share.as_ref().expect("cut");
         let keep: Vec<bool> = (0..n).map(|k| gone.binary_search(&share.global(k)).is_err()).collect();
+        // Before the ghost count changes (the own rows start after the ghosts).
+        self.drop_clumps(&keep);
+        let share = self.share.as_mut().expect("cut");
         let new_index = crate::particles::kept_indices(&keep);
         let mut ghost_from = vec![0usize];
         for a in 0..share.cuts.len() - 1 {
@@ -138,7 +141,6 @@ impl World {
             crate::particles::retain_by_mask(&mut share.ghost_bodies, &keep[..g0]);
         }
         (share.ghosts, share.ghost_global, share.ghost_from) = (ghost_from.last().copied().unwrap_or(0), ghost_global, ghost_from);
-        self.drop_clumps(&keep);
         self.chunks.retain(&keep[g0..]);
         self.drop_rows(&keep);
     }
