@@ -116,7 +116,8 @@ pub struct Particles {
     /// particle with many contacts passive together (`docs/physics.md` §2).
     pub contact_load: Vec<f64>,
     /// The clump (rigid multi-sphere body, index into the world's [`crate::clump::Clumps`])
-    /// the sphere is a member of; [`FREE`] for a sphere on its own.
+    /// the sphere is a member of; [`FREE`] for a sphere on its own, [`GHOST`] for a ghost
+    /// row copying another rank's clump member.
     pub clump: Vec<u32>,
     /// Which member of its clump's template the sphere is (0 for a free sphere).
     pub member: Vec<u16>,

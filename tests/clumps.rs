@@ -375,7 +375,7 @@ fn heap_angle(mcap: &std::path::Path) -> Option<f64> {
 /// resistance 0.1 (their shipped calibration), the
 /// clumps with none (`scenarios/angle_of_repose_angular.ron`): the grains' interlocking
 /// holds the heap where spheres need a fitted rolling friction. Measured at 3 kg: clumps
-/// 30.9°, spheres 21.8° (μ_r 0.1) and no heap at all with μ_r 0 (a layer two spheres deep,
+/// 26.2°, spheres 21.8° (μ_r 0.1) and no heap at all with μ_r 0 (a layer two spheres deep,
 /// 28 % of the mass off the 1 m floor). Asserted: clumps at least 3° steeper.
 #[test]
 fn a_heap_of_clumps_stands_steeper_than_a_heap_of_spheres() {

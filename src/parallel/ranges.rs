@@ -11,7 +11,7 @@ pub const RANGE_ALIGN: usize = 256;
 
 /// The bound in `bounds` (ascending, the first range's start first and its end last)
 /// nearest to `row`.
-fn round_chunk(row: usize, bounds: &[usize]) -> usize {
+pub fn round_chunk(row: usize, bounds: &[usize]) -> usize {
     let k = bounds.partition_point(|&b| b < row);
     match (k.checked_sub(1).map(|j| bounds[j]), bounds.get(k)) {
         (Some(lo), Some(&hi)) => {

@@ -243,6 +243,7 @@ impl World {
             s.state = st;
         }
         self.region_watches = c.region_watches;
+        self.bodies_together();
         self.neighbours.invalidate();
         self.surfaces.update(self.time);
         self.forces_ready = true;

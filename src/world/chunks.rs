@@ -52,7 +52,8 @@ impl Chunks {
     /// The rows with `keep[k]` stay (`keep` over the covered rows), each in its chunk.
     pub fn retain(&mut self, keep: &[bool]) {
         if keep.len() < self.rows() {
-            *self = Chunks::even(&vec![0; keep.iter().filter(|&&k| k).count()]);
+            // Regrouped by the next `fit`, which sees the rows' members.
+            *self = Chunks::default();
             return;
         }
         let mut bounds = vec![0u32];
@@ -97,16 +98,10 @@ impl Chunks {
         self.bounds.extend(other.bounds.iter().map(|&x| x + n));
     }
 
-    /// The chunk bound nearest to `row`.
-    pub fn nearest_bound(&self, row: usize) -> usize {
-        let k = self.bounds.partition_point(|&b| (b as usize) < row);
-        let above = self.bounds.get(k).map_or(usize::MAX, |&b| b as usize);
-        let below = if k > 0 { self.bounds[k - 1] as usize } else { usize::MAX };
-        if below != usize::MAX && row - below <= above.saturating_sub(row) {
-            below
-        } else {
-            above.min(self.rows())
-        }
+    /// True when a bound falls inside a body of the rows of members `member` (where a
+    /// member other than 0 begins a chunk).
+    pub fn splits_a_body(&self, member: &[u16]) -> bool {
+        self.bounds.iter().any(|&b| member.get(b as usize).is_some_and(|&m| m != 0))
     }
 
     /// True when the bounds ascend from 0 (what a checkpoint must hold).
@@ -152,7 +147,6 @@ mod tests {
         let mut a = c.slice(0, 334);
         a.join(&c.slice(334, 637));
         assert_eq!(a, c);
-        assert_eq!((c.nearest_bound(300), c.nearest_bound(290), c.nearest_bound(700)), (334, 246, 637));
     }
 
     /// No bound falls inside a body: rows of three-sphere clumps (members 0, 1, 2) give

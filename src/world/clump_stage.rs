@@ -64,8 +64,9 @@ impl World {
         (self.templates.len() - 1) as u16
     }
 
-    /// Finds each clump's member rows in the particle store: after each contact pass (the
-    /// rows are re-sorted, removed and inserted only before it) and after a restore.
+    /// Finds each clump's member rows among the own rows of the particle store: after each
+    /// contact pass (the rows are re-sorted, removed and inserted only before it), after a
+    /// restore, a deal and a gather, and where the rows are read before the next pass.
     pub(super) fn index_clump_rows(&mut self) {
         let (t, first) = (&self.templates, self.first_own());
         self.clumps.index_rows(first, &self.particles.clump, &self.particles.member, |k| t[k as usize].members.len());

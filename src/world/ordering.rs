@@ -36,16 +36,48 @@ impl World {
         if order.iter().enumerate().all(|(k, &o)| o as usize == k) {
             return None;
         }
+        self.reorder(&order);
+        Some(order)
+    }
+
+    /// Puts the rows in `order` (new row k is row `order[k]`), histories following their
+    /// particles, the clump table following its clumps' rows.
+    fn reorder(&mut self, order: &[u32]) {
         let mut new_index = vec![0u32; order.len()];
         for (k, &o) in order.iter().enumerate() {
             new_index[o as usize] = k as u32;
         }
-        self.particles.permute(&order);
-        self.surface_stage.history.permute(&order);
+        self.particles.permute(order);
+        self.surface_stage.history.permute(order);
         let n = self.particles.len();
         self.pair_history.renumber(&mut self.neighbours, &new_index, n);
         self.clumps_in_row_order();
-        Some(order)
+    }
+
+    /// Brings each clump's members together (consecutive rows in member order, where its
+    /// first member was) and the clump table into row order when they are not (a
+    /// checkpoint written before clumps ran on ranks), and regroups chunks with a bound
+    /// inside a clump: what a cut between ranks needs.
+    pub(super) fn bodies_together(&mut self) {
+        if !self.clumps_whole_in_row_order() {
+            self.index_clump_rows();
+            let (p, c) = (&self.particles, &self.clumps);
+            let (mut seen, mut order) = (vec![false; c.len()], Vec::with_capacity(p.len()));
+            for i in 0..p.len() {
+                match p.clump[i] {
+                    FREE => order.push(i as u32),
+                    k if !seen[k as usize] => {
+                        seen[k as usize] = true;
+                        order.extend_from_slice(c.rows_of(k as usize));
+                    }
+                    _ => {}
+                }
+            }
+            self.reorder(&order);
+        }
+        if self.chunks.splits_a_body(&self.particles.member) {
+            self.chunks = super::chunks::Chunks::even(&self.particles.member);
+        }
     }
 
     /// The rows in the bisection order of the bodies: a free sphere at its centre, a clump
@@ -119,6 +151,7 @@ fn bisection_order(x: &[DVec3]) -> Vec<u32> {
 
 #[cfg(test)]
 mod tests {
+    use super::super::chunks::Chunks;
     use super::*;
     use crate::contact::{ContactLaw, PairProperties, PairTable, RollingModel};
     use crate::materials::Material;
@@ -150,6 +183,46 @@ mod tests {
         let reversed: Vec<DVec3> = x.iter().rev().copied().collect();
         let back: Vec<u32> = bisection_order(&reversed).iter().map(|&i| 1000 - i).collect();
         assert_eq!(back, order, "the order must follow the positions, not the input order");
+    }
+
+    /// A checkpoint written before clumps ran on ranks may hold a clump's members apart
+    /// or out of member order (that re-sort ordered spheres): restoring brings each
+    /// clump's members together in member order, the table in row order, and moves chunk
+    /// bounds out of the clumps, without changing any particle's state. One free sphere
+    /// and 100 four-sphere clumps in reverse row order: the chunk bound at row 256 falls on
+    /// a clump's last member until then.
+    #[test]
+    fn a_restore_brings_scattered_clumps_together() {
+        let m = Material::new("m", 2500.0, 1e7, 0.3);
+        let mut pairs = PairTable::new(1);
+        pairs.set(0, 0, PairProperties::new(&m, &m, 0.5, 0.5, 0.0, ContactLaw::COMPLETE));
+        let mut w = World::new(vec![m], pairs, 1e-6, DVec3::ZERO);
+        let members = &crate::clump::shipped()["grain4"];
+        let template = w.add_template(crate::clump::Template::new(members).expect("a template"));
+        w.add_particle(0, 0.004, DVec3::splat(-1.0), DVec3::ZERO, DVec3::ZERO);
+        let mut rng = crate::rng::Rng::new(5);
+        for k in 0..100 {
+            let (position, orientation) = (DVec3::new(0.05 * k as f64, 0.0, 0.0), rng.orientation());
+            let (velocity, angular_velocity) = (DVec3::new(0.0, 0.1 * k as f64, 0.0), DVec3::new(1.0, 0.0, k as f64));
+            w.add_clump(0, crate::clump::Placement { template, scale: 1.0, position, orientation, velocity, angular_velocity });
+        }
+        let n = w.particles.len() as u32;
+        w.surface_stage.history.resize(n as usize);
+        w.reorder(&(0..n).rev().collect::<Vec<_>>());
+        w.chunks = Chunks::even(&vec![0; n as usize]);
+        assert!(!w.clumps_whole_in_row_order() && w.chunks.splits_a_body(&w.particles.member));
+        let state = |w: &World| {
+            let p = &w.particles;
+            let mut s: Vec<_> =
+                (0..p.len()).map(|i| (p.id[i], p.member[i], [p.position[i], p.velocity[i], p.angular_velocity[i]])).collect();
+            s.sort_by_key(|e| e.0);
+            s
+        };
+        let before = state(&w);
+        w.bodies_together();
+        assert!(w.clumps_whole_in_row_order(), "the clumps were not brought together");
+        assert!(!w.chunks.splits_a_body(&w.particles.member), "a chunk bound is left inside a clump");
+        assert!(state(&w) == before, "bringing the clumps together changed a particle");
     }
 
     fn pressed_pair() -> World {

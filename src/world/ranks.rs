@@ -40,7 +40,8 @@ pub(super) struct Share {
     /// Per rank, the own rows (local) it keeps ghost copies of.
     pub(super) send: Vec<Vec<u32>>,
     /// The body of each ghost row that copies a clump member (by row, its clump's mass,
-    /// centre and inverse inertia, sent up with it; empty when no ghost row does).
+    /// centre and inverse inertia, sent up with it; empty when no ghost row did at the
+    /// last ghost exchange).
     pub(super) ghost_bodies: Vec<Body>,
     /// How many particles (free spheres and clumps) all ranks hold.
     pub(super) bodies: usize,
@@ -284,14 +285,10 @@ impl World {
         }
         let settings = self.settings_digest();
         if cluster::with(|c| c.all_gather(&[settings])).iter().any(|&d| d.to_bits() != settings.to_bits()) {
-            return Err("the ranks built different worlds (time step, gravity, materials, pair laws or surfaces differ): every rank must build the same one".into());
+            return Err("the ranks built different worlds (time step, gravity, materials, pair laws, surfaces or clump templates differ): every rank must build the same one".into());
         }
-        let whole = rank > 0 || self.clumps_whole_in_row_order();
-        if cluster::with(|c| c.reduce(&[!whole as u8 as f64], Reduce::Max))[0] > 0.0 {
-            return Err("the clumps' spheres are not consecutive rows in the clumps' order (a checkpoint written before \
-                        clumps ran on several ranks): resume it in one process past its next re-sort, then on ranks"
-                .into());
-        }
+        // What insertions, removals, re-sorts and restores keep (`ordering.rs`).
+        assert!(rank > 0 || self.clumps_whole_in_row_order(), "a clump's members are not consecutive rows");
         let mut out = vec![Vec::new(); size];
         if rank == 0 {
             let n = self.particles.len();
@@ -463,7 +460,7 @@ impl World {
         let (g0, n) = (share.ghosts, self.particles.len());
         let p = &self.particles;
         // The last rank takes the factories' new particles: it keeps ghosts near their regions too.
-        let inlets: Vec<Aabb> = if rank + 1 == size { self.factories.iter().map(inlet_box).collect() } else { Vec::new() };
+        let inlets: Vec<Aabb> = if rank + 1 == size { self.factories.iter().map(|f| inlet_box(f, 0.0)).collect() } else { Vec::new() };
         let own_box = Aabb::around(&p.position[g0..]);
         let mine = inlets.iter().fold(own_box, |b, &i| b.union(i));
         let r_max = p.radius[g0..].iter().copied().chain(self.factories.iter().map(|f| f.radius.max())).fold(0.0f64, f64::max);
@@ -552,7 +549,8 @@ impl World {
     }
 
     /// Sends the ghosts' moving state up (collective): x, v, ω and contact load of every
-    /// own row a higher rank keeps a copy of, written into its ghost rows.
+    /// own row a higher rank keeps a copy of (a clump member's also its clump's centre and
+    /// inverse inertia), written into its ghost rows.
     pub(super) fn forward_ghosts(&mut self) {
         let share = self.share.as_ref().expect("a world cut among ranks");
         let p = &self.particles;
@@ -670,7 +668,7 @@ impl World {
 /// row; equal numbers of rows without it), each boundary a chunk bound (a chunk then lies
 /// in one rank), ascending, first 0, last n.
 fn cut(chunks: &Chunks, ranks: usize, cost: Option<&[f64]>) -> Vec<u32> {
-    let n = chunks.rows();
+    let (n, bounds) = (chunks.rows(), chunks.bounds_from(0));
     let mut cuts = vec![0u32];
     let mut rows_before = Vec::with_capacity(n + 1);
     let mut s = 0.0;
@@ -682,16 +680,16 @@ fn cut(chunks: &Chunks, ranks: usize, cost: Option<&[f64]>) -> Vec<u32> {
     for t in 1..ranks {
         let target = s * t as f64 / ranks as f64;
         let row = rows_before.partition_point(|&c| c < target).min(n);
-        let aligned = chunks.nearest_bound(row) as u32;
+        let aligned = crate::parallel::ranges::round_chunk(row, &bounds) as u32;
         cuts.push(aligned.max(*cuts.last().expect("one")));
     }
     cuts.push(n as u32);
     cuts
 }
 
-/// The box a factory places particles in, grown by its largest radius (m).
-fn inlet_box(f: &crate::insertion::Factory) -> Aabb {
+/// The box a factory places particles in, grown by its largest radius and `margin` (m).
+pub(super) fn inlet_box(f: &crate::insertion::Factory, margin: f64) -> Aabb {
     let (lo, hi) = f.region.aabb();
-    let r = DVec3::splat(f.radius.max());
+    let r = DVec3::splat(f.radius.max() + margin);
     Aabb { lo: lo - r, hi: hi + r }
 }

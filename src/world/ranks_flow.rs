@@ -9,7 +9,7 @@
 
 use super::clump_stage::member_spheres;
 use super::flow::Leaver;
-use super::ranks::{decode, encode};
+use super::ranks::{decode, encode, inlet_box};
 use super::World;
 use crate::cluster;
 use crate::math::{in_box, DVec3};
@@ -59,8 +59,7 @@ impl World {
         if !news && !behind {
             return;
         }
-        let mut mine = DriftNews::default();
-        mine.leaving = self.leavers();
+        let mut mine = DriftNews { leaving: self.leavers(), ..DriftNews::default() };
         let share = self.share.as_ref().expect("cut");
         let p = &self.particles;
         let mut rows: Vec<u32> = self.flow.crossed.iter().map(|e| e.0).collect();
@@ -78,17 +77,9 @@ impl World {
         if behind {
             // Every sphere within any factory's reach, whatever the largest radius now is.
             let largest = self.factories.iter().map(|f| f.radius.max()).fold(share.r_max, f64::max);
-            let boxes: Vec<(DVec3, DVec3)> = self
-                .factories
-                .iter()
-                .map(|f| {
-                    let (lo, hi) = f.region.aabb();
-                    let reach = DVec3::splat(f.radius.max() + largest);
-                    (lo - reach, hi + reach)
-                })
-                .collect();
+            let boxes: Vec<_> = self.factories.iter().map(|f| inlet_box(f, largest)).collect();
             for k in own.filter(|&k| staying[k]) {
-                if boxes.iter().any(|&(lo, hi)| in_box(p.position[k], lo, hi)) {
+                if boxes.iter().any(|b| in_box(p.position[k], b.lo, b.hi)) {
                     mine.near_x.push(p.position[k]);
                     mine.near_r.push(p.radius[k]);
                 }
@@ -165,11 +156,13 @@ impl World {
                         if last {
                             self.particles.push(f.material, q.radius, f.density, q.position, q.velocity, q.angular_velocity);
                         }
-                        (x.push(q.position), r.push(q.radius));
+                        x.push(q.position);
+                        r.push(q.radius);
                     }
                     Some(p) => {
                         for (c, radius) in member_spheres(&self.templates[p.template as usize], &p) {
-                            (x.push(c), r.push(radius));
+                            x.push(c);
+                            r.push(radius);
                         }
                         if last {
                             self.place_clump(f.material, p);
