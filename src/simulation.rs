@@ -189,7 +189,7 @@ pub fn run(
         checkpoints.due(world.time);
         if !resumed {
             // A resumed run's first frame was the last frame of the run it continues.
-            whole_on_rank0(world, |world| {
+            whole_on_rank0(world, plan.contacts > 0, |world| {
                 out(rec.frame(frame(world, plan.contacts)))?;
                 n_frames += 1;
                 seen.include_particles(world);
@@ -218,7 +218,7 @@ pub fn run(
             let checkpoint_due = plan.checkpoint_every.is_some() && checkpoints.due(world.time) && !last;
             if frame_due || stats_due || checkpoint_due {
                 world.sync().map_err(Error::Unstable)?;
-                whole_on_rank0(world, |world| {
+                whole_on_rank0(world, checkpoint_due || (frame_due && plan.contacts > 0), |world| {
                     if frame_due {
                         out(rec.frame(frame(world, plan.contacts)))?;
                         n_frames += 1;
@@ -317,22 +317,33 @@ pub fn run(
     }
 }
 
-/// Runs `write` with the world whole: on a world cut among ranks, gathered on rank 0 first
-/// (the other ranks run `write` on no particles, into no output) and cut again after, by
-/// the ranks' measured cost; when `write` fails on rank 0 every rank stops. Alone, just
+/// Runs `write` with the world whole on rank 0 (the other ranks run it on no particles,
+/// into no output); when `write` fails on rank 0 every rank stops. On a world cut among
+/// ranks, with `histories` (a checkpoint, the contact network) the world itself is
+/// gathered on rank 0 and cut again after, by the ranks' measured cost; else only its
+/// rows are sent to rank 0 and the cut stays ([`World::with_rows_on_rank0`]). Alone, just
 /// `write`.
-fn whole_on_rank0(world: &mut World, write: impl FnOnce(&mut World) -> Result<(), Error>) -> Result<(), Error> {
+fn whole_on_rank0(world: &mut World, histories: bool, write: impl FnOnce(&mut World) -> Result<(), Error>) -> Result<(), Error> {
+    if !histories {
+        let r = world.with_rows_on_rank0(write);
+        return if crate::cluster::place().ranks == 1 || crate::cluster::agree(r.is_ok()) { r } else { rank0_failed(r) };
+    }
     let cost = world.gather();
     let r = write(world);
     if crate::cluster::place().ranks == 1 {
         return r;
     }
     if !crate::cluster::agree(r.is_ok()) {
-        return r.and(Err(Error::Output(crate::record::RecordError("rank 0 could not write the output".into()))));
+        return rank0_failed(r);
     }
     let cost = cost.iter().any(|&c| c > 0.0).then_some(&cost[..]);
     world.deal(cost).expect("a world that was dealt deals again");
     Ok(())
+}
+
+/// What a rank returns when rank 0 could not write (`r`, rank 0's own error).
+fn rank0_failed(r: Result<(), Error>) -> Result<(), Error> {
+    r.and(Err(Error::Output(crate::record::RecordError("rank 0 could not write the output".into()))))
 }
 
 /// What the sinks and the domain bounds had removed at the last sample: the rates on

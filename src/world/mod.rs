@@ -13,6 +13,7 @@ mod ordering;
 mod pair_stage;
 mod ranks;
 mod ranks_flow;
+mod snapshot;
 mod stats;
 mod step;
 mod surface_stage;

@@ -130,6 +130,14 @@ impl Share {
         (0..self.rank).filter(|&a| self.ghost_from[a] < self.ghost_from[a + 1]).collect()
     }
 
+    /// `stats` of this rank's `n` rows with their worst particle as a global row.
+    pub(super) fn global_stats(&self, mut stats: super::ContactStats, n: usize) -> super::ContactStats {
+        if !self.stats_gathered {
+            stats.worst_particle = self.global(stats.worst_particle.min(n.saturating_sub(1))) as usize;
+        }
+        stats
+    }
+
     /// The rank whose particle ghost row k copies.
     fn owner_of_ghost(&self, k: usize) -> usize {
         self.ghost_from.partition_point(|&f| f <= k) - 1
@@ -161,11 +169,8 @@ struct Block {
     forces_ready: bool,
     /// The sender's busy time since it was dealt its block, s.
     busy: f64,
-    /// The sender's last contact statistics: pair and surface contacts, the largest
-    /// overlap ratio and its particle's global row.
-    contacts: [u64; 2],
-    worst: f64,
-    worst_row: u32,
+    /// The sender's last contact statistics, their worst particle by global row.
+    stats: super::ContactStats,
 }
 
 /// Ghost copies as they are sent up at a list rebuild: global rows and particles.
@@ -371,13 +376,7 @@ impl World {
             pairs: pairs.into_iter().filter(|e| e.i >= share.lo()).collect(),
             chunks: std::mem::take(&mut self.chunks),
             busy: share.busy,
-            contacts: [self.stats.particle_contacts as u64, self.stats.surface_contacts as u64],
-            worst: self.stats.max_overlap_ratio,
-            worst_row: if share.stats_gathered {
-                self.stats.worst_particle as u32
-            } else {
-                share.global(self.stats.worst_particle.min(n.saturating_sub(1)))
-            },
+            stats: share.global_stats(self.stats, n),
             ..Block::default()
         };
         let mut out = vec![Vec::new(); share.cuts.len() - 1];
@@ -396,11 +395,7 @@ impl World {
                 clumps.append(b.clumps);
                 particles.append(b.particles);
                 chunks.join(&b.chunks);
-                stats.particle_contacts += b.contacts[0] as usize;
-                stats.surface_contacts += b.contacts[1] as usize;
-                if b.worst > stats.max_overlap_ratio {
-                    (stats.max_overlap_ratio, stats.worst_particle) = (b.worst, b.worst_row as usize);
-                }
+                stats.join(b.stats);
                 surface.extend(b.surface);
                 pairs.extend(b.pairs);
             }

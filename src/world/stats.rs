@@ -1,7 +1,7 @@
 //! What a force evaluation reports: contact counts and the largest overlap.
 
 /// Per-step contact statistics.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ContactStats {
     /// Particle–particle contacts.
     pub particle_contacts: usize,
@@ -11,6 +11,18 @@ pub struct ContactStats {
     pub max_overlap_ratio: f64,
     /// Index of the particle with that overlap.
     pub worst_particle: usize,
+}
+
+impl ContactStats {
+    /// The statistics of these rows and then `other`'s (their worst particle numbered
+    /// alike): the counts added, the larger overlap kept (these on a tie).
+    pub fn join(&mut self, other: ContactStats) {
+        self.particle_contacts += other.particle_contacts;
+        self.surface_contacts += other.surface_contacts;
+        if other.max_overlap_ratio > self.max_overlap_ratio {
+            (self.max_overlap_ratio, self.worst_particle) = (other.max_overlap_ratio, other.worst_particle);
+        }
+    }
 }
 
 /// The largest overlap ratio δ/r_min seen, and its particle.
