@@ -5,7 +5,8 @@ inputs below (each measured on this project's 2-core machine, or stated as an as
 
 Usage: python3 tools/cluster_projection.py [--bytes-per-m2 B] [--rate R] [--threads T]
 Prints one table row per rank count, for the re-sort as built (gathered on rank 0) and
-for a distributed re-sort (not built), with every input it used.
+for a distributed re-sort (not built), with every input it used; with --snapshot-interval
+both also send every row to rank 0 at each frame and statistics sample (`sypka run`).
 """
 import argparse
 import math
@@ -22,6 +23,10 @@ p.add_argument("--thread-efficiency", type=float, default=0.9, help="assumed: 2 
 p.add_argument("--density", type=float, default=2.2e6, help="particles per m^3 of the settled bed (10k in 0.2 x 0.2 x 0.113 m)")
 p.add_argument("--bytes-per-row", type=float, default=400.0, help="a row as gathered: 172 B measured without histories, ~400 with them")
 p.add_argument("--sort-interval", type=int, default=1000)
+# `sypka run` also sends every rank's rows to rank 0 at each frame and statistics sample
+# (World::with_rows_on_rank0: one way, no histories, the cut kept).
+p.add_argument("--snapshot-interval", type=float, default=0.0, help="steps between frames/statistics samples (0: none, as the bench)")
+p.add_argument("--snapshot-bytes-per-row", type=float, default=172.0, help="a row as sent for a snapshot (measured: 172 B)")
 p.add_argument("--rebuild-interval", type=int, default=50, help="assumed steps between list rebuilds (the 10k bed: about 100)")
 a = p.parse_args()
 
@@ -36,7 +41,7 @@ print(f"inputs: {a.bytes_per_m2:.3g} B/m^2 per cut per step, {a.rate:.3g} partic
       f"{a.threads} threads x {a.thread_efficiency}, block side {side:.2f} m, {BANDWIDTH / 1e9} GB/s, "
       f"{LATENCY * 1e6} us latency, {a.bytes_per_row} B per gathered row")
 print(f"compute per step: {compute * 1e3:.2f} ms")
-print("| ranks | particles | compute ms | halo MB sent per rank | halo ms | rebuild all-to-all ms/step | reduction ms | re-sort on rank 0 ms/step | step ms (as built) | efficiency (as built) | step ms (distributed re-sort) | efficiency |")
+print("| ranks | particles | compute ms | halo MB sent per rank | halo ms | rebuild all-to-all ms/step | reduction ms | re-sort and snapshots on rank 0 ms/step | step ms (as built) | efficiency (as built) | step ms (distributed re-sort) | efficiency |")
 print("|---|---|---|---|---|---|---|---|---|---|---|---|")
 for ranks in (8, 64, 1024):
     total = ranks * N_PER_RANK
@@ -56,9 +61,13 @@ for ranks in (8, 64, 1024):
     # its link's bandwidth) and rank 0 sorts them alone (bisection: ~ n log2 n x 5 ns).
     gathered = total * a.bytes_per_row
     resort = (2 * gathered / BANDWIDTH + total * math.log2(total) * 5e-9) / a.sort_interval
+    # Snapshots: every row to rank 0, one way, at its link's bandwidth; they stay with
+    # a distributed re-sort (one MCAP is written by one rank).
+    snapshot = total * a.snapshot_bytes_per_row / BANDWIDTH / a.snapshot_interval if a.snapshot_interval > 0 else 0.0
+    resort += snapshot
     fits = gathered < 256e9  # assumed: 256 GB on rank 0's node
     step_built = compute + halo + counts + reduction + resort
-    step_dist = compute + halo + counts + reduction
+    step_dist = compute + halo + counts + reduction + snapshot
     built = f"{step_built * 1e3:.1f}" if fits else f"(rank 0 would hold {gathered / 1e9:.0f} GB)"
     eff_built = f"{compute / step_built:.2f}" if fits else "-"
     print(f"| {ranks} | {total:.3g} | {compute * 1e3:.1f} | {halo_bytes / 1e6:.1f} | {halo * 1e3:.2f} | {counts * 1e3:.2f} | {reduction * 1e3:.3f} | "
