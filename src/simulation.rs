@@ -257,10 +257,8 @@ pub fn run(
     let wall = start.elapsed().as_secs_f64();
     // Every rank comes here, however the loop ended (they agreed on it).
     let exchanges = world.exchange_rates(world.step.saturating_sub(total - steps));
-    // The world whole on rank 0 for what follows (an output error on rank 0 left it so).
-    if !matches!(result, Err(Error::Output(_))) {
-        world.gather();
-    }
+    // The world whole on rank 0 for what follows (nothing when it is so already).
+    world.gather();
     match result {
         Ok(()) => {
             // A finished run leaves its final state too, so `--resume` with a longer

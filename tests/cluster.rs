@@ -187,7 +187,9 @@ fn a_checkpoint_written_on_3_ranks_resumes_on_2_into_the_uninterrupted_state() {
 /// Angular ore on ranks: the main job with clumps (`transfer_chute_angular.ron`: two-,
 /// four- and eight-sphere grains from the feed belt's factory), its domain cut at x =
 /// −1.2 m so that whole clumps leave from 0.45 s on (360 of them by 0.7 s). One process on
-/// 2 threads against 2 ranks: every MCAP message the same; and a checkpoint written at
+/// 2 threads against 2 ranks, with the contact network drawn: every MCAP message the
+/// same (frames gather the world for the network, samples send rank 0 the rows, a
+/// checkpoint every 0.25 s gathers and deals again); and a checkpoint written at
 /// 0.45 s on 3 ranks, resumed on 2, ends in the one process's final checkpoint, byte for
 /// byte. Clumps cross the ranks' cuts as ghosts (with their clump's body), are re-sorted
 /// as whole bodies, inserted on the last rank and removed whole.
@@ -197,7 +199,8 @@ fn clumps_run_on_ranks_as_in_one_process() {
     let run = |mut c: Command, name: &str, threads: &str, duration: &str, resume: Option<&std::path::Path>| {
         let out = tmp(name);
         c.args(["run", "scenarios/transfer_chute_angular.ron", "--quiet", "--threads", threads, "--set", "domain.max=(-1.2, 3.9, 3.0)"]);
-        c.args(["--set", "output.checkpoint_every=0.25", "--set", &format!("duration={duration}"), "-o"]).arg(&out);
+        c.args(["--set", "output.checkpoint_every=0.25", "--set", "output.contacts=100", "--set", &format!("duration={duration}"), "-o"]);
+        c.arg(&out);
         if let Some(r) = resume {
             c.arg("--resume").arg(r);
         }

@@ -27,8 +27,9 @@ impl World {
     /// Runs `f` on the world as one process holds it: on a world cut among ranks
     /// (collective), rank 0's `f` sees every rank's particles and clumps in global row
     /// order and the world's contact statistics, the other ranks' `f` sees none; after
-    /// it each rank holds its block again, untouched. `f` must not step the world or read
-    /// its neighbour lists or histories (those stay the block's).
+    /// it each rank holds its block again, untouched. `f` must not step the world, read
+    /// its neighbour lists or histories (those stay the block's) or reduce across ranks
+    /// (the world looks uncut to it).
     pub fn with_rows_on_rank0<R>(&mut self, f: impl FnOnce(&mut World) -> R) -> R {
         let Some(share) = self.share.take() else { return f(self) };
         let n = self.particles.len();
@@ -40,7 +41,7 @@ impl World {
         let mut all = Rows::default();
         all.particles.next_id = self.particles.next_id;
         if share.rank == 0 {
-            for mut b in incoming.iter().map(|b| decode::<Rows>(b)) {
+            for mut b in incoming.into_iter().map(|b| decode::<Rows>(&b)) {
                 let before = all.clumps.len() as u32;
                 b.particles.clump.iter_mut().filter(|c| **c != FREE).for_each(|c| *c += before);
                 all.clumps.append(b.clumps);
