@@ -175,7 +175,7 @@ impl World {
         if self.clumps.is_empty() {
             return leaving.into_iter().map(|l| one(l, p.mass[l.0 as usize])).collect();
         }
-        self.index_clump_rows();
+        // The row index is current: the rows do not change between a pass and the drift.
         let (p, c) = (&self.particles, &self.clumps);
         let mut gone = vec![false; c.len()];
         let mut out = Vec::with_capacity(leaving.len());

@@ -387,13 +387,10 @@ impl World {
         let mut stats = super::ContactStats::default();
         particles.next_id = self.particles.next_id;
         if share.rank == 0 {
-            for mut b in incoming.iter().map(|b| decode::<Block>(b)) {
+            for b in incoming.iter().map(|b| decode::<Block>(b)) {
                 let rows = b.particles.len();
                 cost.extend(std::iter::repeat_n(b.busy / rows.max(1) as f64, rows));
-                let before = clumps.len() as u32;
-                b.particles.clump.iter_mut().filter(|c| **c != FREE).for_each(|c| *c += before);
-                clumps.append(b.clumps);
-                particles.append(b.particles);
+                join_bodies((&mut particles, &mut clumps), (b.particles, b.clumps));
                 chunks.join(&b.chunks);
                 stats.join(b.stats);
                 surface.extend(b.surface);
@@ -657,6 +654,16 @@ impl World {
         // The top 12 bits cleared: a finite double whatever the hash.
         f64::from_bits(h.finish() >> 12)
     }
+}
+
+/// `from`'s rows and clumps after `to`'s (a later block of the global row order), its
+/// members' clump indices shifted past the clumps already there.
+pub(super) fn join_bodies(to: (&mut Particles, &mut Clumps), from: (Particles, Clumps)) {
+    let (mut particles, clumps) = from;
+    let before = to.1.len() as u32;
+    particles.clump.iter_mut().filter(|c| **c != FREE).for_each(|c| *c += before);
+    to.1.append(clumps);
+    to.0.append(particles);
 }
 
 /// Block boundaries of the rows of `chunks` among `ranks`: equal shares of the cost (per

@@ -5,9 +5,9 @@
 //! were. A checkpoint, which needs the histories too, gathers the world itself
 //! ([`World::gather`]).
 
-use super::ranks::{decode, encode};
+use super::ranks::{decode, encode, join_bodies};
 use super::{ContactStats, World};
-use crate::clump::{Clumps, FREE};
+use crate::clump::Clumps;
 use crate::cluster;
 use crate::particles::Particles;
 use serde::{Deserialize, Serialize};
@@ -41,11 +41,8 @@ impl World {
         let mut all = Rows::default();
         all.particles.next_id = self.particles.next_id;
         if share.rank == 0 {
-            for mut b in incoming.into_iter().map(|b| decode::<Rows>(&b)) {
-                let before = all.clumps.len() as u32;
-                b.particles.clump.iter_mut().filter(|c| **c != FREE).for_each(|c| *c += before);
-                all.clumps.append(b.clumps);
-                all.particles.append(b.particles);
+            for b in incoming.into_iter().map(|b| decode::<Rows>(&b)) {
+                join_bodies((&mut all.particles, &mut all.clumps), (b.particles, b.clumps));
                 all.stats.join(b.stats);
             }
         }
